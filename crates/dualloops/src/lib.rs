@@ -1,0 +1,18 @@
+//! # dualloops
+//!
+//! Coarse, all-quadrilateral patch layouts of triangle meshes that follow the surface's
+//! principal curvature, after "Dual Loops Meshing: Quality Quad Layouts on Manifolds"
+//! (Campen, Bommes, Kobbelt, SIGGRAPH 2012).
+//!
+//! The library is organised as a pipeline of stages, one module each, data flowing one
+//! way (see `DESIGN.md`):
+//!
+//! * [`mesh`]: the input surface as a [`TriMesh`] with half-edge connectivity, file
+//!   readers and writers, validation and repair, and procedural test shapes.
+
+#![warn(missing_docs)]
+
+pub mod mesh;
+
+pub use glam::DVec3;
+pub use mesh::{MeshError, TriMesh};

@@ -1,0 +1,1 @@
+//! Procedural closed surfaces with known answers, for tests and the demo.
