@@ -1,1 +1,57 @@
-fn main() {}
+//! The `dualloops` command-line tool: see `CONTRACT.md` for the contract it keeps.
+
+mod cli;
+mod error;
+mod info;
+mod input;
+
+use std::process::ExitCode;
+
+use clap::Parser;
+
+use crate::cli::{Cli, Command, LayoutArgs};
+use crate::error::CliError;
+
+fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            let code = if e.use_stderr() { 2 } else { 0 };
+            let _ = e.print();
+            return ExitCode::from(code);
+        }
+    };
+    // A panic is a bug, never the user's fault: say so in one line, without a backtrace.
+    std::panic::set_hook(Box::new(|info| {
+        eprintln!("error: internal error ({info}); this is a bug in dualloops, please report it");
+    }));
+    match std::panic::catch_unwind(|| run(cli)) {
+        Ok(Ok(())) => ExitCode::SUCCESS,
+        Ok(Err(e)) => {
+            eprintln!("error: {e}");
+            ExitCode::from(e.exit_code())
+        }
+        Err(_) => ExitCode::from(1),
+    }
+}
+
+fn run(cli: Cli) -> Result<(), CliError> {
+    match cli.command {
+        None => layout(&cli.layout),
+        Some(Command::Layout(args)) => layout(&args),
+        Some(Command::Info(args)) => info::run(&args),
+        Some(Command::Field(args)) => {
+            input::load(args.input.as_deref())?;
+            Err(CliError::NotImplemented("the cross field (`dualloops field`)"))
+        }
+        Some(Command::Bench(_)) => Err(CliError::NotImplemented("`dualloops bench`")),
+    }
+}
+
+fn layout(args: &LayoutArgs) -> Result<(), CliError> {
+    let surface = input::load(args.input.as_deref())?;
+    surface.require_closed_connected()?;
+    Err(CliError::NotImplemented(
+        "the layout (`dualloops layout`; the input was read and validated, `dualloops info` reports on it)",
+    ))
+}

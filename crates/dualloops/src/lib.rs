@@ -9,10 +9,16 @@
 //!
 //! * [`mesh`]: the input surface as a [`TriMesh`] with half-edge connectivity, file
 //!   readers and writers, validation and repair, and procedural test shapes.
+//! * [`curvature`]: principal curvature directions per face, with a confidence.
+//! * [`field`]: the smooth cross field aligned with them, matchings and singularities.
+//! * [`report`]: the numbers of `report.json`.
 
 #![warn(missing_docs)]
 
+pub mod curvature;
+pub mod field;
 pub mod mesh;
+pub mod report;
 
 pub use glam::DVec3;
 pub use mesh::{MeshError, TriMesh};

@@ -1,0 +1,136 @@
+//! Command-line arguments, as specified in `CONTRACT.md`.
+
+use std::path::PathBuf;
+
+use clap::{Args, Parser, Subcommand};
+
+/// Coarse quad layouts that follow principal curvature (Dual Loops Meshing).
+///
+/// With no subcommand, `dualloops [INPUT]` is `dualloops layout [INPUT]`; with no INPUT
+/// it runs on the built-in demo surface and writes to ./dualloops-out/.
+#[derive(Debug, Parser)]
+#[command(name = "dualloops", version, about, args_conflicts_with_subcommands = true)]
+pub struct Cli {
+    /// The command; `layout` when omitted.
+    #[command(subcommand)]
+    pub command: Option<Command>,
+    /// Options of the default `layout` command.
+    #[command(flatten)]
+    pub layout: LayoutArgs,
+}
+
+/// The subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Build the quad layout of a surface (the default command).
+    Layout(LayoutArgs),
+    /// Mesh statistics and validation, nothing else.
+    Info(InfoArgs),
+    /// The cross field and its singularities only.
+    Field(FieldArgs),
+    /// One table row per mesh, like the paper's table.
+    Bench(BenchArgs),
+}
+
+/// Arguments of `dualloops layout`.
+#[derive(Debug, Args, Clone)]
+pub struct LayoutArgs {
+    /// Input surface (.obj, .off, .ply, .stl); the built-in demo surface when omitted.
+    pub input: Option<PathBuf>,
+    /// Output folder.
+    #[arg(short, long, default_value = "dualloops-out")]
+    pub output: PathBuf,
+    /// Anisotropy α ≥ 1 of the loop cost c_α.
+    #[arg(long, default_value_t = 30.0, value_parser = parse_alpha)]
+    pub alpha: f64,
+    /// Sharp-feature angle in degrees, or `off`.
+    #[arg(long, default_value = "off", value_parser = parse_features)]
+    pub features: Features,
+    /// Add extra loops that improve alignment (paper section 6).
+    #[arg(long)]
+    pub extra_loops: bool,
+    /// Also refine the layout into a quad mesh (quads.obj).
+    #[arg(long)]
+    pub quad_mesh: bool,
+    /// Target edge length of the quad mesh (default: the input's mean edge length).
+    #[arg(long, value_parser = parse_positive)]
+    pub edge_length: Option<f64>,
+    /// Worker threads (default: all cores). Results do not depend on it.
+    #[arg(long, value_parser = clap::value_parser!(u16).range(1..))]
+    pub threads: Option<u16>,
+    /// Print report.json to stdout and nothing else there.
+    #[arg(long)]
+    pub json: bool,
+    /// No progress or messages on stderr (errors are still printed).
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// Arguments of `dualloops info`.
+#[derive(Debug, Args)]
+pub struct InfoArgs {
+    /// Input surface; the built-in demo surface when omitted.
+    pub input: Option<PathBuf>,
+    /// Print the report as JSON to stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Arguments of `dualloops field`.
+#[derive(Debug, Args)]
+pub struct FieldArgs {
+    /// Input surface; the built-in demo surface when omitted.
+    pub input: Option<PathBuf>,
+    /// Output folder.
+    #[arg(short, long, default_value = "dualloops-out")]
+    pub output: PathBuf,
+    /// Print report.json to stdout and nothing else there.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Arguments of `dualloops bench`.
+#[derive(Debug, Args)]
+pub struct BenchArgs {
+    /// The meshes to run.
+    #[arg(required = true)]
+    pub files: Vec<PathBuf>,
+    /// Print a JSON array of the reports.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// The `--features` value.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Features {
+    /// Features off.
+    Off,
+    /// Edges sharper than this many degrees are features.
+    Angle(f64),
+}
+
+fn parse_features(s: &str) -> Result<Features, String> {
+    if s.eq_ignore_ascii_case("off") {
+        return Ok(Features::Off);
+    }
+    match s.parse::<f64>() {
+        Ok(deg) if deg > 0.0 && deg < 180.0 => Ok(Features::Angle(deg)),
+        _ => Err(format!(
+            "expected an angle in degrees between 0 and 180, or `off`, got {s:?}"
+        )),
+    }
+}
+
+fn parse_alpha(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(a) if a.is_finite() && a >= 1.0 => Ok(a),
+        _ => Err(format!("expected a number α ≥ 1, got {s:?}")),
+    }
+}
+
+fn parse_positive(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(x) if x.is_finite() && x > 0.0 => Ok(x),
+        _ => Err(format!("expected a positive number, got {s:?}")),
+    }
+}

@@ -1,0 +1,48 @@
+//! The CLI's errors, each with its exit code of `CONTRACT.md`.
+
+use std::path::PathBuf;
+
+use dualloops::mesh::SurfaceError;
+use dualloops::mesh::io::LoadError;
+
+/// Everything that ends a run early.
+#[derive(Debug, thiserror::Error)]
+pub enum CliError {
+    /// The input file could not be read or is not a valid surface (exit 2).
+    #[error("{}: {source}", path.display())]
+    Input {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong.
+        source: LoadError,
+    },
+    /// The surface is valid but not suitable for the command (exit 2).
+    #[error("{name}: {source}")]
+    Surface {
+        /// The file or built-in surface.
+        name: String,
+        /// What is missing.
+        source: SurfaceError,
+    },
+    /// A stage that is not built yet (exit 1).
+    #[error("{0} is not yet implemented")]
+    NotImplemented(&'static str),
+    /// An output file could not be written (exit 1).
+    #[error("cannot write {}: {source}", path.display())]
+    Output {
+        /// The file.
+        path: PathBuf,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+}
+
+impl CliError {
+    /// The process exit code for this error.
+    pub fn exit_code(&self) -> u8 {
+        match self {
+            CliError::Input { .. } | CliError::Surface { .. } => 2,
+            CliError::NotImplemented(_) | CliError::Output { .. } => 1,
+        }
+    }
+}

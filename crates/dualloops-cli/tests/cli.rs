@@ -1,0 +1,196 @@
+//! The `dualloops` binary as a user meets it: exit codes, messages, `--json`, and
+//! `info` confirmed by the independent checker `shared/tools/mesh_stats.py`.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn dualloops(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_dualloops"))
+        .args(args)
+        .current_dir(std::env::temp_dir())
+        .output()
+        .expect("the binary runs")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// The shared meshes: `DUALLOOPS_MESHES` if set (and then it must exist), else the
+/// folder beside the checkout if there is one.
+fn meshes_dir() -> Option<PathBuf> {
+    if let Some(dir) = std::env::var_os("DUALLOOPS_MESHES") {
+        let dir = PathBuf::from(dir);
+        assert!(dir.is_dir(), "DUALLOOPS_MESHES={} is missing", dir.display());
+        return Some(dir);
+    }
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/meshes");
+    dir.is_dir().then_some(dir)
+}
+
+fn write_temp(name: &str, contents: &[u8]) -> (tempfile::TempDir, PathBuf) {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join(name);
+    std::fs::write(&path, contents).unwrap();
+    (dir, path)
+}
+
+const OCTAHEDRON: &str = "v 1 0 0\nv -1 0 0\nv 0 1 0\nv 0 -1 0\nv 0 0 1\nv 0 0 -1\n\
+f 1 3 5\nf 3 2 5\nf 2 4 5\nf 4 1 5\nf 3 1 6\nf 2 3 6\nf 4 2 6\nf 1 4 6\n";
+
+#[test]
+fn info_on_the_demo_surface_succeeds() {
+    let out = dualloops(&["info"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(text.contains("genus"), "{text}");
+    assert!(text.contains("closed                yes"), "{text}");
+}
+
+#[test]
+fn info_json_has_the_contract_shape_and_nothing_else_on_stdout() {
+    let (_dir, path) = write_temp("octahedron.obj", OCTAHEDRON.as_bytes());
+    let out = dualloops(&["info", path.to_str().unwrap(), "--json"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).expect("stdout is JSON");
+    assert_eq!(json["version"], 1);
+    let input = &json["input"];
+    assert_eq!(input["vertices"], 6);
+    assert_eq!(input["faces"], 8);
+    assert_eq!(input["edges"], 12);
+    assert_eq!(input["genus"], 0);
+    assert_eq!(input["euler_characteristic"], 2);
+    assert_eq!(input["boundary_loops"], 0);
+    // Adjacent octahedron faces meet at 109.47°: their normals differ by 70.53° > 60°.
+    assert_eq!(input["sharp_edges"], 12);
+    assert!(input["feature_curves"].is_null());
+    for key in ["params", "field", "loops", "arrangement", "layout", "quad_mesh"] {
+        assert!(json[key].is_null(), "{key} must be null before its stage exists");
+    }
+    assert!(json["timings_s"]["load"].as_f64().unwrap() >= 0.0);
+    assert!(json["timings_s"]["field"].is_null());
+    assert_eq!(json["info"]["components"], 1);
+    assert_eq!(json["info"]["repairs"]["faces_reoriented"], 0);
+}
+
+#[test]
+fn info_reports_repairs() {
+    // Face 2 flipped, a duplicate face and an unreferenced vertex.
+    let text = OCTAHEDRON.replace("f 3 2 5", "f 2 3 5") + "f 1 3 5\nv 9 9 9\n";
+    let (_dir, path) = write_temp("messy.obj", text.as_bytes());
+    let out = dualloops(&["info", path.to_str().unwrap(), "--json"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let repairs = &json["info"]["repairs"];
+    assert_eq!(repairs["faces_reoriented"], 1);
+    assert_eq!(repairs["duplicate_faces_removed"], 1);
+    assert_eq!(repairs["unreferenced_vertices_removed"], 1);
+    assert_eq!(json["input"]["vertices"], 6);
+}
+
+#[test]
+fn bad_input_exits_2_with_one_clear_line() {
+    let cases: Vec<(&str, Vec<u8>, &str)> = vec![
+        ("empty.obj", Vec::new(), "empty"),
+        ("nan.obj", b"v 0 0 0\nv 1 0 0\nv nan 1 0\nf 1 2 3\n".to_vec(), "line 3"),
+        ("range.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 7\n".to_vec(), "line 4"),
+        ("junk.ply", b"\x00\x01garbage".to_vec(), "junk.ply"),
+        ("mesh.xyz", b"1 2 3".to_vec(), "unsupported"),
+        (
+            "nonmanifold.obj",
+            b"v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 -1 0\nv 0 0 1\nf 1 2 3\nf 2 1 4\nf 1 2 5\n".to_vec(),
+            "3 faces",
+        ),
+    ];
+    for (name, bytes, needle) in cases {
+        let (_dir, path) = write_temp(name, &bytes);
+        let out = dualloops(&["info", path.to_str().unwrap()]);
+        let err = stderr(&out);
+        assert_eq!(out.status.code(), Some(2), "{name}: {err}");
+        assert!(err.starts_with("error: "), "{name}: {err}");
+        assert!(err.contains(needle), "{name}: expected {needle:?} in {err}");
+        assert_eq!(err.trim_end().lines().count(), 1, "{name}: {err}");
+        assert!(!err.contains("panicked"), "{name}: {err}");
+        assert!(out.stdout.is_empty());
+    }
+    let out = dualloops(&["info", "/nonexistent/mesh.obj"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(stderr(&out).contains("/nonexistent/mesh.obj"));
+}
+
+#[test]
+fn bad_usage_exits_2() {
+    for args in [
+        &["layout", "x.obj", "--alpha", "0.5"][..],
+        &["layout", "x.obj", "--features", "banana"],
+        &["layout", "x.obj", "--threads", "0"],
+        &["layout", "x.obj", "--edge-length", "-1"],
+        &["frobnicate", "--nope"],
+        &["bench"],
+    ] {
+        let out = dualloops(args);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {}", stderr(&out));
+    }
+    assert_eq!(dualloops(&["--help"]).status.code(), Some(0));
+}
+
+#[test]
+fn layout_refuses_open_surfaces_and_says_what_is_not_built() {
+    // An octahedron with one face missing has one boundary loop.
+    let open: String = OCTAHEDRON.lines().filter(|l| *l != "f 1 4 6").map(|l| format!("{l}\n")).collect();
+    let (_dir, path) = write_temp("open.obj", open.as_bytes());
+    let out = dualloops(&["layout", path.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(stderr(&out).contains("boundary loop"), "{}", stderr(&out));
+
+    let (_dir, path) = write_temp("closed.obj", OCTAHEDRON.as_bytes());
+    let out = dualloops(&[path.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(1));
+    let err = stderr(&out);
+    assert!(err.contains("not yet implemented"), "{err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+
+    let out = dualloops(&[]);
+    assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
+    assert!(stderr(&out).contains("not yet implemented"));
+}
+
+/// `info --json` agrees with the independent Python checker on every shared mesh.
+#[test]
+fn info_agrees_with_mesh_stats_py() {
+    let Some(dir) = meshes_dir() else {
+        eprintln!("shared meshes not found: skipped");
+        return;
+    };
+    let checker = dir.join("../tools/mesh_stats.py");
+    assert!(checker.is_file(), "{} is missing", checker.display());
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "obj"))
+        .collect();
+    files.sort();
+    assert!(files.len() >= 20, "expected the shared meshes in {}", dir.display());
+    for file in files {
+        let ours = dualloops(&["info", "--json", file.to_str().unwrap()]);
+        assert!(ours.status.success(), "{}: {}", file.display(), stderr(&ours));
+        let ours: serde_json::Value = serde_json::from_slice(&ours.stdout).unwrap();
+        let theirs = Command::new("python3")
+            .arg(&checker)
+            .arg("--json")
+            .arg(&file)
+            .output()
+            .expect("python3 runs");
+        assert!(theirs.status.success(), "{}", file.display());
+        let theirs: serde_json::Value = serde_json::from_slice(&theirs.stdout).unwrap();
+        let name = file.display();
+        assert_eq!(ours["input"]["vertices"], theirs["V"], "{name}");
+        assert_eq!(ours["input"]["faces"], theirs["F"], "{name}");
+        assert_eq!(ours["input"]["edges"], theirs["E"], "{name}");
+        assert_eq!(ours["input"]["euler_characteristic"], theirs["chi"], "{name}");
+        assert_eq!(ours["input"]["genus"], theirs["genus"], "{name}");
+        assert_eq!(ours["input"]["boundary_loops"], theirs["boundary_loops"], "{name}");
+        assert_eq!(ours["info"]["components"], theirs["components"], "{name}");
+        assert_eq!(ours["info"]["closed"], theirs["closed"], "{name}");
+    }
+}

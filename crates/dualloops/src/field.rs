@@ -1,0 +1,508 @@
+//! The cross field of principal curvature directions, its matchings and singularities
+//! (paper sections 4.2 and 5).
+//!
+//! The field is stored per face as an angle θ_f in a tangent frame of the face; the four
+//! directions are θ_f + kπ/2. It is computed in the spirit of Knöppel et al. 2013
+//! ("Globally optimal direction fields") as one sparse Hermitian solve for the complex
+//! "power" representation u_f = e^{4iθ_f}:
+//!
+//! (A + M_c) u = M_c q,
+//!
+//! where A is the connection Laplacian of the 4-field (Dirichlet energy Σ_e w_e
+//! |u_g − e^{4iρ_e} u_f|²), q_f = e^{4iφ_f} the principal direction of face f, and M_c a
+//! diagonal alignment weight: face area × confidence² of the curvature / ℓ², with ℓ the
+//! smoothing length. Where the curvature is clearly anisotropic the field follows it;
+//! where it is umbilic (M_c ≈ 0) the field interpolates harmonically, and on a surface
+//! with no reliable curvature at all the solve degenerates gracefully into inverse
+//! iteration towards the smoothest field.
+//!
+//! Sharp feature edges, when enabled, fix the field of their faces to the edge direction
+//! (hard constraints, eliminated from the system).
+//!
+//! Singular vertices are where the field turns, relative to the discrete Levi-Civita
+//! transport, by a non-zero multiple of a quarter turn on a loop around the vertex. The
+//! paper assumes no two singular vertices share an edge: such edges are split.
+
+use std::f64::consts::{FRAC_PI_2, TAU};
+
+use faer::c64;
+use faer::linalg::solvers::Solve;
+use faer::sparse::{SparseColMat, Triplet};
+use glam::DVec3;
+use thiserror::Error;
+
+use crate::curvature::{CurvatureOptions, PrincipalCurvature, principal_curvature};
+use crate::mesh::TriMesh;
+
+/// Options of [`cross_field`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FieldOptions {
+    /// The smoothing length ℓ, in mean edge lengths. Default: `8.0`.
+    ///
+    /// Curvature directions that vary on scales shorter than this are smoothed out;
+    /// larger values give smoother fields with fewer singularities, smaller values
+    /// follow the curvature more closely.
+    pub smoothing_length: f64,
+    /// Confidence below which curvature directions are (almost) ignored, in [0, 1).
+    /// Default: `0.0`. The alignment weight is confidence², so weak anisotropy already
+    /// counts for little.
+    pub min_confidence: f64,
+    /// Rounds of the unit-norm iteration after the linear solve. Default: `30`.
+    ///
+    /// The linear solve lets the field's magnitude fade where curvature gives no
+    /// direction, which makes singularities cheap there; each round diffuses the
+    /// normalised field by [`FieldOptions::unit_length`] and solves again.
+    pub unit_iterations: usize,
+    /// Diffusion length of one unit-norm round, in mean edge lengths. Default: `4.0`.
+    pub unit_length: f64,
+    /// Dihedral angle in degrees above which edges are sharp features that the field
+    /// must follow exactly, or `None` for no feature constraints. Default: `None`.
+    pub feature_angle_deg: Option<f64>,
+    /// How the curvature is estimated. Default: [`CurvatureOptions::default`].
+    pub curvature: CurvatureOptions,
+}
+
+impl Default for FieldOptions {
+    fn default() -> Self {
+        FieldOptions {
+            smoothing_length: 8.0,
+            min_confidence: 0.0,
+            unit_iterations: 30,
+            unit_length: 4.0,
+            feature_angle_deg: None,
+            curvature: CurvatureOptions::default(),
+        }
+    }
+}
+
+/// Why the field could not be computed.
+#[derive(Debug, Error, Clone, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum FieldError {
+    /// The sparse factorization failed (the system was not positive definite, e.g. on a
+    /// degenerate mesh).
+    #[error("the cross-field system could not be factorized: {0}")]
+    Factorization(String),
+}
+
+/// A singular vertex of the cross field.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Singularity {
+    /// The vertex.
+    pub vertex: u32,
+    /// The index in quarter turns: `1` is index ¼ (a valence-3 node), `-1` is −¼
+    /// (valence 5).
+    pub index_quarters: i32,
+}
+
+impl Singularity {
+    /// The index as a number (a multiple of ¼).
+    pub fn index(&self) -> f64 {
+        f64::from(self.index_quarters) / 4.0
+    }
+}
+
+/// A cross field on a mesh: the stage's output, owning the (possibly refined) mesh it is
+/// defined on.
+#[derive(Debug, Clone)]
+pub struct CrossField {
+    mesh: TriMesh,
+    frame: Vec<DVec3>,
+    angle: Vec<f64>,
+    transport: Vec<f64>,
+    matching: Vec<u8>,
+    vertex_index: Vec<i32>,
+    singularities: Vec<Singularity>,
+    edges_split: usize,
+}
+
+impl CrossField {
+    /// The mesh the field lives on. It is the input mesh, except that edges joining two
+    /// singular vertices were split (see [`CrossField::edges_split`]).
+    pub fn mesh(&self) -> &TriMesh {
+        &self.mesh
+    }
+    /// The unit first axis of face `f`'s tangent frame; the second is `normal × axis`.
+    pub fn frame(&self, f: u32) -> DVec3 {
+        self.frame[f as usize]
+    }
+    /// The angle θ_f ∈ [0, π/2) of the field's first direction in face `f`'s frame.
+    pub fn angle(&self, f: u32) -> f64 {
+        self.angle[f as usize]
+    }
+    /// Direction `k` ∈ 0..4 of the cross in face `f`, as a unit 3D vector.
+    pub fn direction(&self, f: u32, k: u8) -> DVec3 {
+        let e1 = self.frame[f as usize];
+        let e2 = self.mesh.face_normal(f).cross(e1);
+        let a = self.angle[f as usize] + f64::from(k % 4) * FRAC_PI_2;
+        e1 * a.cos() + e2 * a.sin()
+    }
+    /// The transport angle ρ of half-edge `h`: a tangent direction at angle φ in
+    /// `face(h)`'s frame is, unfolded across the edge, at angle φ + ρ in the frame of
+    /// the face across. 0 on boundary half-edges.
+    pub fn transport(&self, h: u32) -> f64 {
+        self.transport[h as usize]
+    }
+    /// The matching r(h) ∈ Z4 of half-edge `h`: direction k of `face(h)` corresponds to
+    /// direction k + r of the face across. 0 on boundary half-edges.
+    pub fn matching(&self, h: u32) -> u8 {
+        self.matching[h as usize]
+    }
+    /// The index of every vertex in quarter turns (0 for regular and boundary vertices).
+    pub fn vertex_index_quarters(&self) -> &[i32] {
+        &self.vertex_index
+    }
+    /// The singular vertices, in vertex order.
+    pub fn singularities(&self) -> &[Singularity] {
+        &self.singularities
+    }
+    /// The sum of all singularity indices (the Euler characteristic on a closed surface,
+    /// by Poincaré–Hopf).
+    pub fn index_sum(&self) -> f64 {
+        self.singularities.iter().map(Singularity::index).sum()
+    }
+    /// How many edges joining two singular vertices were split.
+    pub fn edges_split(&self) -> usize {
+        self.edges_split
+    }
+    /// The smallest angle between `dir` (a tangent vector of face `f`) and any of the
+    /// cross's four directions there, in radians, in [0, π/4].
+    pub fn deviation(&self, f: u32, dir: DVec3) -> f64 {
+        let e1 = self.frame[f as usize];
+        let e2 = self.mesh.face_normal(f).cross(e1);
+        let a = dir.dot(e2).atan2(dir.dot(e1)) - self.angle[f as usize];
+        reduce_quarter(a).abs()
+    }
+}
+
+/// Computes the curvature-aligned cross field of `mesh`, its matchings and singularities.
+pub fn cross_field(mesh: &TriMesh, options: &FieldOptions) -> Result<CrossField, FieldError> {
+    let curvature = principal_curvature(mesh, &options.curvature);
+    cross_field_with_curvature(mesh, &curvature, options)
+}
+
+/// As [`cross_field`], with a curvature estimate computed beforehand.
+pub fn cross_field_with_curvature(
+    mesh: &TriMesh,
+    curvature: &PrincipalCurvature,
+    options: &FieldOptions,
+) -> Result<CrossField, FieldError> {
+    let frame: Vec<DVec3> = (0..mesh.n_faces() as u32)
+        .map(|f| {
+            let [a, b, _] = mesh.triangle_positions(f);
+            (b - a).normalize()
+        })
+        .collect();
+    let transport = transport_angles(mesh, &frame);
+    let angle = solve_angles(mesh, &frame, &transport, curvature, options)?;
+    let mut field = finish(mesh.clone(), frame, angle, 0);
+    // Split edges between singular vertices; a split never creates a new singularity
+    // (the new vertex sees the same field on both halves of each face), so this ends.
+    while let Some((mesh, frame, angle, n)) = split_singular_edges(&field) {
+        let total = field.edges_split + n;
+        field = finish(mesh, frame, angle, total);
+    }
+    Ok(field)
+}
+
+/// Maps an angle to (−π/4, π/4] modulo π/2.
+fn reduce_quarter(a: f64) -> f64 {
+    a - FRAC_PI_2 * (a / FRAC_PI_2).round()
+}
+
+/// Maps an angle to [0, π/2).
+fn wrap_quarter(a: f64) -> f64 {
+    a.rem_euclid(FRAC_PI_2)
+}
+
+/// The transport angle ρ of every interior half-edge.
+fn transport_angles(mesh: &TriMesh, frame: &[DVec3]) -> Vec<f64> {
+    let angle_in = |f: u32, d: DVec3| {
+        let e1 = frame[f as usize];
+        let e2 = mesh.face_normal(f).cross(e1);
+        d.dot(e2).atan2(d.dot(e1))
+    };
+    (0..mesh.n_halfedges() as u32)
+        .map(|h| match mesh.twin(h) {
+            Some(t) => {
+                let d = mesh.halfedge_vector(h);
+                angle_in(t / 3, d) - angle_in(h / 3, d)
+            }
+            None => 0.0,
+        })
+        .collect()
+}
+
+/// Solves for the field angle of every face.
+fn solve_angles(
+    mesh: &TriMesh,
+    frame: &[DVec3],
+    transport: &[f64],
+    curvature: &PrincipalCurvature,
+    options: &FieldOptions,
+) -> Result<Vec<f64>, FieldError> {
+    let nf = mesh.n_faces();
+    let angle_in = |f: u32, d: DVec3| {
+        let e1 = frame[f as usize];
+        let e2 = mesh.face_normal(f).cross(e1);
+        d.dot(e2).atan2(d.dot(e1))
+    };
+    let power = |a: f64| c64::new((4.0 * a).cos(), (4.0 * a).sin());
+
+    // Hard constraints: faces on a sharp edge take the direction of their longest one.
+    let mut fixed: Vec<Option<c64>> = vec![None; nf];
+    if let Some(deg) = options.feature_angle_deg {
+        let mut best = vec![0.0f64; nf];
+        for e in mesh.sharp_edges(deg) {
+            let h = mesh.edge_halfedge(e);
+            let len = mesh.edge_length(e);
+            for h in [Some(h), mesh.twin(h)].into_iter().flatten() {
+                let f = h / 3;
+                if len > best[f as usize] {
+                    best[f as usize] = len;
+                    fixed[f as usize] = Some(power(angle_in(f, mesh.halfedge_vector(h))));
+                }
+            }
+        }
+    }
+    // Unknowns: the free faces.
+    let mut unknown = vec![u32::MAX; nf];
+    let mut n = 0usize;
+    for f in 0..nf {
+        if fixed[f].is_none() {
+            unknown[f] = n as u32;
+            n += 1;
+        }
+    }
+    let mut angle: Vec<f64> = fixed
+        .iter()
+        .map(|c| c.map_or(0.0, |c| wrap_quarter(c.im.atan2(c.re) / 4.0)))
+        .collect();
+    if n == 0 {
+        return Ok(angle);
+    }
+
+    let ell = options.smoothing_length.max(1e-3) * mesh.mean_edge_length();
+    let inv_ell2 = 1.0 / (ell * ell);
+    let mut triplets: Vec<Triplet<usize, usize, c64>> = Vec::with_capacity(n + 2 * mesh.n_edges());
+    let mut diag = vec![0.0f64; n];
+    let mut rhs = vec![c64::new(0.0, 0.0); n];
+    let centroid: Vec<DVec3> = (0..nf as u32).map(|f| mesh.face_centroid(f)).collect();
+    for e in 0..mesh.n_edges() as u32 {
+        let h = mesh.edge_halfedge(e);
+        let Some(t) = mesh.twin(h) else { continue };
+        let (f, g) = (h / 3, t / 3);
+        // Dirichlet weight: edge length over the dual edge through the edge midpoint,
+        // positive on any triangle shape.
+        let mid = 0.5 * (mesh.position(mesh.tail(h)) + mesh.position(mesh.head(h)));
+        let dual = centroid[f as usize].distance(mid) + centroid[g as usize].distance(mid);
+        let w = mesh.edge_length(e) / dual.max(f64::MIN_POSITIVE);
+        // u_g ≈ z u_f with z = e^{4iρ}.
+        let z = power(transport[h as usize]);
+        let (uf, ug) = (unknown[f as usize], unknown[g as usize]);
+        match (uf != u32::MAX, ug != u32::MAX) {
+            (true, true) => {
+                diag[uf as usize] += w;
+                diag[ug as usize] += w;
+                triplets.push(Triplet::new(ug as usize, uf as usize, -z * w));
+                triplets.push(Triplet::new(uf as usize, ug as usize, -z.conj() * w));
+            }
+            (true, false) => {
+                diag[uf as usize] += w;
+                let value = fixed[g as usize].unwrap_or_default();
+                rhs[uf as usize] += z.conj() * value * w;
+            }
+            (false, true) => {
+                diag[ug as usize] += w;
+                let value = fixed[f as usize].unwrap_or_default();
+                rhs[ug as usize] += z * value * w;
+            }
+            (false, false) => {}
+        }
+    }
+    // Alignment: confidence² weight (with a tiny floor that keeps the system definite
+    // on a torus-like flat connection) towards the principal direction.
+    for f in 0..nf as u32 {
+        let i = unknown[f as usize];
+        if i == u32::MAX {
+            continue;
+        }
+        let c = curvature.confidence[f as usize];
+        let c = if c < options.min_confidence { 0.0 } else { c };
+        let weight = mesh.face_area(f) * inv_ell2 * (c * c).max(1e-6);
+        diag[i as usize] += weight;
+        let q = power(angle_in(f, curvature.max_direction[f as usize]));
+        rhs[i as usize] += q * weight;
+    }
+    let ell_u = options.unit_length.max(1e-3) * mesh.mean_edge_length();
+    let mut unit_weight = vec![0.0; n];
+    if options.unit_iterations > 0 {
+        for f in 0..nf as u32 {
+            let i = unknown[f as usize];
+            if i != u32::MAX {
+                unit_weight[i as usize] = mesh.face_area(f) / (ell_u * ell_u);
+                diag[i as usize] += unit_weight[i as usize];
+            }
+        }
+    }
+    for (i, &d) in diag.iter().enumerate() {
+        triplets.push(Triplet::new(i, i, c64::new(d, 0.0)));
+    }
+    let matrix = SparseColMat::<usize, c64>::try_new_from_triplets(n, n, &triplets)
+        .map_err(|e| FieldError::Factorization(format!("{e:?}")))?;
+    let llt = matrix
+        .sp_cholesky(faer::Side::Lower)
+        .map_err(|e| FieldError::Factorization(format!("{e:?}")))?;
+    let mut x = faer::Col::<c64>::from_fn(n, |i| rhs[i]);
+    llt.solve_in_place(x.as_mut());
+    // Pull towards a unit field: each round is an implicit diffusion step of length ℓ_u
+    // from the normalised previous field, so nearly-zero regions (where singularities are
+    // cheap and noise makes ± pairs) take the direction their neighbourhood agrees on.
+    for _ in 0..options.unit_iterations {
+        for i in 0..n {
+            let u = x[i];
+            let norm = u.norm();
+            let unit = if norm > 0.0 { u / norm } else { c64::new(0.0, 0.0) };
+            x[i] = rhs[i] + unit * unit_weight[i];
+        }
+        llt.solve_in_place(x.as_mut());
+    }
+    for f in 0..nf {
+        let i = unknown[f];
+        if i != u32::MAX {
+            let u = x[i as usize];
+            angle[f] = wrap_quarter(u.im.atan2(u.re) / 4.0);
+        }
+    }
+    Ok(angle)
+}
+
+/// Matchings, vertex indices and singularities for given angles.
+fn finish(mesh: TriMesh, frame: Vec<DVec3>, angle: Vec<f64>, edges_split: usize) -> CrossField {
+    let transport = transport_angles(&mesh, &frame);
+    let matching: Vec<u8> = (0..mesh.n_halfedges() as u32)
+        .map(|h| match mesh.twin(h) {
+            Some(t) => {
+                let r = (angle[(h / 3) as usize] + transport[h as usize]
+                    - angle[(t / 3) as usize])
+                    / FRAC_PI_2;
+                (r.round() as i64).rem_euclid(4) as u8
+            }
+            None => 0,
+        })
+        .collect();
+    let vertex_index: Vec<i32> = (0..mesh.n_vertices() as u32)
+        .map(|v| vertex_index_quarters(&mesh, &angle, &transport, v))
+        .collect();
+    let singularities = vertex_index
+        .iter()
+        .enumerate()
+        .filter(|&(_, &q)| q != 0)
+        .map(|(v, &q)| Singularity {
+            vertex: v as u32,
+            index_quarters: q,
+        })
+        .collect();
+    CrossField {
+        mesh,
+        frame,
+        angle,
+        transport,
+        matching,
+        vertex_index,
+        singularities,
+        edges_split,
+    }
+}
+
+/// The index of vertex `v` in quarter turns: the field's rotation relative to parallel
+/// transport on a small loop around `v`, plus the holonomy of the transport (the angle
+/// defect), over 2π.
+fn vertex_index_quarters(mesh: &TriMesh, angle: &[f64], transport: &[f64], v: u32) -> i32 {
+    if mesh.is_boundary_vertex(v) {
+        return 0;
+    }
+    let mut turn = 0.0;
+    let mut corner_angles = 0.0;
+    for h in mesh.outgoing(v) {
+        // From face(h) across prev(h) to the next face counter-clockwise.
+        let p = mesh.prev(h);
+        let Some(t) = mesh.twin(p) else { return 0 };
+        let (f, g) = ((h / 3) as usize, (t / 3) as usize);
+        turn += reduce_quarter(angle[g] - angle[f] - transport[p as usize]);
+        let (a, b) = (mesh.halfedge_vector(h), -mesh.halfedge_vector(p));
+        corner_angles += a.angle_between(b);
+    }
+    let defect = TAU - corner_angles;
+    let index = (turn + defect) / TAU;
+    (4.0 * index).round() as i32
+}
+
+/// Splits every edge whose two ends are singular (one per face per round). Returns the
+/// refined mesh with frames and angles carried over, or `None` when there is none.
+#[allow(clippy::type_complexity)]
+fn split_singular_edges(field: &CrossField) -> Option<(TriMesh, Vec<DVec3>, Vec<f64>, usize)> {
+    let mesh = &field.mesh;
+    let singular = |v: u32| field.vertex_index[v as usize] != 0;
+    let mut face_used = vec![false; mesh.n_faces()];
+    let mut splits = Vec::new();
+    for e in 0..mesh.n_edges() as u32 {
+        let [a, b] = mesh.edge_vertices(e);
+        if !(singular(a) && singular(b)) {
+            continue;
+        }
+        let h = mesh.edge_halfedge(e);
+        let faces: Vec<u32> = [Some(h), mesh.twin(h)].into_iter().flatten().collect();
+        if faces.iter().any(|&x| face_used[(x / 3) as usize]) {
+            continue;
+        }
+        for &x in &faces {
+            face_used[(x / 3) as usize] = true;
+        }
+        splits.push(faces);
+    }
+    if splits.is_empty() {
+        return None;
+    }
+    let (mut positions, mut triangles) = mesh.clone().into_parts();
+    let mut frame = field.frame.clone();
+    let mut angle = field.angle.clone();
+    let n = splits.len();
+    for halfedges in splits {
+        let h = halfedges[0];
+        let m = positions.len() as u32;
+        positions.push(0.5 * (mesh.position(mesh.tail(h)) + mesh.position(mesh.head(h))));
+        for x in halfedges {
+            // Face (a, b, c) with the split edge a→b becomes (a, m, c) and (m, b, c); the
+            // children keep the parent's frame and angle, being in its plane.
+            let f = (x / 3) as usize;
+            let a = mesh.tail(x);
+            let b = mesh.head(x);
+            let c = mesh.tail(mesh.prev(x));
+            triangles[f] = [a, m, c];
+            triangles.push([m, b, c]);
+            frame.push(frame[f]);
+            angle.push(angle[f]);
+        }
+    }
+    // Midpoint splits keep a valid, consistently oriented mesh.
+    let refined = TriMesh::new(positions, triangles).ok()?;
+    Some((refined, frame, angle, n))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::f64::consts::FRAC_PI_4;
+
+    #[test]
+    fn reduce_quarter_maps_into_range() {
+        for k in -20..20 {
+            let a = f64::from(k) * 0.37;
+            let r = reduce_quarter(a);
+            assert!(r > -FRAC_PI_4 - 1e-12 && r <= FRAC_PI_4 + 1e-12);
+            let q = (a - r) / FRAC_PI_2;
+            assert!((q - q.round()).abs() < 1e-9);
+        }
+    }
+}

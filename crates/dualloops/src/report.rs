@@ -1,0 +1,254 @@
+//! The `report.json` of `CONTRACT.md`: the numbers of each stage, computed from the
+//! stages' outputs.
+//!
+//! Every section is `None` (JSON `null`) until its stage has run, and every key of the
+//! contract is always present, so scripts can rely on the shape of the file.
+
+use serde::Serialize;
+
+use crate::mesh::TriMesh;
+
+/// The report format version (`"version"` in the JSON).
+pub const REPORT_VERSION: u32 = 1;
+
+/// The dihedral angle, in degrees, above which `info` counts an edge as sharp.
+pub const INFO_SHARP_ANGLE_DEG: f64 = 60.0;
+
+/// The whole report. Field names and nesting follow `CONTRACT.md` exactly.
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct Report {
+    /// Always [`REPORT_VERSION`].
+    pub version: u32,
+    /// The input surface.
+    pub input: Option<InputReport>,
+    /// The parameters used.
+    pub params: Option<ParamsReport>,
+    /// The cross field.
+    pub field: Option<FieldReport>,
+    /// The dual loops.
+    pub loops: Option<LoopsReport>,
+    /// The loop arrangement.
+    pub arrangement: Option<ArrangementReport>,
+    /// The primal quad layout.
+    pub layout: Option<LayoutReport>,
+    /// The quad mesh refined from the layout.
+    pub quad_mesh: Option<QuadMeshReport>,
+    /// Wall-clock seconds per stage.
+    pub timings_s: Timings,
+    /// Peak resident memory of the process, if the platform tells.
+    pub peak_memory_bytes: Option<u64>,
+}
+
+impl Report {
+    /// An empty report: every section `null`.
+    pub fn new() -> Self {
+        Report {
+            version: REPORT_VERSION,
+            ..Report::default()
+        }
+    }
+}
+
+/// The `input` section.
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct InputReport {
+    /// The file read, or the name of the built-in surface.
+    pub path: String,
+    /// Vertex count after repair.
+    pub vertices: usize,
+    /// Triangle count after repair.
+    pub faces: usize,
+    /// Edge count.
+    pub edges: usize,
+    /// Genus, summed over components.
+    pub genus: i64,
+    /// Number of boundary loops.
+    pub boundary_loops: usize,
+    /// V − E + F.
+    pub euler_characteristic: i64,
+    /// Edges with a dihedral angle above the feature angle (60° when features are off).
+    pub sharp_edges: usize,
+    /// Feature curves traced from the sharp edges; `None` until features are computed.
+    pub feature_curves: Option<usize>,
+}
+
+impl InputReport {
+    /// The input section for a mesh, counting sharp edges above `sharp_angle_deg`.
+    pub fn from_mesh(path: &str, mesh: &TriMesh, sharp_angle_deg: f64) -> Self {
+        InputReport {
+            path: path.to_owned(),
+            vertices: mesh.n_vertices(),
+            faces: mesh.n_faces(),
+            edges: mesh.n_edges(),
+            genus: mesh.genus(),
+            boundary_loops: mesh.boundary_loops().len(),
+            euler_characteristic: mesh.euler_characteristic(),
+            sharp_edges: mesh.sharp_edges(sharp_angle_deg).len(),
+            feature_curves: None,
+        }
+    }
+}
+
+/// The `params` section.
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct ParamsReport {
+    /// The anisotropy α of c_α.
+    pub alpha: f64,
+    /// The k of the k-ring propagation graph.
+    pub k_ring: u32,
+    /// The feature angle in degrees, `None` with features off.
+    pub feature_angle_deg: Option<f64>,
+}
+
+/// The `field` section.
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct FieldReport {
+    /// Number of singular vertices.
+    pub singularities: usize,
+    /// Singularities of positive index.
+    pub positive: usize,
+    /// Singularities of negative index.
+    pub negative: usize,
+    /// Sum of all indices (equals the Euler characteristic).
+    pub index_sum: f64,
+}
+
+/// The `loops` section.
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct LoopsReport {
+    /// Number of loops.
+    pub count: usize,
+    /// Sum of the loops' c_α.
+    pub total_cost: f64,
+    /// Extra loops added for alignment.
+    pub extra_added: usize,
+    /// Extra loops removed again.
+    pub extra_removed: usize,
+    /// Length-weighted mean angle to the field, degrees.
+    pub mean_abs_deviation_deg: f64,
+    /// Largest angle to the field, degrees.
+    pub max_abs_deviation_deg: f64,
+}
+
+/// The `arrangement` section.
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct ArrangementReport {
+    /// Loop intersections.
+    pub intersections: usize,
+    /// Loop segments between intersections.
+    pub segments: usize,
+    /// Regions of the arrangement.
+    pub regions: usize,
+    /// Regions whose valence is not 4.
+    pub irregular_regions: usize,
+    /// Whether every region is a disc.
+    pub all_regions_discs: bool,
+    /// Whether Theorem 4.1 holds on every disc region.
+    pub valence_matches_index: bool,
+    /// Pairs of singularities that share a region.
+    pub unseparated_singularity_pairs: usize,
+}
+
+/// The `layout` section.
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct LayoutReport {
+    /// Layout nodes.
+    pub nodes: usize,
+    /// Nodes of valence other than 4.
+    pub irregular_nodes: usize,
+    /// Layout arcs.
+    pub arcs: usize,
+    /// Patches.
+    pub patches: usize,
+    /// Whether every patch has four sides.
+    pub all_patches_quads: bool,
+    /// V − E + F of the layout.
+    pub euler_characteristic: i64,
+    /// See `CONTRACT.md`.
+    pub valid: bool,
+    /// Length-weighted mean angle between arcs and the field, degrees.
+    pub arc_field_deviation_deg_mean: f64,
+    /// Mean deviation of patch corner angles from their ideal, degrees.
+    pub corner_angle_deviation_deg_mean: f64,
+    /// Fraction of sharp-feature length on arcs; `None` with features off.
+    pub feature_coverage: Option<f64>,
+}
+
+/// The `quad_mesh` section.
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct QuadMeshReport {
+    /// Quad mesh vertices.
+    pub vertices: usize,
+    /// Quads.
+    pub faces: usize,
+    /// Smallest scaled Jacobian over all quad corners.
+    pub scaled_jacobian_min: f64,
+    /// Mean scaled Jacobian.
+    pub scaled_jacobian_mean: f64,
+}
+
+/// The `timings_s` section: seconds per stage, `None` for stages not run.
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct Timings {
+    /// Reading and validating the input.
+    pub load: Option<f64>,
+    /// Curvature and cross field.
+    pub field: Option<f64>,
+    /// Branched coverings.
+    pub covering: Option<f64>,
+    /// Loop construction and selection.
+    pub loops: Option<f64>,
+    /// Loop arrangement.
+    pub arrangement: Option<f64>,
+    /// Primalization.
+    pub primal: Option<f64>,
+    /// Quad mesh extraction.
+    pub quad_mesh: Option<f64>,
+    /// The whole run.
+    pub total: Option<f64>,
+}
+
+/// The peak resident set size of this process in bytes (Linux: `VmHWM`), if known.
+pub fn peak_memory_bytes() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib * 1024)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn empty_report_has_every_contract_key() {
+        let json = serde_json::to_value(Report::new()).unwrap();
+        for key in [
+            "version",
+            "input",
+            "params",
+            "field",
+            "loops",
+            "arrangement",
+            "layout",
+            "quad_mesh",
+            "timings_s",
+            "peak_memory_bytes",
+        ] {
+            assert!(json.get(key).is_some(), "missing key {key}");
+        }
+        assert_eq!(json["version"], 1);
+        for key in [
+            "load",
+            "field",
+            "covering",
+            "loops",
+            "arrangement",
+            "primal",
+            "quad_mesh",
+            "total",
+        ] {
+            assert!(json["timings_s"].get(key).is_some(), "missing timing {key}");
+        }
+    }
+}

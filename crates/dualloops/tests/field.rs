@@ -1,0 +1,211 @@
+//! The cross field: Poincaré–Hopf on every shared mesh, known answers on shapes whose
+//! answer is known, alignment, determinism.
+
+use std::path::PathBuf;
+
+use dualloops::curvature::{CurvatureOptions, principal_curvature};
+use dualloops::field::{CrossField, FieldOptions, cross_field};
+use dualloops::mesh::{TriMesh, io, shapes};
+use dualloops::DVec3;
+
+fn meshes_dir() -> Option<PathBuf> {
+    if let Some(dir) = std::env::var_os("DUALLOOPS_MESHES") {
+        let dir = PathBuf::from(dir);
+        assert!(dir.is_dir(), "DUALLOOPS_MESHES={} is missing", dir.display());
+        return Some(dir);
+    }
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/meshes");
+    dir.is_dir().then_some(dir)
+}
+
+fn field(mesh: &TriMesh) -> CrossField {
+    cross_field(mesh, &FieldOptions::default()).expect("field")
+}
+
+/// The structural guarantees every field must give.
+fn check_field(name: &str, f: &CrossField) {
+    let mesh = f.mesh();
+    let chi = mesh.euler_characteristic() as f64;
+    assert!(
+        (f.index_sum() - chi).abs() < 1e-9,
+        "{name}: index sum {} != χ = {chi}",
+        f.index_sum()
+    );
+    let singular: Vec<bool> = f.vertex_index_quarters().iter().map(|&q| q != 0).collect();
+    for e in 0..mesh.n_edges() as u32 {
+        let [a, b] = mesh.edge_vertices(e);
+        assert!(
+            !(singular[a as usize] && singular[b as usize]),
+            "{name}: singular vertices {a} and {b} share an edge"
+        );
+    }
+    // Matchings are consistent from both sides: r(twin) = −r(h).
+    for h in 0..mesh.n_halfedges() as u32 {
+        if let Some(t) = mesh.twin(h) {
+            assert_eq!((f.matching(h) + f.matching(t)) % 4, 0, "{name}: matching of {h}");
+        }
+    }
+}
+
+#[test]
+fn poincare_hopf_on_every_shared_mesh() {
+    let Some(dir) = meshes_dir() else {
+        eprintln!("shared meshes not found: skipped");
+        return;
+    };
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "obj"))
+        .collect();
+    files.sort();
+    for file in files {
+        let name = file.file_name().unwrap().to_string_lossy().into_owned();
+        let mesh = io::load(&file).unwrap().mesh;
+        if !mesh.is_closed() {
+            continue;
+        }
+        let start = std::time::Instant::now();
+        let f = field(&mesh);
+        let secs = start.elapsed().as_secs_f64();
+        check_field(&name, &f);
+        let pos = f.singularities().iter().filter(|s| s.index_quarters > 0).count();
+        let neg = f.singularities().len() - pos;
+        eprintln!(
+            "{name:<20} faces {:>6}  singularities {:>4} (+{pos} / -{neg})  split {}  {secs:.2}s",
+            mesh.n_faces(),
+            f.singularities().len(),
+            f.edges_split()
+        );
+    }
+}
+
+#[test]
+fn sphere_has_only_positive_singularities() {
+    for subdivisions in [3, 4] {
+        let mesh = shapes::icosphere(1.0, subdivisions);
+        let f = field(&mesh);
+        check_field("sphere", &f);
+        assert!(
+            f.singularities().iter().all(|s| s.index_quarters > 0),
+            "{:?}",
+            f.singularities()
+        );
+        assert!((f.index_sum() - 2.0).abs() < 1e-9);
+    }
+}
+
+#[test]
+fn rounded_box_has_eight_quarter_singularities_at_its_corners() {
+    let size = DVec3::new(2.0, 1.5, 1.0);
+    let radius = 0.25;
+    let mesh = shapes::rounded_box(size, radius, 24);
+    let f = field(&mesh);
+    check_field("rounded box", &f);
+    assert_eq!(f.singularities().len(), 8, "{:?}", f.singularities());
+    let inner = size * 0.5 - DVec3::splat(radius);
+    for s in f.singularities() {
+        assert_eq!(s.index_quarters, 1);
+        let p = f.mesh().position(s.vertex);
+        // The corner sphere's centre nearest to p.
+        let centre = DVec3::new(inner.x * p.x.signum(), inner.y * p.y.signum(), inner.z * p.z.signum());
+        let d = p - centre;
+        assert!(
+            d.x * centre.x > 0.0 && d.y * centre.y > 0.0 && d.z * centre.z > 0.0,
+            "singularity at {p} is not on a corner's spherical patch"
+        );
+    }
+}
+
+#[test]
+fn torus_field_follows_meridians_and_parallels() {
+    let mesh = shapes::torus(2.0, 0.7, 96, 36);
+    let f = field(&mesh);
+    check_field("torus", &f);
+    assert!(f.singularities().is_empty(), "{:?}", f.singularities());
+    let mut worst: f64 = 0.0;
+    for face in 0..mesh.n_faces() as u32 {
+        let c = mesh.face_centroid(face);
+        // The parallel direction at c: around the z axis.
+        let parallel = DVec3::new(-c.y, c.x, 0.0).normalize();
+        let n = mesh.face_normal(face);
+        let tangent = (parallel - n * parallel.dot(n)).normalize();
+        worst = worst.max(f.deviation(face, tangent).to_degrees());
+    }
+    assert!(worst < 2.0, "worst deviation from the parallels: {worst}°");
+}
+
+#[test]
+fn cylinder_field_follows_the_axis() {
+    let (radius, height) = (1.0, 4.0);
+    let mesh = shapes::capped_cylinder(radius, height, 32);
+    let f = field(&mesh);
+    check_field("cylinder", &f);
+    let mut worst: f64 = 0.0;
+    let mut counted = 0;
+    for face in 0..mesh.n_faces() as u32 {
+        let c = mesh.face_centroid(face);
+        // Mantle faces well away from the caps.
+        let on_mantle = (0..3).all(|k| {
+            let p = mesh.position(mesh.triangle(face)[k]);
+            ((p.x * p.x + p.y * p.y).sqrt() - radius).abs() < 1e-9
+        });
+        if !on_mantle || c.z.abs() > 0.5 * height - 1.5 * radius {
+            continue;
+        }
+        counted += 1;
+        let n = mesh.face_normal(face);
+        let axis = DVec3::Z - n * n.z;
+        worst = worst.max(f.deviation(face, axis.normalize()).to_degrees());
+    }
+    assert!(counted > 100, "only {counted} mantle faces");
+    assert!(worst < 2.0, "worst deviation from the axis: {worst}°");
+}
+
+#[test]
+fn curvature_of_known_shapes() {
+    // Sphere of radius 2: both principal curvatures 1/2, no confidence.
+    let sphere = shapes::icosphere(2.0, 4);
+    let c = principal_curvature(&sphere, &CurvatureOptions::default());
+    for f in 0..sphere.n_faces() {
+        assert!((c.kappa_max[f] - 0.5).abs() < 0.05, "κ1 = {}", c.kappa_max[f]);
+        assert!((c.kappa_min[f] - 0.5).abs() < 0.05, "κ2 = {}", c.kappa_min[f]);
+        assert!(c.confidence[f] < 0.1);
+    }
+    // Torus (R, r): κ across the tube is 1/r, κ along the parallel cos v / (R + r cos v).
+    let (big, small) = (2.0, 0.7);
+    let torus = shapes::torus(big, small, 96, 36);
+    let c = principal_curvature(&torus, &CurvatureOptions::default());
+    for f in 0..torus.n_faces() as u32 {
+        let p = torus.face_centroid(f);
+        let rho = (p.x * p.x + p.y * p.y).sqrt();
+        let cos_v = (rho - big) / small;
+        let along = cos_v / rho;
+        let across = 1.0 / small;
+        let (k1, k2) = (c.kappa_max[f as usize], c.kappa_min[f as usize]);
+        assert!((k1 - across).abs() < 0.1 * across, "κ1 = {k1}, want {across}");
+        assert!((k2 - along).abs() < 0.1 * across, "κ2 = {k2}, want {along}");
+        assert!(c.confidence[f as usize] > 0.3);
+    }
+}
+
+#[test]
+fn field_is_deterministic_across_runs_and_thread_counts() {
+    let mesh = shapes::demo();
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            let f = field(&mesh);
+            let angles: Vec<u64> = (0..f.mesh().n_faces() as u32)
+                .map(|x| f.angle(x).to_bits())
+                .collect();
+            (angles, f.singularities().to_vec())
+        })
+    };
+    let one = run(1);
+    assert_eq!(one, run(1));
+    assert_eq!(one, run(2));
+}
