@@ -24,6 +24,14 @@ pub enum CliError {
         /// What is missing.
         source: SurfaceError,
     },
+    /// A stage could not finish (exit 1).
+    #[error("the {stage} stage failed: {message}")]
+    Stage {
+        /// Which stage.
+        stage: &'static str,
+        /// Why.
+        message: String,
+    },
     /// A stage that is not built yet (exit 1).
     #[error("{0} is not yet implemented")]
     NotImplemented(&'static str),
@@ -42,7 +50,7 @@ impl CliError {
     pub fn exit_code(&self) -> u8 {
         match self {
             CliError::Input { .. } | CliError::Surface { .. } => 2,
-            CliError::NotImplemented(_) | CliError::Output { .. } => 1,
+            CliError::Stage { .. } | CliError::NotImplemented(_) | CliError::Output { .. } => 1,
         }
     }
 }

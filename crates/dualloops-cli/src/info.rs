@@ -10,6 +10,7 @@ use serde::Serialize;
 use crate::cli::InfoArgs;
 use crate::error::CliError;
 use crate::input::{self, Surface};
+use crate::output::print_json;
 
 /// What `info` adds to the contract's `input` section.
 #[derive(Debug, Serialize)]
@@ -64,23 +65,17 @@ pub fn run(args: &InfoArgs) -> Result<(), CliError> {
     report.timings_s.load = Some(surface.load_seconds);
     report.timings_s.total = Some(start.elapsed().as_secs_f64());
     report.peak_memory_bytes = report::peak_memory_bytes();
-    let out = std::io::stdout();
-    let mut out = out.lock();
-    let result = if args.json {
-        let json = InfoJson { report, info };
-        serde_json::to_writer_pretty(&mut out, &json)
-            .map_err(std::io::Error::from)
-            .and_then(|()| writeln!(out))
+    if args.json {
+        print_json(&InfoJson { report, info })
     } else {
-        print_human(&mut out, &surface, &report, &info)
-    };
-    // A closed pipe (e.g. `| head`) is not an error worth a message.
-    match result {
-        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(CliError::Output {
-            path: "<stdout>".into(),
-            source: e,
-        }),
-        _ => Ok(()),
+        let stdout = std::io::stdout();
+        match print_human(&mut stdout.lock(), &surface, &report, &info) {
+            Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(CliError::Output {
+                path: "<stdout>".into(),
+                source: e,
+            }),
+            _ => Ok(()),
+        }
     }
 }
 
@@ -110,19 +105,26 @@ fn print_human(
         "  sharp edges (> {INFO_SHARP_ANGLE_DEG}°)   {}",
         input.sharp_edges
     )?;
+    let g = |x: f64| format!("{x:.6}");
     writeln!(
         out,
-        "  bounding box          [{x0}, {y0}, {z0}] to [{x1}, {y1}, {z1}]"
+        "  bounding box          [{}, {}, {}] to [{}, {}, {}]",
+        g(x0),
+        g(y0),
+        g(z0),
+        g(x1),
+        g(y1),
+        g(z1)
     )?;
     writeln!(
         out,
         "  size                  {} x {} x {}",
-        x1 - x0,
-        y1 - y0,
-        z1 - z0
+        g(x1 - x0),
+        g(y1 - y0),
+        g(z1 - z0)
     )?;
-    writeln!(out, "  surface area          {}", info.surface_area)?;
-    writeln!(out, "  mean edge length      {}", info.mean_edge_length)?;
+    writeln!(out, "  surface area          {}", g(info.surface_area))?;
+    writeln!(out, "  mean edge length      {}", g(info.mean_edge_length))?;
     if info.repair_messages.is_empty() {
         writeln!(out, "  repaired              nothing")?;
     } else {

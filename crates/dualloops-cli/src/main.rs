@@ -2,8 +2,10 @@
 
 mod cli;
 mod error;
+mod field;
 mod info;
 mod input;
+mod output;
 
 use std::process::ExitCode;
 
@@ -40,10 +42,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
         None => layout(&cli.layout),
         Some(Command::Layout(args)) => layout(&args),
         Some(Command::Info(args)) => info::run(&args),
-        Some(Command::Field(args)) => {
-            input::load(args.input.as_deref())?;
-            Err(CliError::NotImplemented("the cross field (`dualloops field`)"))
-        }
+        Some(Command::Field(args)) => field::run(&args),
         Some(Command::Bench(_)) => Err(CliError::NotImplemented("`dualloops bench`")),
     }
 }

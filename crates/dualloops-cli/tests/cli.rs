@@ -194,3 +194,29 @@ fn info_agrees_with_mesh_stats_py() {
         assert_eq!(ours["info"]["closed"], theirs["closed"], "{name}");
     }
 }
+
+#[test]
+fn field_writes_its_files_and_report() {
+    let dir = tempfile::tempdir().unwrap();
+    let out_dir = dir.path().join("out");
+    let out = dualloops(&["field", "-o", out_dir.to_str().unwrap(), "--json"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).expect("stdout is JSON");
+    let on_disk: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out_dir.join("report.json")).unwrap()).unwrap();
+    assert_eq!(json["field"], on_disk["field"]);
+    let chi = json["input"]["euler_characteristic"].as_f64().unwrap();
+    assert_eq!(json["field"]["index_sum"].as_f64().unwrap(), chi);
+    let n = json["field"]["singularities"].as_u64().unwrap();
+    assert_eq!(
+        json["field"]["positive"].as_u64().unwrap() + json["field"]["negative"].as_u64().unwrap(),
+        n
+    );
+    let points = std::fs::read_to_string(out_dir.join("singularities.obj")).unwrap();
+    assert_eq!(points.lines().filter(|l| l.starts_with("p ")).count() as u64, n);
+    let field = std::fs::read_to_string(out_dir.join("field.obj")).unwrap();
+    let faces = json["input"]["faces"].as_u64().unwrap();
+    // Two segments per face (of the possibly refined mesh: at least the input's faces).
+    assert!(field.lines().filter(|l| l.starts_with("l ")).count() as u64 >= 2 * faces);
+    assert!(json["timings_s"]["field"].as_f64().unwrap() > 0.0);
+}

@@ -6,6 +6,7 @@
 
 use serde::Serialize;
 
+use crate::field::CrossField;
 use crate::mesh::TriMesh;
 
 /// The report format version (`"version"` in the JSON).
@@ -111,6 +112,20 @@ pub struct FieldReport {
     pub negative: usize,
     /// Sum of all indices (equals the Euler characteristic).
     pub index_sum: f64,
+}
+
+impl FieldReport {
+    /// The field section for a computed cross field.
+    pub fn from_field(field: &CrossField) -> Self {
+        let singularities = field.singularities();
+        let positive = singularities.iter().filter(|s| s.index_quarters > 0).count();
+        FieldReport {
+            singularities: singularities.len(),
+            positive,
+            negative: singularities.len() - positive,
+            index_sum: field.index_sum(),
+        }
+    }
 }
 
 /// The `loops` section.

@@ -209,3 +209,33 @@ fn field_is_deterministic_across_runs_and_thread_counts() {
     assert_eq!(one, run(1));
     assert_eq!(one, run(2));
 }
+
+#[test]
+fn sharp_features_fix_the_field_on_a_box() {
+    let size = DVec3::new(2.0, 1.0, 1.5);
+    let mesh = shapes::sharp_box(size, 12);
+    let options = FieldOptions {
+        feature_angle_deg: Some(30.0),
+        ..FieldOptions::default()
+    };
+    let f = cross_field(&mesh, &options).unwrap();
+    check_field("sharp box", &f);
+    assert_eq!(f.singularities().len(), 8, "{:?}", f.singularities());
+    for s in f.singularities() {
+        assert_eq!(s.index_quarters, 1);
+        let p = f.mesh().position(s.vertex);
+        let corner = (p.abs() - size * 0.5).abs();
+        assert!(corner.max_element() < 1e-9, "singularity at {p} is not a box corner");
+    }
+    // Every face's cross contains the box axes lying in its plane.
+    let mut worst: f64 = 0.0;
+    for face in 0..f.mesh().n_faces() as u32 {
+        let n = f.mesh().face_normal(face);
+        for axis in [DVec3::X, DVec3::Y, DVec3::Z] {
+            if axis.dot(n).abs() < 0.5 {
+                worst = worst.max(f.deviation(face, axis).to_degrees());
+            }
+        }
+    }
+    assert!(worst < 1.0, "worst deviation from the box axes: {worst}°");
+}

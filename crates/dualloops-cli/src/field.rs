@@ -1,0 +1,97 @@
+//! `dualloops field`: the cross field and its singularities only.
+
+use std::time::Instant;
+
+use dualloops::field::{CrossField, FieldOptions, cross_field};
+use dualloops::mesh::io::ObjWriter;
+use dualloops::report::{self, FieldReport, INFO_SHARP_ANGLE_DEG, InputReport, Report};
+
+use crate::cli::FieldArgs;
+use crate::error::CliError;
+use crate::input;
+use crate::output::{OutputDir, print_json};
+
+/// Runs `dualloops field`.
+pub fn run(args: &FieldArgs) -> Result<(), CliError> {
+    let start = Instant::now();
+    let surface = input::load(args.input.as_deref())?;
+    let field_start = Instant::now();
+    let field = cross_field(&surface.mesh, &FieldOptions::default()).map_err(|e| {
+        CliError::Stage {
+            stage: "field",
+            message: e.to_string(),
+        }
+    })?;
+    let field_seconds = field_start.elapsed().as_secs_f64();
+
+    let out = OutputDir::create(&args.output)?;
+    out.write("field.obj", &field_obj(&field))?;
+    out.write("singularities.obj", &singularities_obj(&field))?;
+
+    let mut report = Report::new();
+    report.input = Some(InputReport::from_mesh(
+        &surface.name,
+        &surface.mesh,
+        INFO_SHARP_ANGLE_DEG,
+    ));
+    report.field = Some(FieldReport::from_field(&field));
+    report.timings_s.load = Some(surface.load_seconds);
+    report.timings_s.field = Some(field_seconds);
+    report.timings_s.total = Some(start.elapsed().as_secs_f64());
+    report.peak_memory_bytes = report::peak_memory_bytes();
+    out.write_report(&report)?;
+    if args.json {
+        print_json(&report)?;
+    } else {
+        let f = report.field.as_ref().map_or_else(FieldReport::default, Clone::clone);
+        eprintln!(
+            "{}: {} singularities (+{} / -{}), index sum {} (Euler characteristic {}); wrote \
+             field.obj, singularities.obj and report.json to {}",
+            surface.name,
+            f.singularities,
+            f.positive,
+            f.negative,
+            f.index_sum,
+            surface.mesh.euler_characteristic(),
+            out.path().display()
+        );
+    }
+    Ok(())
+}
+
+/// Two short segments per face along the cross's directions, as long as the mean edge.
+fn field_obj(field: &CrossField) -> Vec<u8> {
+    let mesh = field.mesh();
+    let half = 0.5 * mesh.mean_edge_length();
+    let mut obj = ObjWriter::new();
+    obj.comment("cross field: two segments per face, along directions 0 and 1");
+    obj.object("field");
+    for f in 0..mesh.n_faces() as u32 {
+        let c = mesh.face_centroid(f);
+        for k in 0..2 {
+            let d = field.direction(f, k) * half;
+            let a = obj.vertex(c - d);
+            let b = obj.vertex(c + d);
+            obj.polyline(&[a, b]);
+        }
+    }
+    obj.finish()
+}
+
+/// The singular vertices as points, each with its index in a comment.
+fn singularities_obj(field: &CrossField) -> Vec<u8> {
+    let mut obj = ObjWriter::new();
+    obj.comment(&format!(
+        "{} cross-field singularities, index sum {}",
+        field.singularities().len(),
+        field.index_sum()
+    ));
+    obj.object("singularities");
+    for s in field.singularities() {
+        obj.comment(&format!("vertex {} index {}", s.vertex, s.index()));
+        let v = obj.vertex(field.mesh().position(s.vertex));
+        obj.point(v);
+    }
+    obj.finish()
+}
+

@@ -1,1 +1,0 @@
-//! Procedural closed surfaces with known answers, for tests and the demo.
