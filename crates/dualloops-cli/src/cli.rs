@@ -9,7 +9,12 @@ use clap::{Args, Parser, Subcommand};
 /// With no subcommand, `dualloops [INPUT]` is `dualloops layout [INPUT]`; with no INPUT
 /// it runs on the built-in demo surface and writes to ./dualloops-out/.
 #[derive(Debug, Parser)]
-#[command(name = "dualloops", version, about, args_conflicts_with_subcommands = true)]
+#[command(
+    name = "dualloops",
+    version,
+    about,
+    args_conflicts_with_subcommands = true
+)]
 pub struct Cli {
     /// The command; `layout` when omitted.
     #[command(subcommand)]

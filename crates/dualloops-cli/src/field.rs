@@ -16,12 +16,11 @@ pub fn run(args: &FieldArgs) -> Result<(), CliError> {
     let start = Instant::now();
     let surface = input::load(args.input.as_deref())?;
     let field_start = Instant::now();
-    let field = cross_field(&surface.mesh, &FieldOptions::default()).map_err(|e| {
-        CliError::Stage {
+    let field =
+        cross_field(&surface.mesh, &FieldOptions::default()).map_err(|e| CliError::Stage {
             stage: "field",
             message: e.to_string(),
-        }
-    })?;
+        })?;
     let field_seconds = field_start.elapsed().as_secs_f64();
 
     let out = OutputDir::create(&args.output)?;
@@ -43,7 +42,10 @@ pub fn run(args: &FieldArgs) -> Result<(), CliError> {
     if args.json {
         print_json(&report)?;
     } else {
-        let f = report.field.as_ref().map_or_else(FieldReport::default, Clone::clone);
+        let f = report
+            .field
+            .as_ref()
+            .map_or_else(FieldReport::default, Clone::clone);
         eprintln!(
             "{}: {} singularities (+{} / -{}), index sum {} (Euler characteristic {}); wrote \
              field.obj, singularities.obj and report.json to {}",
@@ -94,4 +96,3 @@ fn singularities_obj(field: &CrossField) -> Vec<u8> {
     }
     obj.finish()
 }
-

@@ -95,7 +95,11 @@ fn print_human(
     writeln!(out, "  vertices              {}", input.vertices)?;
     writeln!(out, "  faces                 {}", input.faces)?;
     writeln!(out, "  edges                 {}", input.edges)?;
-    writeln!(out, "  euler characteristic  {}", input.euler_characteristic)?;
+    writeln!(
+        out,
+        "  euler characteristic  {}",
+        input.euler_characteristic
+    )?;
     writeln!(out, "  genus                 {}", input.genus)?;
     writeln!(out, "  components            {}", info.components)?;
     writeln!(out, "  boundary loops        {}", input.boundary_loops)?;

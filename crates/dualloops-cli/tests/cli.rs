@@ -21,7 +21,11 @@ fn stderr(o: &Output) -> String {
 fn meshes_dir() -> Option<PathBuf> {
     if let Some(dir) = std::env::var_os("DUALLOOPS_MESHES") {
         let dir = PathBuf::from(dir);
-        assert!(dir.is_dir(), "DUALLOOPS_MESHES={} is missing", dir.display());
+        assert!(
+            dir.is_dir(),
+            "DUALLOOPS_MESHES={} is missing",
+            dir.display()
+        );
         return Some(dir);
     }
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/meshes");
@@ -64,8 +68,18 @@ fn info_json_has_the_contract_shape_and_nothing_else_on_stdout() {
     // Adjacent octahedron faces meet at 109.47°: their normals differ by 70.53° > 60°.
     assert_eq!(input["sharp_edges"], 12);
     assert!(input["feature_curves"].is_null());
-    for key in ["params", "field", "loops", "arrangement", "layout", "quad_mesh"] {
-        assert!(json[key].is_null(), "{key} must be null before its stage exists");
+    for key in [
+        "params",
+        "field",
+        "loops",
+        "arrangement",
+        "layout",
+        "quad_mesh",
+    ] {
+        assert!(
+            json[key].is_null(),
+            "{key} must be null before its stage exists"
+        );
     }
     assert!(json["timings_s"]["load"].as_f64().unwrap() >= 0.0);
     assert!(json["timings_s"]["field"].is_null());
@@ -92,8 +106,16 @@ fn info_reports_repairs() {
 fn bad_input_exits_2_with_one_clear_line() {
     let cases: Vec<(&str, Vec<u8>, &str)> = vec![
         ("empty.obj", Vec::new(), "empty"),
-        ("nan.obj", b"v 0 0 0\nv 1 0 0\nv nan 1 0\nf 1 2 3\n".to_vec(), "line 3"),
-        ("range.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 7\n".to_vec(), "line 4"),
+        (
+            "nan.obj",
+            b"v 0 0 0\nv 1 0 0\nv nan 1 0\nf 1 2 3\n".to_vec(),
+            "line 3",
+        ),
+        (
+            "range.obj",
+            b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 7\n".to_vec(),
+            "line 4",
+        ),
         ("junk.ply", b"\x00\x01garbage".to_vec(), "junk.ply"),
         ("mesh.xyz", b"1 2 3".to_vec(), "unsupported"),
         (
@@ -137,7 +159,11 @@ fn bad_usage_exits_2() {
 #[test]
 fn layout_refuses_open_surfaces_and_says_what_is_not_built() {
     // An octahedron with one face missing has one boundary loop.
-    let open: String = OCTAHEDRON.lines().filter(|l| *l != "f 1 4 6").map(|l| format!("{l}\n")).collect();
+    let open: String = OCTAHEDRON
+        .lines()
+        .filter(|l| *l != "f 1 4 6")
+        .map(|l| format!("{l}\n"))
+        .collect();
     let (_dir, path) = write_temp("open.obj", open.as_bytes());
     let out = dualloops(&["layout", path.to_str().unwrap()]);
     assert_eq!(out.status.code(), Some(2));
@@ -170,10 +196,19 @@ fn info_agrees_with_mesh_stats_py() {
         .filter(|p| p.extension().is_some_and(|e| e == "obj"))
         .collect();
     files.sort();
-    assert!(files.len() >= 20, "expected the shared meshes in {}", dir.display());
+    assert!(
+        files.len() >= 20,
+        "expected the shared meshes in {}",
+        dir.display()
+    );
     for file in files {
         let ours = dualloops(&["info", "--json", file.to_str().unwrap()]);
-        assert!(ours.status.success(), "{}: {}", file.display(), stderr(&ours));
+        assert!(
+            ours.status.success(),
+            "{}: {}",
+            file.display(),
+            stderr(&ours)
+        );
         let ours: serde_json::Value = serde_json::from_slice(&ours.stdout).unwrap();
         let theirs = Command::new("python3")
             .arg(&checker)
@@ -187,9 +222,15 @@ fn info_agrees_with_mesh_stats_py() {
         assert_eq!(ours["input"]["vertices"], theirs["V"], "{name}");
         assert_eq!(ours["input"]["faces"], theirs["F"], "{name}");
         assert_eq!(ours["input"]["edges"], theirs["E"], "{name}");
-        assert_eq!(ours["input"]["euler_characteristic"], theirs["chi"], "{name}");
+        assert_eq!(
+            ours["input"]["euler_characteristic"], theirs["chi"],
+            "{name}"
+        );
         assert_eq!(ours["input"]["genus"], theirs["genus"], "{name}");
-        assert_eq!(ours["input"]["boundary_loops"], theirs["boundary_loops"], "{name}");
+        assert_eq!(
+            ours["input"]["boundary_loops"], theirs["boundary_loops"],
+            "{name}"
+        );
         assert_eq!(ours["info"]["components"], theirs["components"], "{name}");
         assert_eq!(ours["info"]["closed"], theirs["closed"], "{name}");
     }
@@ -213,7 +254,10 @@ fn field_writes_its_files_and_report() {
         n
     );
     let points = std::fs::read_to_string(out_dir.join("singularities.obj")).unwrap();
-    assert_eq!(points.lines().filter(|l| l.starts_with("p ")).count() as u64, n);
+    assert_eq!(
+        points.lines().filter(|l| l.starts_with("p ")).count() as u64,
+        n
+    );
     let field = std::fs::read_to_string(out_dir.join("field.obj")).unwrap();
     let faces = json["input"]["faces"].as_u64().unwrap();
     // Two segments per face (of the possibly refined mesh: at least the input's faces).

@@ -158,7 +158,11 @@ fn face_curvature(
         area += mesh.face_area(g);
         for h in 3 * g..3 * g + 3 {
             let (w, d) = edge_terms[mesh.edge(h) as usize];
-            let weight = if mesh.is_boundary_halfedge(h) { w } else { 0.5 * w };
+            let weight = if mesh.is_boundary_halfedge(h) {
+                w
+            } else {
+                0.5 * w
+            };
             let (x, y) = (d.dot(e1), d.dot(e2));
             txx += weight * x * x;
             txy += weight * x * y;

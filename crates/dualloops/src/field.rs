@@ -362,7 +362,11 @@ fn solve_angles(
         for i in 0..n {
             let u = x[i];
             let norm = u.norm();
-            let unit = if norm > 0.0 { u / norm } else { c64::new(0.0, 0.0) };
+            let unit = if norm > 0.0 {
+                u / norm
+            } else {
+                c64::new(0.0, 0.0)
+            };
             x[i] = rhs[i] + unit * unit_weight[i];
         }
         llt.solve_in_place(x.as_mut());
@@ -383,8 +387,7 @@ fn finish(mesh: TriMesh, frame: Vec<DVec3>, angle: Vec<f64>, edges_split: usize)
     let matching: Vec<u8> = (0..mesh.n_halfedges() as u32)
         .map(|h| match mesh.twin(h) {
             Some(t) => {
-                let r = (angle[(h / 3) as usize] + transport[h as usize]
-                    - angle[(t / 3) as usize])
+                let r = (angle[(h / 3) as usize] + transport[h as usize] - angle[(t / 3) as usize])
                     / FRAC_PI_2;
                 (r.round() as i64).rem_euclid(4) as u8
             }

@@ -11,10 +11,12 @@
 //!   readers and writers, validation and repair, and procedural test shapes.
 //! * [`curvature`]: principal curvature directions per face, with a confidence.
 //! * [`field`]: the smooth cross field aligned with them, matchings and singularities.
+//! * [`covering`]: the branched coverings M4 / M2 induced by the field.
 //! * [`report`]: the numbers of `report.json`.
 
 #![warn(missing_docs)]
 
+pub mod covering;
 pub mod curvature;
 pub mod field;
 pub mod mesh;

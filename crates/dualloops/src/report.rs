@@ -118,7 +118,10 @@ impl FieldReport {
     /// The field section for a computed cross field.
     pub fn from_field(field: &CrossField) -> Self {
         let singularities = field.singularities();
-        let positive = singularities.iter().filter(|s| s.index_quarters > 0).count();
+        let positive = singularities
+            .iter()
+            .filter(|s| s.index_quarters > 0)
+            .count();
         FieldReport {
             singularities: singularities.len(),
             positive,

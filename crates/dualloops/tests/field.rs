@@ -1,22 +1,13 @@
 //! The cross field: Poincaré–Hopf on every shared mesh, known answers on shapes whose
 //! answer is known, alignment, determinism.
 
-use std::path::PathBuf;
+mod common;
+use common::meshes_dir;
 
+use dualloops::DVec3;
 use dualloops::curvature::{CurvatureOptions, principal_curvature};
 use dualloops::field::{CrossField, FieldOptions, cross_field};
 use dualloops::mesh::{TriMesh, io, shapes};
-use dualloops::DVec3;
-
-fn meshes_dir() -> Option<PathBuf> {
-    if let Some(dir) = std::env::var_os("DUALLOOPS_MESHES") {
-        let dir = PathBuf::from(dir);
-        assert!(dir.is_dir(), "DUALLOOPS_MESHES={} is missing", dir.display());
-        return Some(dir);
-    }
-    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/meshes");
-    dir.is_dir().then_some(dir)
-}
 
 fn field(mesh: &TriMesh) -> CrossField {
     cross_field(mesh, &FieldOptions::default()).expect("field")
@@ -42,7 +33,11 @@ fn check_field(name: &str, f: &CrossField) {
     // Matchings are consistent from both sides: r(twin) = −r(h).
     for h in 0..mesh.n_halfedges() as u32 {
         if let Some(t) = mesh.twin(h) {
-            assert_eq!((f.matching(h) + f.matching(t)) % 4, 0, "{name}: matching of {h}");
+            assert_eq!(
+                (f.matching(h) + f.matching(t)) % 4,
+                0,
+                "{name}: matching of {h}"
+            );
         }
     }
 }
@@ -53,13 +48,7 @@ fn poincare_hopf_on_every_shared_mesh() {
         eprintln!("shared meshes not found: skipped");
         return;
     };
-    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|e| e == "obj"))
-        .collect();
-    files.sort();
-    for file in files {
+    for file in common::obj_files(&dir) {
         let name = file.file_name().unwrap().to_string_lossy().into_owned();
         let mesh = io::load(&file).unwrap().mesh;
         if !mesh.is_closed() {
@@ -69,7 +58,11 @@ fn poincare_hopf_on_every_shared_mesh() {
         let f = field(&mesh);
         let secs = start.elapsed().as_secs_f64();
         check_field(&name, &f);
-        let pos = f.singularities().iter().filter(|s| s.index_quarters > 0).count();
+        let pos = f
+            .singularities()
+            .iter()
+            .filter(|s| s.index_quarters > 0)
+            .count();
         let neg = f.singularities().len() - pos;
         eprintln!(
             "{name:<20} faces {:>6}  singularities {:>4} (+{pos} / -{neg})  split {}  {secs:.2}s",
@@ -108,7 +101,11 @@ fn rounded_box_has_eight_quarter_singularities_at_its_corners() {
         assert_eq!(s.index_quarters, 1);
         let p = f.mesh().position(s.vertex);
         // The corner sphere's centre nearest to p.
-        let centre = DVec3::new(inner.x * p.x.signum(), inner.y * p.y.signum(), inner.z * p.z.signum());
+        let centre = DVec3::new(
+            inner.x * p.x.signum(),
+            inner.y * p.y.signum(),
+            inner.z * p.z.signum(),
+        );
         let d = p - centre;
         assert!(
             d.x * centre.x > 0.0 && d.y * centre.y > 0.0 && d.z * centre.z > 0.0,
@@ -168,8 +165,16 @@ fn curvature_of_known_shapes() {
     let sphere = shapes::icosphere(2.0, 4);
     let c = principal_curvature(&sphere, &CurvatureOptions::default());
     for f in 0..sphere.n_faces() {
-        assert!((c.kappa_max[f] - 0.5).abs() < 0.05, "κ1 = {}", c.kappa_max[f]);
-        assert!((c.kappa_min[f] - 0.5).abs() < 0.05, "κ2 = {}", c.kappa_min[f]);
+        assert!(
+            (c.kappa_max[f] - 0.5).abs() < 0.05,
+            "κ1 = {}",
+            c.kappa_max[f]
+        );
+        assert!(
+            (c.kappa_min[f] - 0.5).abs() < 0.05,
+            "κ2 = {}",
+            c.kappa_min[f]
+        );
         assert!(c.confidence[f] < 0.1);
     }
     // Torus (R, r): κ across the tube is 1/r, κ along the parallel cos v / (R + r cos v).
@@ -183,7 +188,10 @@ fn curvature_of_known_shapes() {
         let along = cos_v / rho;
         let across = 1.0 / small;
         let (k1, k2) = (c.kappa_max[f as usize], c.kappa_min[f as usize]);
-        assert!((k1 - across).abs() < 0.1 * across, "κ1 = {k1}, want {across}");
+        assert!(
+            (k1 - across).abs() < 0.1 * across,
+            "κ1 = {k1}, want {across}"
+        );
         assert!((k2 - along).abs() < 0.1 * across, "κ2 = {k2}, want {along}");
         assert!(c.confidence[f as usize] > 0.3);
     }
@@ -225,7 +233,10 @@ fn sharp_features_fix_the_field_on_a_box() {
         assert_eq!(s.index_quarters, 1);
         let p = f.mesh().position(s.vertex);
         let corner = (p.abs() - size * 0.5).abs();
-        assert!(corner.max_element() < 1e-9, "singularity at {p} is not a box corner");
+        assert!(
+            corner.max_element() < 1e-9,
+            "singularity at {p} is not a box corner"
+        );
     }
     // Every face's cross contains the box axes lying in its plane.
     let mut worst: f64 = 0.0;

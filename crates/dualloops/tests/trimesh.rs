@@ -4,8 +4,8 @@
 
 use std::collections::{BTreeMap, BTreeSet, HashMap};
 
-use dualloops::mesh::{MeshError, PolygonSoup, TriMesh};
 use dualloops::DVec3;
+use dualloops::mesh::{MeshError, PolygonSoup, TriMesh};
 
 /// SplitMix64: a tiny deterministic generator, so the tests need no `rand`.
 struct Rng(u64);
@@ -207,7 +207,11 @@ fn check_invariants(mesh: &TriMesh) {
             assert!(has_oriented_face(mesh, v, a, b), "ring of {v} out of order");
         }
     }
-    assert_eq!(faces_seen, mesh.n_faces() * 3, "fans must cover every corner");
+    assert_eq!(
+        faces_seen,
+        mesh.n_faces() * 3,
+        "fans must cover every corner"
+    );
 }
 
 fn check_against_brute_force(mesh: &TriMesh, t_in: &[[u32; 3]]) {
@@ -278,8 +282,11 @@ fn removing_faces_matches_brute_force_boundaries_and_fans() {
                 // Renumbering drops the vertices no face uses; compare on used ones.
                 let used: BTreeSet<u32> = t.iter().flatten().copied().collect();
                 assert_eq!(repairs.unreferenced_vertices_removed, p.len() - used.len());
-                let index: HashMap<u32, u32> =
-                    used.iter().enumerate().map(|(i, &v)| (v, i as u32)).collect();
+                let index: HashMap<u32, u32> = used
+                    .iter()
+                    .enumerate()
+                    .map(|(i, &v)| (v, i as u32))
+                    .collect();
                 let renumbered: Vec<[u32; 3]> =
                     t.iter().map(|tri| tri.map(|v| index[&v])).collect();
                 check_against_brute_force(&mesh, &renumbered);
@@ -293,7 +300,10 @@ fn removing_faces_matches_brute_force_boundaries_and_fans() {
             Err(e) => panic!("unexpected error {e}"),
         }
     }
-    assert!(ok > 20 && bowtie > 20, "both cases must occur: {ok} ok, {bowtie} bow-ties");
+    assert!(
+        ok > 20 && bowtie > 20,
+        "both cases must occur: {ok} ok, {bowtie} bow-ties"
+    );
 }
 
 #[test]
@@ -387,7 +397,10 @@ fn cube_dihedral_angles_and_sharp_edges() {
     for e in 0..mesh.n_edges() as u32 {
         let angle = mesh.dihedral_angle(e).unwrap().to_degrees();
         if sharp.contains(&e) {
-            assert!((angle - 90.0).abs() < 1e-9, "convex edge: +90°, got {angle}");
+            assert!(
+                (angle - 90.0).abs() < 1e-9,
+                "convex edge: +90°, got {angle}"
+            );
         } else {
             assert!(angle.abs() < 1e-9);
         }

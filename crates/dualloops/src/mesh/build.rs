@@ -204,7 +204,10 @@ pub(crate) fn build(soup: PolygonSoup) -> Result<(TriMesh, Repairs), MeshError> 
             .length_squared()
             .max((pc - pb).length_squared())
             .max((pa - pc).length_squared());
-        if !(twice_area > ZERO_AREA_RATIO * longest) {
+        // Written so that a NaN area also counts as zero.
+        let positive = twice_area.partial_cmp(&(ZERO_AREA_RATIO * longest))
+            == Some(std::cmp::Ordering::Greater);
+        if !positive {
             return Err(MeshError::ZeroAreaFace {
                 origin: soup.origin(t as usize),
                 a: a as usize,
@@ -389,7 +392,7 @@ pub(crate) fn build(soup: PolygonSoup) -> Result<(TriMesh, Repairs), MeshError> 
     // Fans around each vertex: a manifold vertex has exactly one.
     let nv = positions.len();
     let next = |h: u32| if h % 3 == 2 { h - 2 } else { h + 1 };
-    let prev = |h: u32| if h % 3 == 0 { h + 2 } else { h - 1 };
+    let prev = |h: u32| if h.is_multiple_of(3) { h + 2 } else { h - 1 };
     let mut visited = vec![false; nh];
     let mut fans = vec![0u32; nv];
     let mut vertex_he = vec![NONE; nv];

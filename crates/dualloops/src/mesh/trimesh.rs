@@ -134,7 +134,7 @@ impl TriMesh {
     /// The previous half-edge in the same face.
     #[inline]
     pub fn prev(&self, h: u32) -> u32 {
-        if h % 3 == 0 { h + 2 } else { h - 1 }
+        if h.is_multiple_of(3) { h + 2 } else { h - 1 }
     }
     /// The opposite half-edge, or `None` on the boundary.
     #[inline]
@@ -385,7 +385,9 @@ impl TriMesh {
         if self.n_edges() == 0 {
             return 0.0;
         }
-        let sum: f64 = (0..self.n_edges() as u32).map(|e| self.edge_length(e)).sum();
+        let sum: f64 = (0..self.n_edges() as u32)
+            .map(|e| self.edge_length(e))
+            .sum();
         sum / self.n_edges() as f64
     }
     /// The dihedral angle of edge `e` in radians: the angle between the normals of its
