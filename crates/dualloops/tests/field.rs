@@ -250,3 +250,92 @@ fn sharp_features_fix_the_field_on_a_box() {
     }
     assert!(worst < 1.0, "worst deviation from the box axes: {worst}°");
 }
+
+/// The index by an independent method: project the one-ring and the cross directions
+/// of its faces onto the vertex's tangent plane, and count how often the cross winds
+/// around in that plane. Where the projection of the ring is star-shaped this is the
+/// topological index; the field's own computation (transport angles plus angle defect)
+/// must agree with it. Steep vertices (projection far from isometric) and ambiguous
+/// jumps of the cross near 45° are left out.
+fn planar_winding_index(f: &CrossField, v: u32) -> Option<i32> {
+    let mesh = f.mesh();
+    if mesh.is_boundary_vertex(v) {
+        return None;
+    }
+    let faces: Vec<u32> = mesh.vertex_faces(v).collect();
+    let normal = faces
+        .iter()
+        .map(|&x| mesh.face_area_vector(x))
+        .sum::<DVec3>()
+        .normalize();
+    // Only where the projection is nearly isometric (a gently curved vertex).
+    if faces
+        .iter()
+        .any(|&x| mesh.face_normal(x).angle_between(normal) > 15f64.to_radians())
+    {
+        return None;
+    }
+    let e1 = normal.any_orthonormal_vector();
+    let e2 = normal.cross(e1);
+    let angle = |d: DVec3| d.dot(e2).atan2(d.dot(e1));
+    // Star-shaped: projected neighbours wind exactly once, each corner positive.
+    let ring: Vec<u32> = mesh.one_ring(v).collect();
+    let p = mesh.position(v);
+    let mut total = 0.0;
+    for i in 0..ring.len() {
+        let a = angle(mesh.position(ring[i]) - p);
+        let b = angle(mesh.position(ring[(i + 1) % ring.len()]) - p);
+        let d = (b - a).rem_euclid(std::f64::consts::TAU);
+        if d <= 0.0 || d >= std::f64::consts::PI {
+            return None;
+        }
+        total += d;
+    }
+    if (total - std::f64::consts::TAU).abs() > 1e-6 {
+        return None;
+    }
+    let quarter = std::f64::consts::FRAC_PI_2;
+    let mut turn = 0.0;
+    for i in 0..faces.len() {
+        let a = angle(f.direction(faces[i], 0));
+        let b = angle(f.direction(faces[(i + 1) % faces.len()], 0));
+        let d = b - a;
+        let reduced = d - quarter * (d / quarter).round();
+        // A jump near 45° is ambiguous for any method: skip such vertices.
+        if reduced.abs() > 30f64.to_radians() {
+            return None;
+        }
+        turn += reduced;
+    }
+    Some((4.0 * turn / std::f64::consts::TAU).round() as i32)
+}
+
+#[test]
+fn indices_agree_with_planar_winding() {
+    let mut meshes = vec![
+        ("rounded box", shapes::rounded_box(DVec3::new(2.0, 1.5, 1.0), 0.25, 16)),
+        ("genus 2", shapes::genus2(2)),
+        ("demo", shapes::demo()),
+        ("icosphere", shapes::icosphere(1.0, 3)),
+    ];
+    if let Some(dir) = meshes_dir() {
+        for name in ["rockerarm_5k.obj", "fertility_9k.obj", "kitten.obj", "spot.obj"] {
+            meshes.push((name, io::load(&dir.join(name)).unwrap().mesh));
+        }
+    }
+    let mut singular = 0;
+    for (name, mesh) in meshes {
+        let f = field(&mesh);
+        let mut checked = 0;
+        for v in 0..f.mesh().n_vertices() as u32 {
+            if let Some(q) = planar_winding_index(&f, v) {
+                let ours = f.vertex_index_quarters()[v as usize];
+                assert_eq!(ours, q, "{name}: vertex {v}");
+                checked += 1;
+                singular += usize::from(q != 0);
+            }
+        }
+        assert!(checked > f.mesh().n_vertices() / 3, "{name}: only {checked} checked");
+    }
+    assert!(singular >= 10, "only {singular} singular vertices checked");
+}
