@@ -47,7 +47,8 @@ pub struct FieldOptions {
     /// Default: `0.0`. The alignment weight is confidence², so weak anisotropy already
     /// counts for little.
     pub min_confidence: f64,
-    /// Rounds of the unit-norm iteration after the linear solve. Default: `30`.
+    /// Most rounds of the unit-norm iteration after the linear solve (fewer once the
+    /// field has settled). Default: `30`.
     ///
     /// The linear solve lets the field's magnitude fade where curvature gives no
     /// direction, which makes singularities cheap there; each round diffuses the
@@ -205,6 +206,9 @@ pub fn cross_field_with_curvature(
     Ok(field)
 }
 
+/// The unit-norm rounds stop once no face's cross turns by more than this (degrees).
+const UNIT_TOLERANCE_DEG: f64 = 0.2;
+
 /// Maps an angle to (−π/4, π/4] modulo π/2.
 fn reduce_quarter(a: f64) -> f64 {
     a - FRAC_PI_2 * (a / FRAC_PI_2).round()
@@ -358,6 +362,9 @@ fn solve_angles(
     // Pull towards a unit field: each round is an implicit diffusion step of length ℓ_u
     // from the normalised previous field, so nearly-zero regions (where singularities are
     // cheap and noise makes ± pairs) take the direction their neighbourhood agrees on.
+    // Stop early once no face turns by more than UNIT_TOLERANCE_DEG.
+    let tolerance = (4.0 * UNIT_TOLERANCE_DEG.to_radians()).cos();
+    let mut previous: Vec<c64> = vec![c64::new(0.0, 0.0); n];
     for _ in 0..options.unit_iterations {
         for i in 0..n {
             let u = x[i];
@@ -367,9 +374,19 @@ fn solve_angles(
             } else {
                 c64::new(0.0, 0.0)
             };
+            previous[i] = unit;
             x[i] = rhs[i] + unit * unit_weight[i];
         }
         llt.solve_in_place(x.as_mut());
+        // The cosine of the change of 4θ: Re(conj(u_old) u_new) / |u_new|.
+        let settled = (0..n).all(|i| {
+            let u = x[i];
+            let norm = u.norm();
+            norm == 0.0 || (previous[i].conj() * u).re >= tolerance * norm
+        });
+        if settled {
+            break;
+        }
     }
     for f in 0..nf {
         let i = unknown[f];

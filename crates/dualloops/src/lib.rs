@@ -12,14 +12,18 @@
 //! * [`curvature`]: principal curvature directions per face, with a confidence.
 //! * [`field`]: the smooth cross field aligned with them, matchings and singularities.
 //! * [`covering`]: the branched coverings M4 / M2 induced by the field.
+//! * [`propagate`]: the propagation graph P and minimal admissible loops.
+//! * [`crossing`]: an independent count of crossings between loops on M and M2.
 //! * [`report`]: the numbers of `report.json`.
 
 #![warn(missing_docs)]
 
 pub mod covering;
+pub mod crossing;
 pub mod curvature;
 pub mod field;
 pub mod mesh;
+pub mod propagate;
 pub mod report;
 
 pub use glam::DVec3;

@@ -313,13 +313,21 @@ fn planar_winding_index(f: &CrossField, v: u32) -> Option<i32> {
 #[test]
 fn indices_agree_with_planar_winding() {
     let mut meshes = vec![
-        ("rounded box", shapes::rounded_box(DVec3::new(2.0, 1.5, 1.0), 0.25, 16)),
+        (
+            "rounded box",
+            shapes::rounded_box(DVec3::new(2.0, 1.5, 1.0), 0.25, 16),
+        ),
         ("genus 2", shapes::genus2(2)),
         ("demo", shapes::demo()),
         ("icosphere", shapes::icosphere(1.0, 3)),
     ];
     if let Some(dir) = meshes_dir() {
-        for name in ["rockerarm_5k.obj", "fertility_9k.obj", "kitten.obj", "spot.obj"] {
+        for name in [
+            "rockerarm_5k.obj",
+            "fertility_9k.obj",
+            "kitten.obj",
+            "spot.obj",
+        ] {
             meshes.push((name, io::load(&dir.join(name)).unwrap().mesh));
         }
     }
@@ -335,7 +343,10 @@ fn indices_agree_with_planar_winding() {
                 singular += usize::from(q != 0);
             }
         }
-        assert!(checked > f.mesh().n_vertices() / 3, "{name}: only {checked} checked");
+        assert!(
+            checked > f.mesh().n_vertices() / 3,
+            "{name}: only {checked} checked"
+        );
     }
     assert!(singular >= 10, "only {singular} singular vertices checked");
 }

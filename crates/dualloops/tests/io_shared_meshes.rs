@@ -9,8 +9,6 @@ use common::{meshes_dir, obj_files};
 
 use dualloops::mesh::io::{self, Format};
 
-/// Returns the meshes folder, or `None` (with a note) when there is none to test.
-
 /// One row of MANIFEST.md's table.
 struct Expected {
     file: &'static str,

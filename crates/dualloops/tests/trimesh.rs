@@ -2,28 +2,13 @@
 //! seeded random meshes: edges, boundary loops, components, fans, one-ring order,
 //! orientation repair.
 
+mod common;
+use common::Rng;
+
 use std::collections::{BTreeMap, BTreeSet, HashMap};
 
 use dualloops::DVec3;
 use dualloops::mesh::{MeshError, PolygonSoup, TriMesh};
-
-/// SplitMix64: a tiny deterministic generator, so the tests need no `rand`.
-struct Rng(u64);
-impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-    fn below(&mut self, n: usize) -> usize {
-        (self.next() % n as u64) as usize
-    }
-    fn unit(&mut self) -> f64 {
-        (self.next() >> 11) as f64 / (1u64 << 53) as f64
-    }
-}
 
 /// A random closed genus-0 mesh: a tetrahedron whose faces are split 1-to-3 at random,
 /// each new vertex lifted slightly off the face so nothing is degenerate.

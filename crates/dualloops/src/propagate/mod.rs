@@ -1,0 +1,14 @@
+//! Anisotropic front propagation on M4 (paper section 5.1): the k-ring propagation graph
+//! P with c_α weights, and the search for minimal admissible loops.
+
+mod expmap;
+mod graph;
+mod obstacles;
+mod search;
+
+pub use graph::{
+    DROPPED, DiskPoint, MAX_K_RING, MAX_VERTICES, PropagationGraph, PropagationOptions,
+    exponential_map,
+};
+pub use obstacles::{Obstacles, PassFlags};
+pub use search::{Loop, LoopSearch, SearchScratch};

@@ -1,0 +1,232 @@
+//! The M2-crossing constraint of the front propagation (paper section 5.1.1): "whiskers".
+//!
+//! A new loop may run along existing loops but never cross one on M2. Each existing
+//! loop's pass through a vertex splits that vertex's one-ring into a left and a right
+//! side (the loop's whiskers). A front label carries, for every pass at its vertex, a
+//! flag saying from which side the path got onto the loop (two bits per pass); moving
+//! along the loop keeps the flag, moving off it to the other side is refused. Loops on
+//! the other M2 sheet are transversal and ignored.
+
+use crate::mesh::TriMesh;
+
+use super::Loop;
+
+/// The most passes per vertex the flags can hold; further passes are not tracked (a
+/// count of how often that happened is kept in [`Obstacles::untracked_passes`]).
+pub const MAX_PASSES: usize = 32;
+
+/// Flags of a front label: bits 2j and 2j + 1 say the path entered pass j of its vertex
+/// from the left or the right.
+pub type PassFlags = u64;
+
+const LEFT: u64 = 0b01;
+const RIGHT: u64 = 0b10;
+
+/// One pass of an existing loop through a vertex.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct Pass {
+    /// The vertex before and after this one along the loop.
+    prev: u32,
+    next: u32,
+    /// The ring ranks of the half-edges to `prev` and `next` around the vertex.
+    rank_prev: u8,
+    rank_next: u8,
+    /// Which loop and where along it.
+    loop_id: u32,
+    position: u32,
+    len: u32,
+    /// The loop's M2 sheet here.
+    m2: u8,
+}
+
+/// The existing loops as obstacles for new ones.
+#[derive(Debug, Clone)]
+pub struct Obstacles {
+    passes: Vec<Vec<Pass>>,
+    /// Whether a loop vertex lies within `radius` edges (so supports from here may meet
+    /// a loop and must be checked).
+    near: Vec<bool>,
+    radius: u32,
+    ring_rank: Vec<u8>,
+    loops: u32,
+    untracked: usize,
+}
+
+impl Obstacles {
+    /// No loops yet. `radius` is the k of the propagation graph: supports of edges out
+    /// of a vertex stay within that many edges of it.
+    pub fn new(mesh: &TriMesh, radius: u32) -> Obstacles {
+        let mut ring_rank = vec![0u8; mesh.n_halfedges()];
+        for v in 0..mesh.n_vertices() as u32 {
+            for (i, h) in mesh.outgoing(v).enumerate() {
+                ring_rank[h as usize] = i.min(255) as u8;
+            }
+        }
+        Obstacles {
+            passes: vec![Vec::new(); mesh.n_vertices()],
+            near: vec![false; mesh.n_vertices()],
+            radius,
+            ring_rank,
+            loops: 0,
+            untracked: 0,
+        }
+    }
+
+    /// Number of loops added.
+    pub fn n_loops(&self) -> usize {
+        self.loops as usize
+    }
+
+    /// Passes beyond [`MAX_PASSES`] at one vertex, which the constraint cannot track.
+    pub fn untracked_passes(&self) -> usize {
+        self.untracked
+    }
+
+    /// Whether a loop passes within the graph radius of `v`.
+    #[inline]
+    pub fn near(&self, v: u32) -> bool {
+        self.near[v as usize]
+    }
+
+    /// Adds a loop: from now on, fronts may not cross it on M2.
+    pub fn add_loop(&mut self, mesh: &TriMesh, lp: &Loop) {
+        self.mark_near(mesh, &lp.vertices);
+        let n = lp.vertices.len();
+        let id = self.loops;
+        self.loops += 1;
+        for i in 0..n {
+            let v = lp.vertices[i];
+            let prev = lp.vertices[(i + n - 1) % n];
+            let next = lp.vertices[(i + 1) % n];
+            let (Some(hp), Some(hn)) = (halfedge(mesh, v, prev), halfedge(mesh, v, next)) else {
+                continue;
+            };
+            let list = &mut self.passes[v as usize];
+            if list.len() >= MAX_PASSES {
+                self.untracked += 1;
+                continue;
+            }
+            list.push(Pass {
+                prev,
+                next,
+                rank_prev: self.ring_rank[hp as usize],
+                rank_next: self.ring_rank[hn as usize],
+                loop_id: id,
+                position: i as u32,
+                len: n as u32,
+                m2: lp.sheets[i] % 2,
+            });
+        }
+    }
+
+    /// Whether an existing loop passes `v` on the M2 sheet of M4 sheet `s`.
+    #[inline]
+    pub fn occupied(&self, v: u32, s: u8) -> bool {
+        self.passes[v as usize].iter().any(|p| p.m2 == s % 2)
+    }
+
+    /// Whether any loop passes `v`.
+    #[inline]
+    pub fn any_at(&self, v: u32) -> bool {
+        !self.passes[v as usize].is_empty()
+    }
+
+    /// The flags after moving from `u` (M4 sheet `su`, flags `flags`) along half-edge
+    /// `h` to `w = head(h)` (sheet `sw`), or `None` if the move crosses an existing loop
+    /// on M2.
+    #[inline]
+    pub fn step(
+        &self,
+        mesh: &TriMesh,
+        h: u32,
+        su: u8,
+        sw: u8,
+        flags: PassFlags,
+    ) -> Option<PassFlags> {
+        let u = mesh.tail(h);
+        let w = mesh.head(h);
+        let at_u = &self.passes[u as usize];
+        let at_w = &self.passes[w as usize];
+        if at_u.is_empty() && at_w.is_empty() {
+            return Some(0);
+        }
+        // Leaving passes at u for the side of w: only onto the side we came from.
+        for (j, p) in at_u.iter().enumerate() {
+            let flag = (flags >> (2 * j)) & 0b11;
+            if flag == 0 || p.m2 != su % 2 || w == p.prev || w == p.next {
+                continue;
+            }
+            if self.side(p, self.ring_rank[h as usize]) != flag {
+                return None;
+            }
+        }
+        // Entering or continuing along passes at w.
+        let mut out = 0;
+        let rank_u_at_w = match mesh.twin(h) {
+            Some(t) => self.ring_rank[t as usize],
+            None => halfedge(mesh, w, u).map_or(0, |t| self.ring_rank[t as usize]),
+        };
+        for (j, p) in at_w.iter().enumerate() {
+            if p.m2 != sw % 2 {
+                continue;
+            }
+            let flag = if u == p.prev || u == p.next {
+                // Along the loop: keep the flag of the matching pass at u.
+                at_u.iter()
+                    .enumerate()
+                    .find(|(_, q)| {
+                        q.loop_id == p.loop_id
+                            && q.m2 == su % 2
+                            && ((q.position + 1) % q.len == p.position
+                                || (p.position + 1) % p.len == q.position)
+                    })
+                    .map_or(0, |(i, _)| (flags >> (2 * i)) & 0b11)
+            } else {
+                self.side(p, rank_u_at_w)
+            };
+            out |= flag << (2 * j);
+        }
+        Some(out)
+    }
+
+    /// Marks the vertices within `radius` edges of `vertices` as near a loop.
+    fn mark_near(&mut self, mesh: &TriMesh, vertices: &[u32]) {
+        let mut frontier: Vec<u32> = vertices.to_vec();
+        let mut level = 0;
+        for &v in &frontier {
+            self.near[v as usize] = true;
+        }
+        let mut seen: std::collections::HashSet<u32> = frontier.iter().copied().collect();
+        while level < self.radius && !frontier.is_empty() {
+            let mut next = Vec::new();
+            for &v in &frontier {
+                for w in mesh.one_ring(v) {
+                    if seen.insert(w) {
+                        self.near[w as usize] = true;
+                        next.push(w);
+                    }
+                }
+            }
+            frontier = next;
+            level += 1;
+        }
+    }
+
+    /// Which side of pass `p` the neighbour at ring rank `rank` lies on.
+    #[inline]
+    fn side(&self, p: &Pass, rank: u8) -> u64 {
+        // Left is counter-clockwise from the outgoing direction to the incoming one.
+        let (a, b) = (p.rank_next, p.rank_prev);
+        let inside = if a < b {
+            rank > a && rank < b
+        } else {
+            rank > a || rank < b
+        };
+        if inside { LEFT } else { RIGHT }
+    }
+}
+
+/// The half-edge from `v` to `w`, if they are neighbours.
+fn halfedge(mesh: &TriMesh, v: u32, w: u32) -> Option<u32> {
+    mesh.outgoing(v).find(|&h| mesh.head(h) == w)
+}

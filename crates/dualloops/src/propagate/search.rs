@@ -1,0 +1,326 @@
+//! Minimal admissible loops: anisotropic Dijkstra on the lifted propagation graph
+//! (paper section 5.1).
+//!
+//! The front starts at a lifted vertex (p, s) of M4 and the minimal loop through it is
+//! found when the front comes back to (p, s). Every edge of P is admissible for exactly
+//! one sheet of its tail, so from (v, s) only the edges of `edges(v, s)` are scanned.
+
+use std::cmp::Reverse;
+
+use radix_heap::RadixHeapMap;
+use rayon::prelude::*;
+
+use super::{Obstacles, PassFlags, PropagationGraph};
+use crate::covering::Covering;
+use crate::mesh::TriMesh;
+
+const NONE: u32 = u32::MAX;
+
+/// A closed, admissible loop on M4, embedded in the mesh's 1-skeleton.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Loop {
+    /// The mesh vertices of the closed edge path, in order; the first is not repeated at
+    /// the end. Consecutive vertices (and the last and the first) share a mesh edge.
+    pub vertices: Vec<u32>,
+    /// The M4 sheet at each vertex.
+    pub sheets: Vec<u8>,
+    /// The propagation-graph edges the loop was found along.
+    pub graph_edges: Vec<u32>,
+    /// Where each graph edge starts: indices into `vertices` (after removing retraced
+    /// steps a corner moves to the next remaining vertex).
+    pub corners: Vec<u32>,
+    /// The lifted vertex the loop was searched from: its first graph edge starts there.
+    pub start: (u32, u8),
+    /// Its c_α cost.
+    pub cost: f64,
+}
+
+impl Loop {
+    /// The loop's length as found: the sum of the chords of its graph edges. (The
+    /// embedded edge path zig-zags along mesh edges and is longer, by up to ~15 % on a
+    /// regular triangulation; see [`Loop::edge_path_length`].)
+    pub fn length(&self, mesh: &TriMesh) -> f64 {
+        let n = self.corners.len();
+        (0..n)
+            .map(|i| {
+                let a = self.vertices[self.corners[i] as usize];
+                let b = self.vertices[self.corners[(i + 1) % n] as usize];
+                mesh.position(a).distance(mesh.position(b))
+            })
+            .sum()
+    }
+
+    /// The length of the embedded edge path.
+    pub fn edge_path_length(&self, mesh: &TriMesh) -> f64 {
+        let n = self.vertices.len();
+        (0..n)
+            .map(|i| {
+                mesh.position(self.vertices[i])
+                    .distance(mesh.position(self.vertices[(i + 1) % n]))
+            })
+            .sum()
+    }
+}
+
+/// Reusable per-thread state of a search, so that a search allocates nothing once warm.
+#[derive(Debug, Default)]
+pub struct SearchScratch {
+    dist: Vec<f32>,
+    parent_edge: Vec<u32>,
+    parent_node: Vec<u32>,
+    flags: Vec<PassFlags>,
+    stamp: Vec<u32>,
+    epoch: u32,
+    heap: RadixHeapMap<Reverse<u32>, u32>,
+    support: Vec<u32>,
+}
+
+impl SearchScratch {
+    fn prepare(&mut self, nodes: usize) {
+        if self.dist.len() != nodes {
+            self.dist = vec![0.0; nodes];
+            self.parent_edge = vec![NONE; nodes];
+            self.parent_node = vec![NONE; nodes];
+            self.flags = vec![0; nodes];
+            self.stamp = vec![0; nodes];
+            self.epoch = 0;
+        }
+        self.epoch = self.epoch.wrapping_add(1);
+        if self.epoch == 0 {
+            self.stamp.fill(0);
+            self.epoch = 1;
+        }
+        self.heap.clear();
+    }
+}
+
+/// Searches minimal loops on a propagation graph.
+#[derive(Debug, Clone, Copy)]
+pub struct LoopSearch<'a> {
+    mesh: &'a TriMesh,
+    covering: &'a Covering,
+    graph: &'a PropagationGraph,
+    obstacles: Option<&'a Obstacles>,
+}
+
+impl<'a> LoopSearch<'a> {
+    /// A search over `graph`, built on `mesh` with `covering`.
+    pub fn new(mesh: &'a TriMesh, covering: &'a Covering, graph: &'a PropagationGraph) -> Self {
+        LoopSearch {
+            mesh,
+            covering,
+            graph,
+            obstacles: None,
+        }
+    }
+
+    /// The same search, constrained never to cross the loops of `obstacles` on M2.
+    pub fn avoiding(self, obstacles: &'a Obstacles) -> Self {
+        LoopSearch {
+            obstacles: Some(obstacles),
+            ..self
+        }
+    }
+
+    /// The c_α-minimal admissible loop through lifted vertex (`vertex`, `sheet`), if
+    /// there is one cheaper than `bound` (no bound: `f64::INFINITY`).
+    pub fn minimal_loop(
+        &self,
+        vertex: u32,
+        sheet: u8,
+        bound: f64,
+        scratch: &mut SearchScratch,
+    ) -> Option<Loop> {
+        let nodes = 4 * self.graph.n_vertices();
+        if vertex as usize >= self.graph.n_vertices() || sheet > 3 {
+            return None;
+        }
+        // A start on an existing loop of the same M2 sheet could leave it to one side
+        // and come back from the other unnoticed: such starts are not searched.
+        if self.obstacles.is_some_and(|o| o.occupied(vertex, sheet)) {
+            return None;
+        }
+        scratch.prepare(nodes);
+        let start = 4 * vertex + u32::from(sheet);
+        let epoch = scratch.epoch;
+        scratch.dist[start as usize] = 0.0;
+        scratch.flags[start as usize] = 0;
+        scratch.stamp[start as usize] = epoch;
+        scratch.heap.push(Reverse(0.0f32.to_bits()), start);
+        let mut best = if bound.is_finite() {
+            bound as f32
+        } else {
+            f32::INFINITY
+        };
+        let (mut best_edge, mut best_from) = (NONE, NONE);
+        while let Some((Reverse(bits), n)) = scratch.heap.pop() {
+            let d = f32::from_bits(bits);
+            // Early exit: nothing cheaper can close the loop any more.
+            if d >= best {
+                break;
+            }
+            if bits != scratch.dist[n as usize].to_bits() {
+                continue; // a stale entry
+            }
+            let (v, s) = (n / 4, (n % 4) as u8);
+            let constrained = self.obstacles.filter(|o| o.near(v));
+            let flags = scratch.flags[n as usize];
+            for e in self.graph.edges(v, s) {
+                let t = self.graph.target(e);
+                let ts = (s + self.graph.transition(e)) % 4;
+                let m = 4 * t + u32::from(ts);
+                let nd = d + self.graph.weight(e);
+                let new_flags = match constrained {
+                    None => 0,
+                    Some(o) => {
+                        match walk_support(self, o, e, s, flags, &mut scratch.support) {
+                            Some(f) => f,
+                            None => continue, // would cross a loop on M2
+                        }
+                    }
+                };
+                if m == start {
+                    // Closing on the start, which is on no loop of this M2 sheet.
+                    if nd < best {
+                        best = nd;
+                        best_edge = e;
+                        best_from = n;
+                    }
+                    continue;
+                }
+                let mi = m as usize;
+                if scratch.stamp[mi] != epoch || nd < scratch.dist[mi] {
+                    scratch.stamp[mi] = epoch;
+                    scratch.dist[mi] = nd;
+                    scratch.parent_edge[mi] = e;
+                    scratch.parent_node[mi] = n;
+                    scratch.flags[mi] = new_flags;
+                    scratch.heap.push(Reverse(nd.to_bits()), m);
+                }
+            }
+        }
+        if best_edge == NONE {
+            return None;
+        }
+        let mut graph_edges = vec![best_edge];
+        let mut n = best_from;
+        while n != start {
+            graph_edges.push(scratch.parent_edge[n as usize]);
+            n = scratch.parent_node[n as usize];
+        }
+        graph_edges.reverse();
+        Some(self.embed(vertex, sheet, graph_edges, &mut scratch.support))
+    }
+
+    /// Minimal loops through many lifted vertices, in parallel; the result is the same
+    /// as running [`LoopSearch::minimal_loop`] on each in order.
+    pub fn minimal_loops(&self, starts: &[(u32, u8)], bound: f64) -> Vec<Option<Loop>> {
+        starts
+            .par_iter()
+            .map_init(SearchScratch::default, |scratch, &(v, s)| {
+                self.minimal_loop(v, s, bound, scratch)
+            })
+            .collect()
+    }
+
+    /// Expands graph edges into the mesh edge path with the sheet at every vertex.
+    fn embed(&self, vertex: u32, sheet: u8, graph_edges: Vec<u32>, support: &mut Vec<u32>) -> Loop {
+        let mut vertices = Vec::new();
+        let mut sheets = Vec::new();
+        let mut corners = Vec::with_capacity(graph_edges.len());
+        let mut s = sheet;
+        let mut cost = 0.0;
+        for &e in &graph_edges {
+            cost += f64::from(self.graph.weight(e));
+            corners.push(vertices.len() as u32);
+            support.clear();
+            self.graph.support(e, support);
+            for &h in support.iter() {
+                vertices.push(self.mesh.tail(h));
+                sheets.push(s);
+                s = self.covering.step(h, s);
+            }
+        }
+        debug_assert_eq!(s, sheet, "a loop must close on M4");
+        debug_assert_eq!(vertices.first(), Some(&vertex));
+        remove_spikes(&mut vertices, &mut sheets, &mut corners);
+        Loop {
+            vertices,
+            sheets,
+            graph_edges,
+            corners,
+            start: (vertex, sheet),
+            cost,
+        }
+    }
+}
+
+/// Follows the support of graph edge `e` from sheet `s` with `flags`, returning the flags
+/// at its head, or `None` if it crosses an obstacle loop on M2.
+fn walk_support(
+    search: &LoopSearch<'_>,
+    obstacles: &Obstacles,
+    e: u32,
+    s: u8,
+    mut flags: PassFlags,
+    support: &mut Vec<u32>,
+) -> Option<PassFlags> {
+    support.clear();
+    search.graph.support(e, support);
+    let mut sheet = s;
+    for &h in support.iter() {
+        let next = search.covering.step(h, sheet);
+        flags = obstacles.step(search.mesh, h, sheet, next, flags)?;
+        sheet = next;
+    }
+    Some(flags)
+}
+
+/// Removes back-and-forth steps (`… u, v, u …`) where consecutive supports retrace an
+/// edge: they are no part of a transversal curve. Sheets agree at both ends of a
+/// retraced edge, so the lift stays consistent. `corners` are kept pointing at the
+/// surviving vertices (a removed corner moves to the next survivor).
+fn remove_spikes(vertices: &mut Vec<u32>, sheets: &mut Vec<u8>, corners: &mut Vec<u32>) {
+    // A stack pass removes interior spikes; the wrap-around is handled by repeating
+    // while the two ends form one.
+    let n = vertices.len();
+    let mut keep: Vec<usize> = Vec::with_capacity(n);
+    for i in 0..n {
+        if keep.len() >= 2 && vertices[keep[keep.len() - 2]] == vertices[i] {
+            keep.pop();
+            continue;
+        }
+        keep.push(i);
+    }
+    while keep.len() > 2 {
+        let (first, second) = (keep[0], keep[1]);
+        let (last, before_last) = (keep[keep.len() - 1], keep[keep.len() - 2]);
+        if vertices[last] == vertices[second] {
+            keep.remove(0); // … x, v0, x: drop v0 and one x
+            keep.pop();
+        } else if vertices[before_last] == vertices[first] {
+            // …, v0, y, [v0 …]: the end retraces into the start; drop y and the copy.
+            keep.pop();
+            keep.pop();
+        } else {
+            break;
+        }
+    }
+    if keep.len() == n {
+        return;
+    }
+    let mut survivor = vec![0u32; n];
+    let mut j = keep.len();
+    for i in (0..n).rev() {
+        if j > 0 && keep[j - 1] == i {
+            j -= 1;
+        }
+        survivor[i] = (j % keep.len().max(1)) as u32;
+    }
+    for c in corners.iter_mut() {
+        *c = survivor[*c as usize];
+    }
+    corners.dedup();
+    *vertices = keep.iter().map(|&i| vertices[i]).collect();
+    *sheets = keep.iter().map(|&i| sheets[i]).collect();
+}

@@ -1,0 +1,329 @@
+//! Minimal admissible loops: known answers on a cylinder and a torus, closure on M4,
+//! admissibility, parallel = serial.
+
+use dualloops::DVec3;
+use dualloops::covering::Covering;
+use dualloops::field::{CrossField, FieldOptions, cross_field};
+use dualloops::mesh::{TriMesh, shapes};
+use dualloops::propagate::{Loop, LoopSearch, PropagationGraph, PropagationOptions, SearchScratch};
+
+struct Setup {
+    field: CrossField,
+    covering: Covering,
+    graph: PropagationGraph,
+}
+
+fn setup(mesh: &TriMesh) -> Setup {
+    let field = cross_field(mesh, &FieldOptions::default()).unwrap();
+    let covering = Covering::new(&field);
+    let graph = PropagationGraph::new(&field, &covering, &PropagationOptions::default());
+    Setup {
+        field,
+        covering,
+        graph,
+    }
+}
+
+/// The vertex nearest to `p`.
+fn nearest(mesh: &TriMesh, p: DVec3) -> u32 {
+    (0..mesh.n_vertices() as u32)
+        .min_by(|&a, &b| {
+            let da = mesh.position(a).distance_squared(p);
+            let db = mesh.position(b).distance_squared(p);
+            da.total_cmp(&db)
+        })
+        .unwrap()
+}
+
+/// The 3D direction of sheet `s` at vertex `v` (in its reference face).
+fn sheet_direction(setup: &Setup, v: u32, s: u8) -> DVec3 {
+    let mesh = setup.field.mesh();
+    let h = mesh.vertex_halfedge(v);
+    setup
+        .field
+        .direction(h / 3, setup.covering.direction_in_face(h, s))
+}
+
+/// Structural checks every loop must pass.
+fn check_loop(setup: &Setup, lp: &Loop) {
+    let mesh = setup.field.mesh();
+    let n = lp.vertices.len();
+    assert!(n >= 3);
+    assert_eq!(lp.sheets.len(), n);
+    for i in 0..n {
+        let (a, b) = (lp.vertices[i], lp.vertices[(i + 1) % n]);
+        let h = mesh
+            .outgoing(a)
+            .find(|&h| mesh.head(h) == b)
+            .expect("consecutive loop vertices share an edge");
+        assert!(
+            !setup.covering.is_branch_point(a),
+            "loop passes a singularity"
+        );
+        assert_eq!(
+            setup.covering.step(h, lp.sheets[i]),
+            lp.sheets[(i + 1) % n],
+            "sheets must follow the covering (and close on M4)"
+        );
+    }
+    // Each graph edge is admissible for the sheet the loop is on at its tail, and the
+    // graph edges chain from the start back to it on M4.
+    let mut cost = 0.0;
+    let (mut v, mut s) = lp.start;
+    for &e in &lp.graph_edges {
+        assert_eq!(setup.graph.tail(e), v);
+        assert_eq!(
+            setup.graph.sheet(e),
+            s,
+            "edge used on a sheet it is not admissible for"
+        );
+        v = setup.graph.target(e);
+        s = (s + setup.graph.transition(e)) % 4;
+        cost += f64::from(setup.graph.weight(e));
+    }
+    assert_eq!((v, s), lp.start, "the graph edges close on M4");
+    assert!((cost - lp.cost).abs() < 1e-6 * cost.max(1.0));
+}
+
+#[test]
+fn cylinder_circumference_is_the_minimal_loop() {
+    let radius = 1.0;
+    let mesh = shapes::capped_cylinder(radius, 4.0, 48);
+    let setup = setup(&mesh);
+    let mesh = setup.field.mesh();
+    let v = nearest(mesh, DVec3::new(radius, 0.0, 0.0));
+    let mut scratch = SearchScratch::default();
+    let search = LoopSearch::new(mesh, &setup.covering, &setup.graph);
+    let mut found = 0;
+    for s in 0..4 {
+        let d = sheet_direction(&setup, v, s);
+        if d.z.abs() > 0.2 {
+            continue; // the axial sheets
+        }
+        let lp = search
+            .minimal_loop(v, s, f64::INFINITY, &mut scratch)
+            .expect("a circumferential loop exists");
+        check_loop(&setup, &lp);
+        let circumference = std::f64::consts::TAU * radius;
+        let len = lp.length(mesh);
+        assert!(
+            (len / circumference - 1.0).abs() < 0.02,
+            "length {len} vs {circumference}"
+        );
+        assert!(
+            (lp.cost / len - 1.0).abs() < 0.02,
+            "cost {} vs length {len}",
+            lp.cost
+        );
+        found += 1;
+    }
+    assert_eq!(found, 2, "two opposite circumferential directions");
+}
+
+#[test]
+fn torus_minimal_loops_are_meridians_and_parallels() {
+    let (big, small) = (2.0, 0.7);
+    let mesh = shapes::torus_auto(big, small, 0.08);
+    let setup = setup(&mesh);
+    let mesh = setup.field.mesh();
+    let search = LoopSearch::new(mesh, &setup.covering, &setup.graph);
+    let mut scratch = SearchScratch::default();
+    for p in [
+        DVec3::new(big + small, 0.0, 0.0),
+        DVec3::new(0.0, big - small, 0.0),
+    ] {
+        let v = nearest(mesh, p);
+        let rho = mesh.position(v).truncate().length();
+        for s in 0..4 {
+            let lp = search
+                .minimal_loop(v, s, f64::INFINITY, &mut scratch)
+                .expect("loop");
+            check_loop(&setup, &lp);
+            let d = sheet_direction(&setup, v, s);
+            let parallel = DVec3::new(-p.y, p.x, 0.0).normalize();
+            let want = if d.dot(parallel).abs() > 0.7 {
+                std::f64::consts::TAU * rho
+            } else {
+                std::f64::consts::TAU * small
+            };
+            let len = lp.length(mesh);
+            assert!(
+                (len / want - 1.0).abs() < 0.02,
+                "sheet {s} at {p}: length {len} vs {want}"
+            );
+        }
+    }
+}
+
+#[test]
+fn parallel_search_equals_serial() {
+    let mesh = shapes::demo();
+    let setup = setup(&mesh);
+    let mesh = setup.field.mesh();
+    let search = LoopSearch::new(mesh, &setup.covering, &setup.graph);
+    let starts: Vec<(u32, u8)> = (0..mesh.n_vertices() as u32)
+        .step_by(97)
+        .filter(|&v| !setup.covering.is_branch_point(v))
+        .flat_map(|v| (0..4).map(move |s| (v, s)))
+        .collect();
+    let parallel = search.minimal_loops(&starts, f64::INFINITY);
+    let mut scratch = SearchScratch::default();
+    let mut some = 0;
+    for (&(v, s), par) in starts.iter().zip(&parallel) {
+        let serial = search.minimal_loop(v, s, f64::INFINITY, &mut scratch);
+        assert_eq!(&serial, par);
+        if let Some(lp) = &serial {
+            check_loop(&setup, lp);
+            some += 1;
+        }
+    }
+    assert!(
+        some > starts.len() / 2,
+        "only {some} of {} searches found a loop",
+        starts.len()
+    );
+}
+
+#[test]
+fn a_bound_below_the_minimum_finds_nothing() {
+    let mesh = shapes::capped_cylinder(1.0, 4.0, 32);
+    let setup = setup(&mesh);
+    let mesh = setup.field.mesh();
+    let v = nearest(mesh, DVec3::new(1.0, 0.0, 0.0));
+    let search = LoopSearch::new(mesh, &setup.covering, &setup.graph);
+    let mut scratch = SearchScratch::default();
+    let best = (0..4)
+        .filter_map(|s| search.minimal_loop(v, s, f64::INFINITY, &mut scratch))
+        .map(|l| l.cost)
+        .fold(f64::INFINITY, f64::min);
+    assert!(best.is_finite());
+    for s in 0..4 {
+        assert!(
+            search
+                .minimal_loop(v, s, best * 0.99, &mut scratch)
+                .is_none()
+        );
+    }
+}
+
+mod common;
+use common::Rng;
+
+use dualloops::crossing::{PathRef, count_crossings, count_self_crossings};
+use dualloops::propagate::Obstacles;
+
+fn path(lp: &Loop) -> PathRef<'_> {
+    PathRef::closed(&lp.vertices).with_sheets(&lp.sheets)
+}
+
+/// Adds up to `count` loops from random starts, each avoiding the ones before, and
+/// checks with the independent checker that none crosses another (or itself) on M2.
+fn greedy_arrangement(name: &str, mesh: &TriMesh, count: usize, seed: u64) -> usize {
+    let setup = setup(mesh);
+    let mesh = setup.field.mesh();
+    let mut obstacles = Obstacles::new(mesh, PropagationOptions::default().k_ring);
+    let mut loops: Vec<Loop> = Vec::new();
+    let mut rng = Rng(seed);
+    let mut scratch = SearchScratch::default();
+    let mut m_crossings = 0;
+    for _ in 0..20 * count {
+        if loops.len() == count {
+            break;
+        }
+        let v = rng.below(mesh.n_vertices()) as u32;
+        let s = rng.below(4) as u8;
+        if setup.covering.is_branch_point(v) {
+            continue;
+        }
+        let search = LoopSearch::new(mesh, &setup.covering, &setup.graph).avoiding(&obstacles);
+        let Some(lp) = search.minimal_loop(v, s, f64::INFINITY, &mut scratch) else {
+            continue;
+        };
+        check_loop(&setup, &lp);
+        let own = count_self_crossings(mesh, path(&lp)).expect("valid loop");
+        assert_eq!(
+            own.on_m2,
+            0,
+            "{name}: loop {} crosses itself on M2",
+            loops.len()
+        );
+        for (i, other) in loops.iter().enumerate() {
+            let c = count_crossings(mesh, path(&lp), path(other)).expect("valid loops");
+            assert_eq!(
+                c.on_m2,
+                0,
+                "{name}: loop {} crosses loop {i} on M2",
+                loops.len()
+            );
+            m_crossings += c.on_m;
+        }
+        obstacles.add_loop(mesh, &lp);
+        loops.push(lp);
+    }
+    assert_eq!(
+        loops.len(),
+        count,
+        "{name}: only {} loops found",
+        loops.len()
+    );
+    m_crossings
+}
+
+#[test]
+fn greedy_loops_never_cross_on_m2() {
+    let mut meshes = vec![("demo", shapes::demo()), ("genus 2", shapes::genus2(2))];
+    if let Some(dir) = common::meshes_dir() {
+        for name in ["rockerarm_5k.obj", "fertility_9k.obj", "kitten.obj"] {
+            meshes.push((
+                name,
+                dualloops::mesh::io::load(&dir.join(name)).unwrap().mesh,
+            ));
+        }
+    }
+    let mut transversal = 0;
+    for (i, (name, mesh)) in meshes.iter().enumerate() {
+        transversal += greedy_arrangement(name, mesh, 10, 1000 + i as u64);
+    }
+    // Loops on different M2 sheets do cross: the arrangement is not trivially apart.
+    assert!(transversal > 0);
+}
+
+#[test]
+fn the_checker_sees_a_deliberate_crossing() {
+    let (big, small) = (2.0, 0.7);
+    let mesh = shapes::torus_auto(big, small, 0.1);
+    let setup = setup(&mesh);
+    let mesh = setup.field.mesh();
+    let search = LoopSearch::new(mesh, &setup.covering, &setup.graph);
+    let mut scratch = SearchScratch::default();
+    let v = nearest(mesh, DVec3::new(big + small, 0.0, 0.0));
+    let a = search
+        .minimal_loop(v, 0, f64::INFINITY, &mut scratch)
+        .unwrap();
+    let b = search
+        .minimal_loop(v, 1, f64::INFINITY, &mut scratch)
+        .unwrap();
+    // A meridian and a parallel: one crossing on M, none on M2 (different lines).
+    let c = count_crossings(mesh, path(&a), path(&b)).unwrap();
+    assert_eq!((c.on_m, c.on_m2), (1, 0));
+    // Put b on a's M2 sheet by hand: now they cross on M2, and the checker says so.
+    let shifted: Vec<u8> = b.sheets.iter().map(|s| (s + 1) % 4).collect();
+    let c = count_crossings(
+        mesh,
+        path(&a),
+        PathRef::closed(&b.vertices).with_sheets(&shifted),
+    )
+    .unwrap();
+    assert_eq!(c.on_m2, 1);
+    // And a search that must avoid a cannot produce b on that sheet.
+    let mut obstacles = Obstacles::new(mesh, PropagationOptions::default().k_ring);
+    obstacles.add_loop(mesh, &a);
+    let constrained = search.avoiding(&obstacles);
+    for s in 0..4 {
+        let w = nearest(mesh, DVec3::new(0.0, big + small, 0.0));
+        if let Some(lp) = constrained.minimal_loop(w, s, f64::INFINITY, &mut scratch) {
+            let c = count_crossings(mesh, path(&a), path(&lp)).unwrap();
+            assert_eq!(c.on_m2, 0, "sheet {s}");
+        }
+    }
+}
