@@ -4,6 +4,7 @@ use std::time::Instant;
 
 use dualloops::field::{CrossField, FieldOptions, cross_field};
 use dualloops::mesh::io::ObjWriter;
+use dualloops::preview::{PreviewOptions, Scene, render_png};
 use dualloops::report::{self, FieldReport, INFO_SHARP_ANGLE_DEG, InputReport, Report};
 
 use crate::cli::FieldArgs;
@@ -26,6 +27,13 @@ pub fn run(args: &FieldArgs) -> Result<(), CliError> {
     let out = OutputDir::create(&args.output)?;
     out.write("field.obj", &field_obj(&field))?;
     out.write("singularities.obj", &singularities_obj(&field))?;
+    let png = render_png(&field_scene(&field), &PreviewOptions::default()).map_err(|e| {
+        CliError::Stage {
+            stage: "preview",
+            message: e.to_string(),
+        }
+    })?;
+    out.write("preview.png", &png)?;
 
     let mut report = Report::new();
     report.input = Some(InputReport::from_mesh(
@@ -48,7 +56,7 @@ pub fn run(args: &FieldArgs) -> Result<(), CliError> {
             .map_or_else(FieldReport::default, Clone::clone);
         eprintln!(
             "{}: {} singularities (+{} / -{}), index sum {} (Euler characteristic {}); wrote \
-             field.obj, singularities.obj and report.json to {}",
+             field.obj, singularities.obj, preview.png and report.json to {}",
             surface.name,
             f.singularities,
             f.positive,
@@ -95,4 +103,25 @@ fn singularities_obj(field: &CrossField) -> Vec<u8> {
         obj.point(v);
     }
     obj.finish()
+}
+
+/// The surface with its singularities: red for positive, blue for negative index.
+fn field_scene(field: &CrossField) -> Scene<'_> {
+    let points = field
+        .singularities()
+        .iter()
+        .map(|s| {
+            let colour = if s.index_quarters > 0 {
+                [220, 40, 40]
+            } else {
+                [40, 80, 220]
+            };
+            (field.mesh().position(s.vertex), colour, 5.0)
+        })
+        .collect();
+    Scene {
+        mesh: Some(field.mesh()),
+        points,
+        ..Scene::default()
+    }
 }

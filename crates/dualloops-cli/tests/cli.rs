@@ -263,4 +263,6 @@ fn field_writes_its_files_and_report() {
     // Two segments per face (of the possibly refined mesh: at least the input's faces).
     assert!(field.lines().filter(|l| l.starts_with("l ")).count() as u64 >= 2 * faces);
     assert!(json["timings_s"]["field"].as_f64().unwrap() > 0.0);
+    let png = std::fs::read(out_dir.join("preview.png")).unwrap();
+    assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
 }

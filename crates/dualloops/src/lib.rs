@@ -14,6 +14,7 @@
 //! * [`covering`]: the branched coverings M4 / M2 induced by the field.
 //! * [`propagate`]: the propagation graph P and minimal admissible loops.
 //! * [`crossing`]: an independent count of crossings between loops on M and M2.
+//! * [`preview`]: a software-rendered picture of a surface with lines and points.
 //! * [`report`]: the numbers of `report.json`.
 
 #![warn(missing_docs)]
@@ -23,6 +24,7 @@ pub mod crossing;
 pub mod curvature;
 pub mod field;
 pub mod mesh;
+pub mod preview;
 pub mod propagate;
 pub mod report;
 
