@@ -32,6 +32,14 @@ pub enum CliError {
         /// Why.
         message: String,
     },
+    /// The run did what is built, then reached a stage that is not (exit 1).
+    #[error("{what} is not yet implemented; {done}")]
+    Partial {
+        /// The missing stage.
+        what: &'static str,
+        /// What was done and written before it.
+        done: String,
+    },
     /// A stage that is not built yet (exit 1).
     #[error("{0} is not yet implemented")]
     NotImplemented(&'static str),
@@ -50,7 +58,10 @@ impl CliError {
     pub fn exit_code(&self) -> u8 {
         match self {
             CliError::Input { .. } | CliError::Surface { .. } => 2,
-            CliError::Stage { .. } | CliError::NotImplemented(_) | CliError::Output { .. } => 1,
+            CliError::Stage { .. }
+            | CliError::Partial { .. }
+            | CliError::NotImplemented(_)
+            | CliError::Output { .. } => 1,
         }
     }
 }

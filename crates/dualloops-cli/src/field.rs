@@ -9,43 +9,73 @@ use dualloops::report::{self, FieldReport, INFO_SHARP_ANGLE_DEG, InputReport, Re
 
 use crate::cli::FieldArgs;
 use crate::error::CliError;
-use crate::input;
+use crate::input::{self, Surface};
 use crate::output::{OutputDir, print_json};
 
-/// Runs `dualloops field`.
-pub fn run(args: &FieldArgs) -> Result<(), CliError> {
-    let start = Instant::now();
-    let surface = input::load(args.input.as_deref())?;
-    let field_start = Instant::now();
-    let field =
-        cross_field(&surface.mesh, &FieldOptions::default()).map_err(|e| CliError::Stage {
-            stage: "field",
-            message: e.to_string(),
-        })?;
-    let field_seconds = field_start.elapsed().as_secs_f64();
+/// A computed cross field and the seconds it took.
+pub struct FieldRun {
+    /// The field (on the possibly refined mesh).
+    pub field: CrossField,
+    /// Seconds spent on curvature and field.
+    pub seconds: f64,
+}
 
-    let out = OutputDir::create(&args.output)?;
-    out.write("field.obj", &field_obj(&field))?;
-    out.write("singularities.obj", &singularities_obj(&field))?;
-    let png = render_png(&field_scene(&field), &PreviewOptions::default()).map_err(|e| {
+/// Computes the cross field of a surface.
+pub fn compute(surface: &Surface, options: &FieldOptions) -> Result<FieldRun, CliError> {
+    let start = Instant::now();
+    let field = cross_field(&surface.mesh, options).map_err(|e| CliError::Stage {
+        stage: "field",
+        message: e.to_string(),
+    })?;
+    Ok(FieldRun {
+        field,
+        seconds: start.elapsed().as_secs_f64(),
+    })
+}
+
+/// Writes `singularities.obj` and `preview.png` (and `field.obj` if `with_lines`).
+pub fn write_outputs(
+    out: &OutputDir,
+    field: &CrossField,
+    with_lines: bool,
+) -> Result<(), CliError> {
+    if with_lines {
+        out.write("field.obj", &field_obj(field))?;
+    }
+    out.write("singularities.obj", &singularities_obj(field))?;
+    let png = render_png(&field_scene(field), &PreviewOptions::default()).map_err(|e| {
         CliError::Stage {
             stage: "preview",
             message: e.to_string(),
         }
     })?;
-    out.write("preview.png", &png)?;
+    out.write("preview.png", &png)
+}
 
+/// The report's `input` and `field` sections and timings.
+pub fn report(surface: &Surface, run: &FieldRun, sharp_angle_deg: f64, start: Instant) -> Report {
     let mut report = Report::new();
     report.input = Some(InputReport::from_mesh(
         &surface.name,
         &surface.mesh,
-        INFO_SHARP_ANGLE_DEG,
+        sharp_angle_deg,
     ));
-    report.field = Some(FieldReport::from_field(&field));
+    report.field = Some(FieldReport::from_field(&run.field));
     report.timings_s.load = Some(surface.load_seconds);
-    report.timings_s.field = Some(field_seconds);
+    report.timings_s.field = Some(run.seconds);
     report.timings_s.total = Some(start.elapsed().as_secs_f64());
     report.peak_memory_bytes = report::peak_memory_bytes();
+    report
+}
+
+/// Runs `dualloops field`.
+pub fn run(args: &FieldArgs) -> Result<(), CliError> {
+    let start = Instant::now();
+    let surface = input::load(args.input.as_deref())?;
+    let run = compute(&surface, &FieldOptions::default())?;
+    let out = OutputDir::create(&args.output)?;
+    write_outputs(&out, &run.field, true)?;
+    let report = report(&surface, &run, INFO_SHARP_ANGLE_DEG, start);
     out.write_report(&report)?;
     if args.json {
         print_json(&report)?;

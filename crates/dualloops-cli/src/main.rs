@@ -5,13 +5,14 @@ mod error;
 mod field;
 mod info;
 mod input;
+mod layout;
 mod output;
 
 use std::process::ExitCode;
 
 use clap::Parser;
 
-use crate::cli::{Cli, Command, LayoutArgs};
+use crate::cli::{Cli, Command};
 use crate::error::CliError;
 
 fn main() -> ExitCode {
@@ -39,18 +40,10 @@ fn main() -> ExitCode {
 
 fn run(cli: Cli) -> Result<(), CliError> {
     match cli.command {
-        None => layout(&cli.layout),
-        Some(Command::Layout(args)) => layout(&args),
+        None => layout::run(&cli.layout),
+        Some(Command::Layout(args)) => layout::run(&args),
         Some(Command::Info(args)) => info::run(&args),
         Some(Command::Field(args)) => field::run(&args),
         Some(Command::Bench(_)) => Err(CliError::NotImplemented("`dualloops bench`")),
     }
-}
-
-fn layout(args: &LayoutArgs) -> Result<(), CliError> {
-    let surface = input::load(args.input.as_deref())?;
-    surface.require_closed_connected()?;
-    Err(CliError::NotImplemented(
-        "the layout (`dualloops layout`; the input was read and validated, `dualloops info` reports on it)",
-    ))
 }

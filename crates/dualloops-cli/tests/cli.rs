@@ -5,9 +5,14 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 fn dualloops(args: &[&str]) -> Output {
+    dualloops_in(&std::env::temp_dir(), args)
+}
+
+/// Runs the binary with `dir` as the working folder (where `dualloops-out/` goes).
+fn dualloops_in(dir: &Path, args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_dualloops"))
         .args(args)
-        .current_dir(std::env::temp_dir())
+        .current_dir(dir)
         .output()
         .expect("the binary runs")
 }
@@ -169,16 +174,29 @@ fn layout_refuses_open_surfaces_and_says_what_is_not_built() {
     assert_eq!(out.status.code(), Some(2));
     assert!(stderr(&out).contains("boundary loop"), "{}", stderr(&out));
 
-    let (_dir, path) = write_temp("closed.obj", OCTAHEDRON.as_bytes());
-    let out = dualloops(&[path.to_str().unwrap()]);
+    let (dir, path) = write_temp("closed.obj", OCTAHEDRON.as_bytes());
+    let out = dualloops_in(
+        dir.path(),
+        &[path.to_str().unwrap(), "--features", "40", "--json"],
+    );
     assert_eq!(out.status.code(), Some(1));
     let err = stderr(&out);
     assert!(err.contains("not yet implemented"), "{err}");
     assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    // What is built ran: the report on stdout and in the default output folder.
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).expect("stdout is JSON");
+    assert_eq!(json["params"]["feature_angle_deg"], 40.0);
+    assert_eq!(json["params"]["alpha"], 30.0);
+    assert_eq!(json["field"]["index_sum"], 2.0);
+    assert!(json["loops"].is_null());
+    assert!(dir.path().join("dualloops-out/report.json").is_file());
 
-    let out = dualloops(&[]);
+    // No input: the demo surface.
+    let dir = tempfile::tempdir().unwrap();
+    let out = dualloops_in(dir.path(), &[]);
     assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
     assert!(stderr(&out).contains("not yet implemented"));
+    assert!(dir.path().join("dualloops-out/preview.png").is_file());
 }
 
 /// `info --json` agrees with the independent Python checker on every shared mesh.
