@@ -327,3 +327,73 @@ fn the_checker_sees_a_deliberate_crossing() {
         }
     }
 }
+
+/// Minimal loops from random starts, checked one by one: structurally valid and, by the
+/// independent checker, free of self crossings on M2 (the search resolves them, paper
+/// section 5.1.1). With `greedy`, each loop is added as an obstacle for the next (as in
+/// a greedy arrangement) and must not cross the ones before on M2 either.
+fn uncrossed_loops(name: &str, setup: &Setup, count: usize, seed: u64, greedy: bool) -> usize {
+    let mesh = setup.field.mesh();
+    let mut obstacles = Obstacles::new(mesh, PropagationOptions::default().k_ring);
+    let mut loops: Vec<Loop> = Vec::new();
+    let mut rng = Rng(seed);
+    let mut scratch = SearchScratch::default();
+    let mut found = 0;
+    for _ in 0..20 * count {
+        if found == count {
+            break;
+        }
+        let v = rng.below(mesh.n_vertices()) as u32;
+        let s = rng.below(4) as u8;
+        if setup.covering.is_branch_point(v) {
+            continue;
+        }
+        let search = LoopSearch::new(mesh, &setup.covering, &setup.graph).avoiding(&obstacles);
+        let Some(lp) = search.minimal_loop(v, s, f64::INFINITY, &mut scratch) else {
+            continue;
+        };
+        check_loop(setup, &lp);
+        let own = count_self_crossings(mesh, path(&lp)).expect("valid loop");
+        assert_eq!(
+            own.on_m2, 0,
+            "{name} seed {seed}: loop {found} (from ({v}, {s})) crosses itself on M2"
+        );
+        found += 1;
+        if greedy {
+            for (i, other) in loops.iter().enumerate() {
+                let c = count_crossings(mesh, path(&lp), path(other)).expect("valid loops");
+                assert_eq!(
+                    c.on_m2, 0,
+                    "{name} seed {seed}: loop {found} crosses loop {i} on M2"
+                );
+            }
+            obstacles.add_loop(mesh, &lp);
+            loops.push(lp);
+        }
+    }
+    found
+}
+
+#[test]
+fn found_loops_have_no_self_crossings_on_m2() {
+    // Without resolving, these meshes and seeds give loops that cross themselves on M2
+    // (genus 2 seeds 1-3, fertility_9k seed 2, kitten seeds 1-2, spot seeds 1 and 3).
+    let mut meshes = vec![("demo", shapes::demo()), ("genus 2", shapes::genus2(2))];
+    if let Some(dir) = common::meshes_dir() {
+        for name in ["fertility_9k.obj", "kitten.obj", "spot.obj"] {
+            meshes.push((
+                name,
+                dualloops::mesh::io::load(&dir.join(name)).unwrap().mesh,
+            ));
+        }
+    }
+    for (name, mesh) in &meshes {
+        let setup = setup(mesh);
+        for seed in 1..=3 {
+            let greedy = uncrossed_loops(name, &setup, 25, seed, true);
+            assert_eq!(greedy, 25, "{name} seed {seed}: only {greedy} greedy loops");
+            let free = uncrossed_loops(name, &setup, 40, 100 + seed, false);
+            assert_eq!(free, 40, "{name} seed {seed}: only {free} loops");
+        }
+    }
+}

@@ -5,6 +5,7 @@ mod expmap;
 mod graph;
 mod obstacles;
 mod search;
+mod uncross;
 
 pub use graph::{
     DROPPED, DiskPoint, MAX_K_RING, MAX_VERTICES, PropagationGraph, PropagationOptions,

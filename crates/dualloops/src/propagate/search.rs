@@ -10,6 +10,7 @@ use std::cmp::Reverse;
 use radix_heap::RadixHeapMap;
 use rayon::prelude::*;
 
+use super::uncross::resolve_self_crossings;
 use super::{Obstacles, PassFlags, PropagationGraph};
 use crate::covering::Covering;
 use crate::mesh::TriMesh;
@@ -21,13 +22,19 @@ const NONE: u32 = u32::MAX;
 pub struct Loop {
     /// The mesh vertices of the closed edge path, in order; the first is not repeated at
     /// the end. Consecutive vertices (and the last and the first) share a mesh edge.
+    ///
+    /// This path (with `sheets`) is authoritative: small self crossings on M2 of the
+    /// path as found are resolved by reconnecting it (paper section 5.1.1), after which
+    /// `graph_edges` and `corners` no longer describe it exactly.
     pub vertices: Vec<u32>,
     /// The M4 sheet at each vertex.
     pub sheets: Vec<u8>,
-    /// The propagation-graph edges the loop was found along.
+    /// The propagation-graph edges the loop was found along (before any self crossings
+    /// were resolved; they chain from `start` back to it on M4 and add up to `cost`).
     pub graph_edges: Vec<u32>,
     /// Where each graph edge starts: indices into `vertices` (after removing retraced
-    /// steps a corner moves to the next remaining vertex).
+    /// steps a corner moves to the next remaining vertex). Approximate once self
+    /// crossings were resolved: they are then merely kept in range.
     pub corners: Vec<u32>,
     /// The lifted vertex the loop was searched from: its first graph edge starts there.
     pub start: (u32, u8),
@@ -244,6 +251,14 @@ impl<'a> LoopSearch<'a> {
         debug_assert_eq!(s, sheet, "a loop must close on M4");
         debug_assert_eq!(vertices.first(), Some(&vertex));
         remove_spikes(&mut vertices, &mut sheets, &mut corners);
+        if resolve_self_crossings(self.mesh, self.covering, &mut vertices, &mut sheets) > 0 {
+            // A figure eight may have been cut short: keep the corners in range.
+            let last = vertices.len() as u32 - 1;
+            for c in &mut corners {
+                *c = (*c).min(last);
+            }
+            corners.dedup();
+        }
         Loop {
             vertices,
             sheets,
