@@ -216,59 +216,6 @@ fn path(lp: &Loop) -> PathRef<'_> {
     PathRef::closed(&lp.vertices).with_sheets(&lp.sheets)
 }
 
-/// Adds up to `count` loops from random starts, each avoiding the ones before, and
-/// checks with the independent checker that none crosses another (or itself) on M2.
-fn greedy_arrangement(name: &str, mesh: &TriMesh, count: usize, seed: u64) -> usize {
-    let setup = setup(mesh);
-    let mesh = setup.field.mesh();
-    let mut obstacles = Obstacles::new(mesh, PropagationOptions::default().k_ring);
-    let mut loops: Vec<Loop> = Vec::new();
-    let mut rng = Rng(seed);
-    let mut scratch = SearchScratch::default();
-    let mut m_crossings = 0;
-    for _ in 0..20 * count {
-        if loops.len() == count {
-            break;
-        }
-        let v = rng.below(mesh.n_vertices()) as u32;
-        let s = rng.below(4) as u8;
-        if setup.covering.is_branch_point(v) {
-            continue;
-        }
-        let search = LoopSearch::new(mesh, &setup.covering, &setup.graph).avoiding(&obstacles);
-        let Some(lp) = search.minimal_loop(v, s, f64::INFINITY, &mut scratch) else {
-            continue;
-        };
-        check_loop(&setup, &lp);
-        let own = count_self_crossings(mesh, path(&lp)).expect("valid loop");
-        assert_eq!(
-            own.on_m2,
-            0,
-            "{name}: loop {} crosses itself on M2",
-            loops.len()
-        );
-        for (i, other) in loops.iter().enumerate() {
-            let c = count_crossings(mesh, path(&lp), path(other)).expect("valid loops");
-            assert_eq!(
-                c.on_m2,
-                0,
-                "{name}: loop {} crosses loop {i} on M2",
-                loops.len()
-            );
-            m_crossings += c.on_m;
-        }
-        obstacles.add_loop(mesh, &lp);
-        loops.push(lp);
-    }
-    assert_eq!(
-        loops.len(),
-        count,
-        "{name}: only {} loops found",
-        loops.len()
-    );
-    m_crossings
-}
-
 #[test]
 fn greedy_loops_never_cross_on_m2() {
     let mut meshes = vec![("demo", shapes::demo()), ("genus 2", shapes::genus2(2))];
@@ -282,7 +229,9 @@ fn greedy_loops_never_cross_on_m2() {
     }
     let mut transversal = 0;
     for (i, (name, mesh)) in meshes.iter().enumerate() {
-        transversal += greedy_arrangement(name, mesh, 10, 1000 + i as u64);
+        let (found, crossings) = uncrossed_loops(name, &setup(mesh), 10, 1000 + i as u64, true);
+        assert_eq!(found, 10, "{name}: only {found} loops found");
+        transversal += crossings;
     }
     // Loops on different M2 sheets do cross: the arrangement is not trivially apart.
     assert!(transversal > 0);
@@ -331,14 +280,21 @@ fn the_checker_sees_a_deliberate_crossing() {
 /// Minimal loops from random starts, checked one by one: structurally valid and, by the
 /// independent checker, free of self crossings on M2 (the search resolves them, paper
 /// section 5.1.1). With `greedy`, each loop is added as an obstacle for the next (as in
-/// a greedy arrangement) and must not cross the ones before on M2 either.
-fn uncrossed_loops(name: &str, setup: &Setup, count: usize, seed: u64, greedy: bool) -> usize {
+/// a greedy arrangement) and must not cross the ones before on M2 either. Returns how
+/// many loops were found and how often they cross each other on M (transversally).
+fn uncrossed_loops(
+    name: &str,
+    setup: &Setup,
+    count: usize,
+    seed: u64,
+    greedy: bool,
+) -> (usize, usize) {
     let mesh = setup.field.mesh();
     let mut obstacles = Obstacles::new(mesh, PropagationOptions::default().k_ring);
     let mut loops: Vec<Loop> = Vec::new();
     let mut rng = Rng(seed);
     let mut scratch = SearchScratch::default();
-    let mut found = 0;
+    let (mut found, mut on_m) = (0, 0);
     for _ in 0..20 * count {
         if found == count {
             break;
@@ -366,12 +322,13 @@ fn uncrossed_loops(name: &str, setup: &Setup, count: usize, seed: u64, greedy: b
                     c.on_m2, 0,
                     "{name} seed {seed}: loop {found} crosses loop {i} on M2"
                 );
+                on_m += c.on_m;
             }
             obstacles.add_loop(mesh, &lp);
             loops.push(lp);
         }
     }
-    found
+    (found, on_m)
 }
 
 #[test]
@@ -390,9 +347,9 @@ fn found_loops_have_no_self_crossings_on_m2() {
     for (name, mesh) in &meshes {
         let setup = setup(mesh);
         for seed in 1..=3 {
-            let greedy = uncrossed_loops(name, &setup, 25, seed, true);
+            let (greedy, _) = uncrossed_loops(name, &setup, 25, seed, true);
             assert_eq!(greedy, 25, "{name} seed {seed}: only {greedy} greedy loops");
-            let free = uncrossed_loops(name, &setup, 40, 100 + seed, false);
+            let (free, _) = uncrossed_loops(name, &setup, 40, 100 + seed, false);
             assert_eq!(free, 40, "{name} seed {seed}: only {free} loops");
         }
     }
