@@ -160,7 +160,12 @@ impl CrossField {
     /// The sum of all singularity indices (the Euler characteristic on a closed surface,
     /// by Poincaré–Hopf).
     pub fn index_sum(&self) -> f64 {
-        self.singularities.iter().map(Singularity::index).sum()
+        // `+ 0.0` turns the empty sum's −0.0 into 0.0.
+        self.singularities
+            .iter()
+            .map(Singularity::index)
+            .sum::<f64>()
+            + 0.0
     }
     /// How many edges joining two singular vertices were split.
     pub fn edges_split(&self) -> usize {

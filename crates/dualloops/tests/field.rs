@@ -120,6 +120,7 @@ fn torus_field_follows_meridians_and_parallels() {
     let f = field(&mesh);
     check_field("torus", &f);
     assert!(f.singularities().is_empty(), "{:?}", f.singularities());
+    assert!(f.index_sum().is_sign_positive(), "0, not -0");
     let mut worst: f64 = 0.0;
     for face in 0..mesh.n_faces() as u32 {
         let c = mesh.face_centroid(face);
