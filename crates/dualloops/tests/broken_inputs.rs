@@ -1,6 +1,8 @@
 //! A corpus of broken (and repairable) files, each generated here, each checked for its
 //! specific error variant and, where it matters, the message naming the place.
 
+mod common;
+
 use dualloops::DVec3;
 use dualloops::mesh::io::{self, Format, LoadError, LoadedMesh, ReadError};
 use dualloops::mesh::{MeshError, SurfaceError, TriMesh};
@@ -57,24 +59,7 @@ const TETRA_V: [[f64; 3]; 4] = [
 ];
 const TETRA_F: [[u32; 3]; 4] = [[0, 2, 1], [0, 1, 3], [1, 2, 3], [0, 3, 2]];
 
-const OCTA_V: [[f64; 3]; 6] = [
-    [1.0, 0.0, 0.0],
-    [-1.0, 0.0, 0.0],
-    [0.0, 1.0, 0.0],
-    [0.0, -1.0, 0.0],
-    [0.0, 0.0, 1.0],
-    [0.0, 0.0, -1.0],
-];
-const OCTA_F: [[u32; 3]; 8] = [
-    [0, 2, 4],
-    [2, 1, 4],
-    [1, 3, 4],
-    [3, 0, 4],
-    [2, 0, 5],
-    [1, 2, 5],
-    [3, 1, 5],
-    [0, 3, 5],
-];
+use common::{OCTAHEDRON_FACES as OCTA_F, OCTAHEDRON_POSITIONS as OCTA_V};
 
 /// A binary little-endian PLY of a tetrahedron.
 fn binary_ply() -> Vec<u8> {

@@ -2,6 +2,8 @@
 //! triangles identically (OBJ, PLY ASCII, PLY binary); OFF and STL files generated here
 //! read back to the surfaces they were made from.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 
 use dualloops::DVec3;
@@ -19,26 +21,13 @@ fn tetrahedron() -> TriMesh {
 }
 
 fn octahedron_positions() -> Vec<DVec3> {
-    vec![
-        DVec3::X,
-        DVec3::NEG_X,
-        DVec3::Y,
-        DVec3::NEG_Y,
-        DVec3::Z,
-        DVec3::NEG_Z,
-    ]
+    common::OCTAHEDRON_POSITIONS
+        .iter()
+        .map(|&p| DVec3::from_array(p))
+        .collect()
 }
 
-const OCTAHEDRON: [[u32; 3]; 8] = [
-    [0, 2, 4],
-    [2, 1, 4],
-    [1, 3, 4],
-    [3, 0, 4],
-    [2, 0, 5],
-    [1, 2, 5],
-    [3, 1, 5],
-    [0, 3, 5],
-];
+use common::OCTAHEDRON_FACES as OCTAHEDRON;
 
 /// An octahedron with awkward coordinates: thirds, tiny and huge magnitudes, subnormal
 /// offsets, so that any lossy float formatting would show.
