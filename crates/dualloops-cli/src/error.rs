@@ -40,9 +40,6 @@ pub enum CliError {
         /// What was done and written before it.
         done: String,
     },
-    /// A stage that is not built yet (exit 1).
-    #[error("{0} is not yet implemented")]
-    NotImplemented(&'static str),
     /// An output file could not be written (exit 1).
     #[error("cannot write {}: {source}", path.display())]
     Output {
@@ -58,10 +55,7 @@ impl CliError {
     pub fn exit_code(&self) -> u8 {
         match self {
             CliError::Input { .. } | CliError::Surface { .. } => 2,
-            CliError::Stage { .. }
-            | CliError::Partial { .. }
-            | CliError::NotImplemented(_)
-            | CliError::Output { .. } => 1,
+            CliError::Stage { .. } | CliError::Partial { .. } | CliError::Output { .. } => 1,
         }
     }
 }

@@ -1,5 +1,6 @@
 //! The `dualloops` command-line tool: see `CONTRACT.md` for the contract it keeps.
 
+mod bench;
 mod cli;
 mod error;
 mod field;
@@ -44,6 +45,6 @@ fn run(cli: Cli) -> Result<(), CliError> {
         Some(Command::Layout(args)) => layout::run(&args),
         Some(Command::Info(args)) => info::run(&args),
         Some(Command::Field(args)) => field::run(&args),
-        Some(Command::Bench(_)) => Err(CliError::NotImplemented("`dualloops bench`")),
+        Some(Command::Bench(args)) => bench::run(&args),
     }
 }

@@ -284,3 +284,24 @@ fn field_writes_its_files_and_report() {
     let png = std::fs::read(out_dir.join("preview.png")).unwrap();
     assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
 }
+
+#[test]
+fn bench_prints_a_row_per_mesh_and_says_what_is_missing() {
+    let (dir, path) = write_temp("octahedron.obj", OCTAHEDRON.as_bytes());
+    let p = path.to_str().unwrap();
+    let out = dualloops_in(dir.path(), &["bench", p, p, "--json"]);
+    assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
+    assert!(stderr(&out).contains("not yet implemented"));
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).expect("stdout is JSON");
+    let rows = json.as_array().expect("an array of reports");
+    assert_eq!(rows.len(), 2);
+    assert_eq!(rows[0]["input"]["faces"], 8);
+    assert_eq!(rows[0]["field"]["index_sum"], 2.0);
+    let out = dualloops_in(dir.path(), &["bench", p]);
+    let table = String::from_utf8(out.stdout).unwrap();
+    assert!(table.starts_with("name"), "{table}");
+    assert!(
+        table.lines().nth(1).unwrap().starts_with("octahedron.obj"),
+        "{table}"
+    );
+}
