@@ -174,9 +174,7 @@ impl CrossField {
     /// The smallest angle between `dir` (a tangent vector of face `f`) and any of the
     /// cross's four directions there, in radians, in [0, π/4].
     pub fn deviation(&self, f: u32, dir: DVec3) -> f64 {
-        let e1 = self.frame[f as usize];
-        let e2 = self.mesh.face_normal(f).cross(e1);
-        let a = dir.dot(e2).atan2(dir.dot(e1)) - self.angle[f as usize];
+        let a = angle_in_frame(&self.mesh, &self.frame, f, dir) - self.angle[f as usize];
         reduce_quarter(a).abs()
     }
 }
@@ -224,13 +222,16 @@ fn wrap_quarter(a: f64) -> f64 {
     a.rem_euclid(FRAC_PI_2)
 }
 
+/// The angle of tangent vector `d` of face `f` in the face's frame.
+fn angle_in_frame(mesh: &TriMesh, frame: &[DVec3], f: u32, d: DVec3) -> f64 {
+    let e1 = frame[f as usize];
+    let e2 = mesh.face_normal(f).cross(e1);
+    d.dot(e2).atan2(d.dot(e1))
+}
+
 /// The transport angle ρ of every interior half-edge.
 fn transport_angles(mesh: &TriMesh, frame: &[DVec3]) -> Vec<f64> {
-    let angle_in = |f: u32, d: DVec3| {
-        let e1 = frame[f as usize];
-        let e2 = mesh.face_normal(f).cross(e1);
-        d.dot(e2).atan2(d.dot(e1))
-    };
+    let angle_in = |f: u32, d: DVec3| angle_in_frame(mesh, frame, f, d);
     (0..mesh.n_halfedges() as u32)
         .map(|h| match mesh.twin(h) {
             Some(t) => {
@@ -251,11 +252,7 @@ fn solve_angles(
     options: &FieldOptions,
 ) -> Result<Vec<f64>, FieldError> {
     let nf = mesh.n_faces();
-    let angle_in = |f: u32, d: DVec3| {
-        let e1 = frame[f as usize];
-        let e2 = mesh.face_normal(f).cross(e1);
-        d.dot(e2).atan2(d.dot(e1))
-    };
+    let angle_in = |f: u32, d: DVec3| angle_in_frame(mesh, frame, f, d);
     let power = |a: f64| c64::new((4.0 * a).cos(), (4.0 * a).sin());
 
     // Hard constraints: faces on a sharp edge take the direction of their longest one.

@@ -222,6 +222,10 @@ impl TriMesh {
             current: Some(start),
         }
     }
+    /// The half-edge from `v` to `w`, if they are neighbours (a scan of `v`'s ring).
+    pub fn halfedge_between(&self, v: u32, w: u32) -> Option<u32> {
+        self.outgoing(v).find(|&h| self.head(h) == w)
+    }
     /// The neighbours of `v` in counter-clockwise order. For a boundary vertex the
     /// list runs from one boundary neighbour to the other.
     pub fn one_ring(&self, v: u32) -> impl Iterator<Item = u32> + '_ {

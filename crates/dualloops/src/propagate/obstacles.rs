@@ -98,7 +98,10 @@ impl Obstacles {
             let v = lp.vertices[i];
             let prev = lp.vertices[(i + n - 1) % n];
             let next = lp.vertices[(i + 1) % n];
-            let (Some(hp), Some(hn)) = (halfedge(mesh, v, prev), halfedge(mesh, v, next)) else {
+            let (Some(hp), Some(hn)) = (
+                mesh.halfedge_between(v, prev),
+                mesh.halfedge_between(v, next),
+            ) else {
                 continue;
             };
             let list = &mut self.passes[v as usize];
@@ -164,7 +167,9 @@ impl Obstacles {
         let mut out = 0;
         let rank_u_at_w = match mesh.twin(h) {
             Some(t) => self.ring_rank[t as usize],
-            None => halfedge(mesh, w, u).map_or(0, |t| self.ring_rank[t as usize]),
+            None => mesh
+                .halfedge_between(w, u)
+                .map_or(0, |t| self.ring_rank[t as usize]),
         };
         for (j, p) in at_w.iter().enumerate() {
             if p.m2 != sw % 2 {
@@ -224,9 +229,4 @@ impl Obstacles {
         };
         if inside { LEFT } else { RIGHT }
     }
-}
-
-/// The half-edge from `v` to `w`, if they are neighbours.
-fn halfedge(mesh: &TriMesh, v: u32, w: u32) -> Option<u32> {
-    mesh.outgoing(v).find(|&h| mesh.head(h) == w)
 }

@@ -300,8 +300,7 @@ fn valid_lift(mesh: &TriMesh, covering: &Covering, v: &[u32], s: &[u8]) -> bool 
         if covering.is_branch_point(a) || v[(i + n - 1) % n] == b {
             return false;
         }
-        mesh.outgoing(a)
-            .find(|&h| mesh.head(h) == b)
+        mesh.halfedge_between(a, b)
             .is_some_and(|h| covering.step(h, s[i]) == s[(i + 1) % n])
     })
 }
