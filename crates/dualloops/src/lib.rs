@@ -13,12 +13,14 @@
 //! * [`field`]: the smooth cross field aligned with them, matchings and singularities.
 //! * [`covering`]: the branched coverings M4 / M2 induced by the field.
 //! * [`propagate`]: the propagation graph P and minimal admissible loops.
+//! * [`arrange`]: the loop arrangement: regions, their topology and valence.
 //! * [`crossing`]: an independent count of crossings between loops on M and M2.
 //! * [`preview`]: a software-rendered picture of a surface with lines and points.
 //! * [`report`]: the numbers of `report.json`.
 
 #![warn(missing_docs)]
 
+pub mod arrange;
 pub mod covering;
 pub mod crossing;
 pub mod curvature;

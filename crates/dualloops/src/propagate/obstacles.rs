@@ -5,7 +5,8 @@
 //! side (the loop's whiskers). A front label carries, for every pass at its vertex, a
 //! flag saying from which side the path got onto the loop (two bits per pass); moving
 //! along the loop keeps the flag, moving off it to the other side is refused. Loops on
-//! the other M2 sheet are transversal and ignored.
+//! the other M2 sheet are transversal: they may be crossed, but only at a vertex, never
+//! run along (see [`crate::arrange`], which relies on it).
 
 use crate::mesh::TriMesh;
 
@@ -155,8 +156,18 @@ impl Obstacles {
         }
         // Leaving passes at u for the side of w: only onto the side we came from.
         for (j, p) in at_u.iter().enumerate() {
+            let along = w == p.prev || w == p.next;
+            if p.m2 != su % 2 {
+                // A transversal loop may be crossed, but not run along: then loops of
+                // different M2 sheets meet only at single vertices, and every shared
+                // edge holds parallel strands (which the arrangement orders exactly).
+                if along {
+                    return None;
+                }
+                continue;
+            }
             let flag = (flags >> (2 * j)) & 0b11;
-            if flag == 0 || p.m2 != su % 2 || w == p.prev || w == p.next {
+            if flag == 0 || along {
                 continue;
             }
             if self.side(p, self.ring_rank[h as usize]) != flag {

@@ -1,0 +1,628 @@
+//! The loop arrangement (paper sections 4.1 and 4.6): the regions the dual loops cut the
+//! surface into, with their topology and valence, computed exactly.
+//!
+//! Loops are edge paths, so several of them may run along one mesh edge, and regions
+//! without a single triangle exist between such parallel strands. The arrangement is
+//! read off the least perturbation that puts the loops in general position, without
+//! refining the mesh:
+//!
+//! * every mesh edge becomes a thin band holding its strands side by side, ordered left
+//!   to right of the edge's canonical half-edge; the *gaps* between (and beside) them are
+//!   pieces of regions;
+//! * every vertex becomes a small disc; each pass of a loop through it is a chord between
+//!   the strand points of its two edges on the disc's rim; the chords cut the disc into
+//!   *cells*;
+//! * every triangle is one piece, touching the outer gaps of its three bands.
+//!
+//! Strands on an edge are ordered by where they part when followed backwards from the
+//! edge's tail (lexicographically, by the counter-clockwise order of the edges they
+//! leave by). Strands that share an edge lie on the same M2 sheet, never cross on M2 (the
+//! arrangement is M2-simple) and so keep one order along their whole common section; the
+//! order then agrees at both ends. (Loops of different M2 sheets never run along one
+//! another, see [`crate::propagate::Obstacles`]; they cross at single vertices, where
+//! their chords cross.)
+//!
+//! Regions are the connected unions of pieces. Counting the pieces as open cells gives
+//! each region's Euler characteristic χ = faces − gaps + cells, and a crossing of two
+//! chords gives each of its four cells a corner: a disc region with k corners bounds k
+//! loop segments (its valence).
+
+use std::collections::HashMap;
+
+use thiserror::Error;
+
+use crate::field::Singularity;
+use crate::mesh::TriMesh;
+use crate::propagate::Loop;
+
+/// Why the loops do not form an arrangement.
+#[derive(Debug, Clone, PartialEq, Eq, Error)]
+pub enum ArrangeError {
+    /// Two consecutive vertices of a loop share no mesh edge.
+    #[error("loop {loop_id}: vertices {index} and {next} share no mesh edge")]
+    NotAnEdge {
+        /// The loop.
+        loop_id: usize,
+        /// Its vertex position.
+        index: usize,
+        /// The next position.
+        next: usize,
+    },
+    /// A loop turns back on itself (`… u, v, u …`) or is shorter than 3 vertices.
+    #[error("loop {loop_id} is degenerate at vertex position {index}")]
+    Degenerate {
+        /// The loop.
+        loop_id: usize,
+        /// Its vertex position.
+        index: usize,
+    },
+    /// More loop passes through one vertex than the arrangement can resolve.
+    #[error("{passes} loop passes through vertex {vertex} (at most {MAX_CHORDS} are supported)")]
+    TooManyPasses {
+        /// The vertex.
+        vertex: u32,
+        /// Its passes.
+        passes: usize,
+    },
+}
+
+/// The most loop passes through one vertex ([`ArrangeError::TooManyPasses`] beyond).
+pub const MAX_CHORDS: usize = 64;
+
+/// One region of the arrangement (a dual face; a node of the primal layout).
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct Region {
+    /// Its Euler characteristic (1 for a disc).
+    pub euler: i64,
+    /// Its corners at loop intersections: its valence k when it is a disc.
+    pub corners: u32,
+    /// The singularities inside (indices into the field's singularity list).
+    pub singularities: Vec<u32>,
+    /// The sum of their indices, in quarter turns.
+    pub index_quarters: i32,
+    /// Number of triangles in it (0 for a thin region between parallel strands).
+    pub faces: u32,
+}
+
+impl Region {
+    /// Whether the region is a topological disc.
+    pub fn is_disc(&self) -> bool {
+        self.euler == 1
+    }
+
+    /// Whether χ − k/4 equals its index sum (paper Theorem 4.1: a disc of valence k holds
+    /// singularities of total index 1 − k/4).
+    pub fn valence_matches_index(&self) -> bool {
+        4 * self.euler - i64::from(self.corners) == i64::from(self.index_quarters)
+    }
+}
+
+/// A strand: the loop segment from vertex `seg` to vertex `seg + 1` of loop `loop_id`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct Strand {
+    loop_id: u32,
+    seg: u32,
+}
+
+/// The loops' arrangement on the surface: regions and intersections.
+#[derive(Debug, Clone)]
+pub struct Arrangement {
+    regions: Vec<Region>,
+    /// The region of every piece: faces, then gaps, then vertex cells.
+    piece_region: Vec<u32>,
+    gap_base: Vec<u32>,
+    cell_base: Vec<u32>,
+    singularity_region: Vec<u32>,
+    intersections: usize,
+    free_loops: usize,
+    /// Per edge, its strands left to right of the canonical half-edge.
+    strands: Vec<Vec<Strand>>,
+}
+
+impl Arrangement {
+    /// The arrangement of `loops` on `mesh`, whose field has `singularities` (for the
+    /// regions' contents; loops never pass a singular vertex).
+    pub fn new(
+        mesh: &TriMesh,
+        singularities: &[Singularity],
+        loops: &[Loop],
+    ) -> Result<Arrangement, ArrangeError> {
+        let paths: Vec<&[u32]> = loops.iter().map(|l| l.vertices.as_slice()).collect();
+        Self::from_paths(mesh, singularities, &paths)
+    }
+
+    /// The same from bare closed vertex paths.
+    pub fn from_paths(
+        mesh: &TriMesh,
+        singularities: &[Singularity],
+        loops: &[&[u32]],
+    ) -> Result<Arrangement, ArrangeError> {
+        Builder::new(mesh, loops)?.build(singularities)
+    }
+
+    /// The regions.
+    pub fn regions(&self) -> &[Region] {
+        &self.regions
+    }
+
+    /// Loop intersections (transversal crossings on the surface, self crossings included).
+    pub fn intersections(&self) -> usize {
+        self.intersections
+    }
+
+    /// Loop segments: dual edges between intersections (a loop without intersections is
+    /// one closed segment).
+    pub fn segments(&self) -> usize {
+        2 * self.intersections + self.free_loops
+    }
+
+    /// The region of face `f`.
+    pub fn face_region(&self, f: u32) -> u32 {
+        self.piece_region[f as usize]
+    }
+
+    /// The region of singularity `i` (an index into the field's singularity list).
+    pub fn singularity_region(&self, i: usize) -> u32 {
+        self.singularity_region[i]
+    }
+
+    /// The region of gap `j` (0 = beside the left face) of edge `e`.
+    pub fn gap_region(&self, e: u32, j: usize) -> u32 {
+        self.piece_region[(self.gap_base[e as usize] as usize) + j]
+    }
+
+    /// The region of the single cell of a vertex no loop passes.
+    pub fn vertex_region(&self, v: u32) -> Option<u32> {
+        let (a, b) = (self.cell_base[v as usize], self.cell_base[v as usize + 1]);
+        (b == a + 1).then(|| self.piece_region[a as usize])
+    }
+
+    /// Number of loop strands along edge `e`.
+    pub fn strands_on_edge(&self, e: u32) -> usize {
+        self.strands[e as usize].len()
+    }
+
+    /// The loops along edge `e`, left to right of its canonical half-edge.
+    pub fn edge_strands(&self, e: u32) -> impl Iterator<Item = (u32, u32)> + '_ {
+        self.strands[e as usize].iter().map(|s| (s.loop_id, s.seg))
+    }
+
+    /// Whether every region is a disc.
+    pub fn all_regions_discs(&self) -> bool {
+        self.regions.iter().all(Region::is_disc)
+    }
+
+    /// Whether Theorem 4.1 holds on every region.
+    pub fn valence_matches_index(&self) -> bool {
+        self.regions.iter().all(Region::valence_matches_index)
+    }
+
+    /// Pairs of singularities that share a region.
+    pub fn unseparated_singularity_pairs(&self) -> usize {
+        self.regions
+            .iter()
+            .map(|r| r.singularities.len() * r.singularities.len().saturating_sub(1) / 2)
+            .sum()
+    }
+
+    /// Regions whose valence is not 4.
+    pub fn irregular_regions(&self) -> usize {
+        self.regions.iter().filter(|r| r.corners != 4).count()
+    }
+}
+
+/// A vertex disc resolved into cells.
+struct DiscCells {
+    cells: u32,
+    /// Pairs of crossing chords.
+    crossings: Vec<(usize, usize)>,
+}
+
+/// The angle of rim point `i` of `n`: evenly spaced, with a fixed jitter so that no three
+/// chords meet in a point.
+fn rim_angle(i: usize, n: usize) -> f64 {
+    let jitter = ((i as f64 + 1.0) * 0.618_033_988_749_895).fract() - 0.5;
+    std::f64::consts::TAU * (i as f64 + 0.5 + 0.3 * jitter) / n as f64
+}
+
+/// Cuts the disc of a vertex with its chords: numbers its cells from `base`, unites every
+/// rim piece with the cell it touches, and records each chord crossing's four corners.
+///
+/// Chords are straight segments between points on a circle, so every cell is convex and
+/// is the set of points on one given side of every chord: a cell is its side vector.
+fn resolve_disc(
+    rim: &[Rim],
+    chords: &[(usize, usize, u32)],
+    base: u32,
+    unions: &mut Vec<(u32, u32)>,
+    corners: &mut Vec<u32>,
+) -> DiscCells {
+    let mut cells: HashMap<u64, u32> = HashMap::new();
+    let cell_of = |sides: u64, cells: &mut HashMap<u64, u32>| {
+        let n = cells.len() as u32;
+        base + *cells.entry(sides).or_insert(n)
+    };
+    let n_points = rim.iter().filter(|r| matches!(r, Rim::Point(_))).count();
+    if n_points == 0 {
+        for r in rim {
+            if let Rim::Piece(p) = r {
+                unions.push((*p, base));
+            }
+        }
+        return DiscCells {
+            cells: 1,
+            crossings: Vec::new(),
+        };
+    }
+    // Arc j runs from point j to point j + 1; it lies inside chord (p, q) iff p ≤ j < q.
+    let sides_of_arc = |j: usize| {
+        chords
+            .iter()
+            .enumerate()
+            .fold(0u64, |acc, (c, &(p, q, _))| {
+                acc | (u64::from(p <= j && j < q) << c)
+            })
+    };
+    // Start just after point 0 so that the wrap-around arc comes last.
+    let first = rim
+        .iter()
+        .position(|r| matches!(r, Rim::Point(_)))
+        .unwrap_or(0);
+    let mut arc = 0usize;
+    let mut cell = cell_of(sides_of_arc(0), &mut cells);
+    for k in 1..=rim.len() {
+        match rim[(first + k) % rim.len()] {
+            Rim::Point(_) => {
+                arc += 1;
+                if arc < n_points {
+                    cell = cell_of(sides_of_arc(arc), &mut cells);
+                }
+            }
+            Rim::Piece(p) => unions.push((p, cell)),
+        }
+    }
+    // Crossings: chords whose ends interleave.
+    let point = |i: usize| {
+        let a = rim_angle(i, n_points);
+        (a.cos(), a.sin())
+    };
+    let mut crossings = Vec::new();
+    for (a, &(p1, q1, _)) in chords.iter().enumerate() {
+        for (b, &(p2, q2, _)) in chords.iter().enumerate().skip(a + 1) {
+            let interleaved = (p1 < p2 && p2 < q1 && q1 < q2) || (p2 < p1 && p1 < q2 && q2 < q1);
+            if !interleaved {
+                continue;
+            }
+            crossings.push((a, b));
+            let x = intersect(point(p1), point(q1), point(p2), point(q2));
+            let mut sides = 0u64;
+            for (c, &(p, q, _)) in chords.iter().enumerate() {
+                if c != a && c != b && inside(point(p), point(q), x) {
+                    sides |= 1 << c;
+                }
+            }
+            for quadrant in 0..4u64 {
+                let s = sides | ((quadrant & 1) << a) | ((quadrant >> 1) << b);
+                corners.push(cell_of(s, &mut cells));
+            }
+        }
+    }
+    DiscCells {
+        cells: cells.len() as u32,
+        crossings,
+    }
+}
+
+/// The intersection of segments ab and cd (which cross).
+fn intersect(a: (f64, f64), b: (f64, f64), c: (f64, f64), d: (f64, f64)) -> (f64, f64) {
+    let r = (b.0 - a.0, b.1 - a.1);
+    let s = (d.0 - c.0, d.1 - c.1);
+    let denom = r.0 * s.1 - r.1 * s.0;
+    let t = ((c.0 - a.0) * s.1 - (c.1 - a.1) * s.0) / denom;
+    (a.0 + t * r.0, a.1 + t * r.1)
+}
+
+/// Whether `x` lies on the side of chord pq that holds the rim arc from p
+/// counter-clockwise to q (its right side).
+fn inside(p: (f64, f64), q: (f64, f64), x: (f64, f64)) -> bool {
+    (q.0 - p.0) * (x.1 - p.1) - (q.1 - p.1) * (x.0 - p.0) < 0.0
+}
+
+/// Union–find over pieces.
+struct Dsu(Vec<u32>);
+
+impl Dsu {
+    fn find(&mut self, mut x: u32) -> u32 {
+        while self.0[x as usize] != x {
+            let p = self.0[x as usize];
+            self.0[x as usize] = self.0[p as usize];
+            x = p;
+        }
+        x
+    }
+    fn union(&mut self, a: u32, b: u32) {
+        let (a, b) = (self.find(a), self.find(b));
+        if a != b {
+            // The smaller root wins, so the result does not depend on union order.
+            let (lo, hi) = if a < b { (a, b) } else { (b, a) };
+            self.0[hi as usize] = lo;
+        }
+    }
+}
+
+/// One item of the rim of a vertex disc, counter-clockwise.
+#[derive(Debug, Clone, Copy)]
+enum Rim {
+    Point(Strand),
+    Piece(u32),
+}
+
+struct Builder<'a> {
+    mesh: &'a TriMesh,
+    loops: &'a [&'a [u32]],
+    strands: Vec<Vec<Strand>>,
+    ring_rank: Vec<u32>,
+}
+
+impl<'a> Builder<'a> {
+    fn new(mesh: &'a TriMesh, loops: &'a [&'a [u32]]) -> Result<Self, ArrangeError> {
+        let mut strands: Vec<Vec<Strand>> = vec![Vec::new(); mesh.n_edges()];
+        for (l, path) in loops.iter().enumerate() {
+            let n = path.len();
+            if n < 3 {
+                return Err(ArrangeError::Degenerate {
+                    loop_id: l,
+                    index: 0,
+                });
+            }
+            for i in 0..n {
+                let (a, b) = (path[i], path[(i + 1) % n]);
+                if path[(i + 2) % n] == a {
+                    return Err(ArrangeError::Degenerate {
+                        loop_id: l,
+                        index: (i + 1) % n,
+                    });
+                }
+                let h = mesh.halfedge_between(a, b).ok_or(ArrangeError::NotAnEdge {
+                    loop_id: l,
+                    index: i,
+                    next: (i + 1) % n,
+                })?;
+                strands[mesh.edge(h) as usize].push(Strand {
+                    loop_id: l as u32,
+                    seg: i as u32,
+                });
+            }
+        }
+        let mut ring_rank = vec![0u32; mesh.n_halfedges()];
+        for v in 0..mesh.n_vertices() as u32 {
+            for (i, h) in mesh.outgoing(v).enumerate() {
+                ring_rank[h as usize] = i as u32;
+            }
+        }
+        let mut builder = Builder {
+            mesh,
+            loops,
+            strands,
+            ring_rank,
+        };
+        builder.order_strands();
+        Ok(builder)
+    }
+
+    /// Sorts every edge's strands left to right of its canonical half-edge.
+    fn order_strands(&mut self) {
+        let mut strands = std::mem::take(&mut self.strands);
+        for (e, list) in strands.iter_mut().enumerate() {
+            if list.len() > 1 {
+                let h = self.mesh.edge_halfedge(e as u32);
+                list.sort_by(|a, b| self.compare(h, *a, *b));
+            }
+        }
+        self.strands = strands;
+    }
+
+    /// The backward walk of strand `s` from the tail of `h`: the vertex after `k` steps
+    /// beyond it (k = 0 is the tail itself).
+    fn walk(&self, h: u32, s: Strand, k: usize) -> u32 {
+        let path = self.loops[s.loop_id as usize];
+        let n = path.len();
+        let seg = s.seg as usize;
+        let forward = self.mesh.tail(h) == path[seg];
+        if forward {
+            // Tail is vertex seg: walk backwards along the loop.
+            path[(seg + n - k % n) % n]
+        } else {
+            // Tail is vertex seg + 1: walk forwards.
+            path[(seg + 1 + k) % n]
+        }
+    }
+
+    /// Left-to-right order of two strands on the edge of canonical half-edge `h`: the one
+    /// that parts more counter-clockwise (seen walking away from the edge) is left.
+    fn compare(&self, h: u32, a: Strand, b: Strand) -> std::cmp::Ordering {
+        let na = self.loops[a.loop_id as usize].len();
+        let nb = self.loops[b.loop_id as usize].len();
+        let (mut prev, mut cur) = (self.mesh.head(h), self.mesh.tail(h));
+        for k in 1..=na.max(nb) {
+            let (xa, xb) = (self.walk(h, a, k), self.walk(h, b, k));
+            if xa != xb {
+                return self
+                    .rank_from(cur, prev, xa)
+                    .cmp(&self.rank_from(cur, prev, xb));
+            }
+            prev = cur;
+            cur = xa;
+        }
+        // The same closed path: the first strand keeps to the left of its own direction,
+        // which is one order along the whole coincidence.
+        let (ka, kb) = ((a.loop_id, a.seg), (b.loop_id, b.seg));
+        let first = if ka <= kb { a } else { b };
+        let path = self.loops[first.loop_id as usize];
+        let along = self.mesh.tail(h) == path[first.seg as usize];
+        if along { ka.cmp(&kb) } else { kb.cmp(&ka) }
+    }
+
+    /// The counter-clockwise rank of neighbour `x` of `c`, counted from neighbour `p`.
+    fn rank_from(&self, c: u32, p: u32, x: u32) -> u32 {
+        let valence = self.mesh.valence(c) as u32;
+        let rank = |w: u32| match self.mesh.halfedge_between(c, w) {
+            Some(h) => self.ring_rank[h as usize],
+            // The other boundary neighbour, last in the ring.
+            None => valence.saturating_sub(1),
+        };
+        (rank(x) + valence - rank(p)) % valence.max(1)
+    }
+
+    /// The rim of the disc of `v`, counter-clockwise: per edge its gaps and strand
+    /// points, then the face up to the next edge.
+    fn rim(&self, v: u32, gap_base: &[u32], rim: &mut Vec<Rim>) {
+        rim.clear();
+        let mesh = self.mesh;
+        let push_edge = |rim: &mut Vec<Rim>, h: u32| {
+            let e = mesh.edge(h);
+            let list = &self.strands[e as usize];
+            let g = gap_base[e as usize];
+            let m = list.len() as u32;
+            if mesh.edge_halfedge(e) == h {
+                // Leaving along the canonical half-edge: its right side comes first.
+                rim.push(Rim::Piece(g + m));
+                for (j, s) in list.iter().enumerate().rev() {
+                    rim.push(Rim::Point(*s));
+                    rim.push(Rim::Piece(g + j as u32));
+                }
+            } else {
+                rim.push(Rim::Piece(g));
+                for (j, s) in list.iter().enumerate() {
+                    rim.push(Rim::Point(*s));
+                    rim.push(Rim::Piece(g + j as u32 + 1));
+                }
+            }
+        };
+        let mut last = None;
+        for h in mesh.outgoing(v) {
+            push_edge(rim, h);
+            rim.push(Rim::Piece(mesh.face(h)));
+            last = Some(h);
+        }
+        if let Some(h) = last.filter(|_| mesh.is_boundary_vertex(v)) {
+            // The incoming boundary edge closes the fan.
+            push_edge(rim, mesh.prev(h));
+        }
+    }
+
+    /// The chords of the loop passes through `v`: pairs of rim point positions, with the
+    /// pass's loop.
+    fn chords(&self, v: u32, rim: &[Rim], chords: &mut Vec<(usize, usize, u32)>) {
+        chords.clear();
+        let points: Vec<Strand> = rim
+            .iter()
+            .filter_map(|r| match r {
+                Rim::Point(s) => Some(*s),
+                Rim::Piece(_) => None,
+            })
+            .collect();
+        for (p, s) in points.iter().enumerate() {
+            let path = self.loops[s.loop_id as usize];
+            let n = path.len() as u32;
+            if path[s.seg as usize] != v {
+                continue; // the pass is recorded at the other strand
+            }
+            let before = Strand {
+                loop_id: s.loop_id,
+                seg: (s.seg + n - 1) % n,
+            };
+            if let Some(q) = points.iter().position(|t| *t == before) {
+                chords.push((p.min(q), p.max(q), s.loop_id));
+            }
+        }
+    }
+
+    fn build(self, singularities: &[Singularity]) -> Result<Arrangement, ArrangeError> {
+        let mesh = self.mesh;
+        let n_faces = mesh.n_faces() as u32;
+        // Piece numbering: faces, gaps, cells.
+        let mut gap_base = Vec::with_capacity(mesh.n_edges() + 1);
+        let mut next = n_faces;
+        for list in &self.strands {
+            gap_base.push(next);
+            next += list.len() as u32 + 1;
+        }
+        gap_base.push(next);
+        let n_gaps = next - n_faces;
+        // Vertex discs: rim, chords, cells. Cells are numbered as they are found.
+        let mut cell_base = Vec::with_capacity(mesh.n_vertices() + 1);
+        let mut unions: Vec<(u32, u32)> = Vec::new();
+        let mut corners: Vec<u32> = Vec::new(); // one entry per corner: its cell
+        let mut intersections = 0;
+        let mut rim: Vec<Rim> = Vec::new();
+        let mut chords: Vec<(usize, usize, u32)> = Vec::new();
+        let mut loop_crossed = vec![false; self.loops.len()];
+        for v in 0..mesh.n_vertices() as u32 {
+            cell_base.push(next);
+            self.rim(v, &gap_base, &mut rim);
+            self.chords(v, &rim, &mut chords);
+            if chords.len() > MAX_CHORDS {
+                return Err(ArrangeError::TooManyPasses {
+                    vertex: v,
+                    passes: chords.len(),
+                });
+            }
+            let disc = resolve_disc(&rim, &chords, next, &mut unions, &mut corners);
+            for &(a, b) in &disc.crossings {
+                loop_crossed[chords[a].2 as usize] = true;
+                loop_crossed[chords[b].2 as usize] = true;
+            }
+            intersections += disc.crossings.len();
+            next += disc.cells;
+        }
+        cell_base.push(next);
+        let mut dsu = Dsu((0..next).collect());
+        for (a, b) in unions {
+            dsu.union(a, b);
+        }
+        // Regions, numbered by their smallest piece.
+        let mut region_of_root: HashMap<u32, u32> = HashMap::new();
+        let mut piece_region = vec![0u32; next as usize];
+        let mut regions: Vec<Region> = Vec::new();
+        for p in 0..next {
+            let r = dsu.find(p);
+            let id = *region_of_root.entry(r).or_insert_with(|| {
+                regions.push(Region::default());
+                regions.len() as u32 - 1
+            });
+            piece_region[p as usize] = id;
+            let region = &mut regions[id as usize];
+            if p < n_faces {
+                region.euler += 1;
+                region.faces += 1;
+            } else if p < n_faces + n_gaps {
+                region.euler -= 1;
+            } else {
+                region.euler += 1;
+            }
+        }
+        for c in corners {
+            regions[piece_region[c as usize] as usize].corners += 1;
+        }
+        let mut singularity_region = Vec::with_capacity(singularities.len());
+        for (i, s) in singularities.iter().enumerate() {
+            let r = piece_region[cell_base[s.vertex as usize] as usize];
+            singularity_region.push(r);
+            let region = &mut regions[r as usize];
+            region.singularities.push(i as u32);
+            region.index_quarters += s.index_quarters;
+        }
+        let free_loops = loop_crossed.iter().filter(|&&c| !c).count();
+        Ok(Arrangement {
+            regions,
+            piece_region,
+            gap_base,
+            cell_base,
+            singularity_region,
+            intersections,
+            free_loops,
+            strands: self.strands,
+        })
+    }
+}

@@ -1,0 +1,187 @@
+//! The loop arrangement: known region structures, and invariants checked against the
+//! independent crossing checker on greedy loop sets.
+
+mod common;
+
+use common::Rng;
+use dualloops::DVec3;
+use dualloops::arrange::Arrangement;
+use dualloops::covering::Covering;
+use dualloops::crossing::{PathRef, count_crossings, count_self_crossings};
+use dualloops::field::{CrossField, FieldOptions, cross_field};
+use dualloops::mesh::{TriMesh, shapes};
+use dualloops::propagate::{
+    Loop, LoopSearch, Obstacles, PropagationGraph, PropagationOptions, SearchScratch,
+};
+
+struct Setup {
+    field: CrossField,
+    covering: Covering,
+    graph: PropagationGraph,
+}
+
+fn setup(mesh: &TriMesh) -> Setup {
+    let field = cross_field(mesh, &FieldOptions::default()).unwrap();
+    let covering = Covering::new(&field);
+    let graph = PropagationGraph::new(&field, &covering, &PropagationOptions::default());
+    Setup {
+        field,
+        covering,
+        graph,
+    }
+}
+
+/// Up to `count` loops from random starts, each avoiding the ones before on M2.
+fn greedy_loops(setup: &Setup, count: usize, seed: u64) -> Vec<Loop> {
+    let mesh = setup.field.mesh();
+    let mut obstacles = Obstacles::new(mesh, PropagationOptions::default().k_ring);
+    let mut loops = Vec::new();
+    let mut rng = Rng(seed);
+    let mut scratch = SearchScratch::default();
+    for _ in 0..20 * count {
+        if loops.len() == count {
+            break;
+        }
+        let v = rng.below(mesh.n_vertices()) as u32;
+        let s = rng.below(4) as u8;
+        if setup.covering.is_branch_point(v) {
+            continue;
+        }
+        let search = LoopSearch::new(mesh, &setup.covering, &setup.graph).avoiding(&obstacles);
+        if let Some(lp) = search.minimal_loop(v, s, f64::INFINITY, &mut scratch) {
+            obstacles.add_loop(mesh, &lp);
+            loops.push(lp);
+        }
+    }
+    loops
+}
+
+fn path(lp: &Loop) -> PathRef<'_> {
+    PathRef::closed(&lp.vertices).with_sheets(&lp.sheets)
+}
+
+/// The invariants every arrangement satisfies, whatever its loops.
+fn check_invariants(name: &str, setup: &Setup, loops: &[Loop]) -> Arrangement {
+    let mesh = setup.field.mesh();
+    let arr = Arrangement::new(mesh, setup.field.singularities(), loops).unwrap();
+    // Intersections agree with the independent checker, pair by pair and self.
+    let mut expected = 0;
+    for (i, a) in loops.iter().enumerate() {
+        expected += count_self_crossings(mesh, path(a)).unwrap().on_m;
+        for b in &loops[i + 1..] {
+            let c = count_crossings(mesh, path(a), path(b)).unwrap();
+            assert_eq!(c.on_m2, 0, "{name}: greedy loops cross on M2");
+            expected += c.on_m;
+        }
+    }
+    assert_eq!(arr.intersections(), expected, "{name}: intersections");
+    // Every crossing adds one to the total Euler characteristic and four corners.
+    let chi: i64 = arr.regions().iter().map(|r| r.euler).sum();
+    assert_eq!(
+        chi,
+        mesh.euler_characteristic() + expected as i64,
+        "{name}: Σχ(R) = χ(M) + #intersections"
+    );
+    let corners: u32 = arr.regions().iter().map(|r| r.corners).sum();
+    assert_eq!(corners as usize, 4 * expected, "{name}: corners");
+    let faces: u32 = arr.regions().iter().map(|r| r.faces).sum();
+    assert_eq!(faces as usize, mesh.n_faces(), "{name}: faces");
+    // Faces across an edge without strands share a region.
+    for e in 0..mesh.n_edges() as u32 {
+        let h = mesh.edge_halfedge(e);
+        if let Some(t) = mesh.twin(h).filter(|_| arr.strands_on_edge(e) == 0) {
+            assert_eq!(arr.face_region(mesh.face(h)), arr.face_region(mesh.face(t)));
+        }
+    }
+    // Singularities are where the field says, and the index sums add up.
+    let index: i32 = arr.regions().iter().map(|r| r.index_quarters).sum();
+    let field_index: i32 = setup
+        .field
+        .singularities()
+        .iter()
+        .map(|s| s.index_quarters)
+        .sum();
+    assert_eq!(index, field_index);
+    arr
+}
+
+#[test]
+fn no_loops_one_region_the_whole_surface() {
+    let setup = setup(&shapes::rounded_box(DVec3::ONE, 0.2, 6));
+    let arr = check_invariants("box", &setup, &[]);
+    assert_eq!(arr.regions().len(), 1);
+    assert_eq!(arr.regions()[0].euler, 2);
+    assert_eq!(arr.regions()[0].singularities.len(), 8);
+    assert!(!arr.all_regions_discs());
+    assert_eq!(arr.unseparated_singularity_pairs(), 28);
+    assert_eq!(arr.segments(), 0);
+}
+
+#[test]
+fn one_circle_on_a_sphere_makes_two_discs() {
+    let mesh = shapes::icosphere(1.0, 3);
+    // The faces with centroid above z = 0.1: their boundary is a simple closed curve.
+    let above: Vec<bool> = (0..mesh.n_faces() as u32)
+        .map(|f| mesh.face_centroid(f).z > 0.1)
+        .collect();
+    let mut next = std::collections::HashMap::new();
+    for h in 0..mesh.n_halfedges() as u32 {
+        let t = mesh.twin(h).unwrap();
+        if above[mesh.face(h) as usize] && !above[mesh.face(t) as usize] {
+            next.insert(mesh.tail(h), mesh.head(h));
+        }
+    }
+    let start = *next.keys().min().unwrap();
+    let mut circle = vec![start];
+    while let Some(&v) = next.get(circle.last().unwrap()) {
+        if v == start {
+            break;
+        }
+        circle.push(v);
+    }
+    assert_eq!(circle.len(), next.len(), "one boundary curve");
+    let arr = Arrangement::from_paths(&mesh, &[], &[&circle]).unwrap();
+    assert_eq!(arr.regions().len(), 2);
+    assert!(arr.all_regions_discs());
+    assert_eq!(arr.intersections(), 0);
+    assert_eq!(arr.segments(), 1);
+    let cap = arr.face_region(above.iter().position(|&a| a).unwrap() as u32);
+    let up = arr.regions()[cap as usize].faces as usize;
+    assert_eq!(up, above.iter().filter(|&&a| a).count());
+    // The same circle twice: a thin annulus without triangles between the copies.
+    let arr = Arrangement::from_paths(&mesh, &[], &[&circle, &circle]).unwrap();
+    assert_eq!(arr.regions().len(), 3);
+    let thin: Vec<_> = arr.regions().iter().filter(|r| r.faces == 0).collect();
+    assert_eq!(thin.len(), 1);
+    assert_eq!(thin[0].euler, 0, "an annulus");
+}
+
+#[test]
+fn greedy_loop_sets_satisfy_the_invariants() {
+    let shapes: Vec<(&str, TriMesh)> = vec![
+        (
+            "rounded box",
+            shapes::rounded_box(DVec3::new(1.0, 0.8, 0.6), 0.2, 8),
+        ),
+        ("torus", shapes::torus(1.0, 0.4, 48, 20)),
+        ("genus 2", shapes::genus2(2)),
+        ("demo", shapes::demo()),
+    ];
+    let (mut shared, mut crossings) = (0, 0);
+    for (name, mesh) in &shapes {
+        let setup = setup(mesh);
+        for seed in 0..4 {
+            let loops = greedy_loops(&setup, 3 + 2 * seed as usize, seed);
+            let arr = check_invariants(&format!("{name} seed {seed}"), &setup, &loops);
+            assert!(arr.regions().len() > usize::from(!loops.is_empty()));
+            let m = setup.field.mesh();
+            shared += (0..m.n_edges() as u32)
+                .filter(|&e| arr.strands_on_edge(e) > 1)
+                .count();
+            crossings += arr.intersections();
+        }
+    }
+    eprintln!("{shared} edges with parallel strands, {crossings} intersections");
+    // The checks above mean something only if both occur.
+    assert!(shared > 0 && crossings > 0);
+}
