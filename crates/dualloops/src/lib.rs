@@ -13,6 +13,7 @@
 //! * [`field`]: the smooth cross field aligned with them, matchings and singularities.
 //! * [`covering`]: the branched coverings M4 / M2 induced by the field.
 //! * [`propagate`]: the propagation graph P and minimal admissible loops.
+//! * [`separate`]: separation indicators and the greedy that picks the dual loops.
 //! * [`arrange`]: the loop arrangement: regions, their topology and valence.
 //! * [`crossing`]: an independent count of crossings between loops on M and M2.
 //! * [`preview`]: a software-rendered picture of a surface with lines and points.
@@ -29,6 +30,7 @@ pub mod mesh;
 pub mod preview;
 pub mod propagate;
 pub mod report;
+pub mod separate;
 
 pub use glam::DVec3;
 pub use mesh::{MeshError, TriMesh};

@@ -1,0 +1,570 @@
+//! The lazy max-first greedy of paper section 5.2, with its post-validation.
+//!
+//! Candidates are computed lazily: the candidate of an SI is the c_α-smallest loop, among
+//! the minimal loops through the SI's vertices (on two of the four lifts), that cuts it;
+//! one candidate usually cuts many other SIs, whose own candidates are then not needed
+//! yet. Each step adds the largest candidate, drops the SIs it cuts and the candidates it
+//! would cross on M2, and computes candidates for the SIs no remaining candidate cuts.
+//!
+//! When no candidate is left, the regions of the arrangement are flood-filled
+//! ([`crate::arrange`]): two singularities in one region, or a region that is not a disc
+//! (singularity-free ones included, so that a torus without singularities gets its two
+//! loops), become new SIs, and the greedy goes on.
+
+use std::sync::atomic::{AtomicU64, Ordering};
+
+use rayon::prelude::*;
+use thiserror::Error;
+
+use super::indicators::{DualPath, LoopCut, SeparationIndicators};
+use crate::arrange::{ArrangeError, Arrangement};
+use crate::covering::Covering;
+use crate::crossing::{PathRef, count_crossings, count_self_crossings};
+use crate::field::CrossField;
+use crate::mesh::TriMesh;
+use crate::propagate::{Loop, LoopSearch, Obstacles, PropagationGraph, SearchScratch};
+
+/// Options of the greedy.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SeparationOptions {
+    /// The most loops added before giving up. Default: `1000`.
+    pub max_loops: usize,
+    /// The most post-validation rounds. Default: `16`.
+    pub max_rounds: usize,
+}
+
+impl Default for SeparationOptions {
+    fn default() -> Self {
+        SeparationOptions {
+            max_loops: 1000,
+            max_rounds: 16,
+        }
+    }
+}
+
+/// Why the separation failed.
+#[derive(Debug, Clone, PartialEq, Eq, Error)]
+pub enum SeparateError {
+    /// The loops found do not form an arrangement (an internal inconsistency).
+    #[error("the loop arrangement is inconsistent: {0}")]
+    Arrangement(#[from] ArrangeError),
+}
+
+/// What the greedy did, for the report and the tests.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct SeparationStats {
+    /// Separation indicators built from the field (pairs and self classes).
+    pub indicators: usize,
+    /// Indicators added by post-validation.
+    pub extra_indicators: usize,
+    /// Candidates computed before the first loop was added.
+    pub initial_candidates: usize,
+    /// Candidates computed later.
+    pub recomputed_candidates: usize,
+    /// Minimal-loop searches run.
+    pub searches: usize,
+    /// Post-validation rounds that found something to separate.
+    pub rounds: usize,
+    /// The cost of every loop when it was added, in order, with the largest cost among
+    /// the other candidates at that moment (the greedy is max-first: never larger).
+    pub picks: Vec<(f64, f64)>,
+    /// Indicators that no admissible loop cuts.
+    pub hopeless: usize,
+}
+
+/// The greedy's result: the dual loops and their arrangement.
+#[derive(Debug, Clone)]
+pub struct Separation {
+    /// The loops, in the order they were added.
+    pub loops: Vec<Loop>,
+    /// Their arrangement (the last post-validation flood fill).
+    pub arrangement: Arrangement,
+    /// Counts.
+    pub stats: SeparationStats,
+}
+
+struct Candidate {
+    lp: Loop,
+    /// The uncut SIs it cuts.
+    cuts: Vec<u32>,
+}
+
+struct Greedy<'a> {
+    field: &'a CrossField,
+    covering: &'a Covering,
+    graph: &'a PropagationGraph,
+    sis: SeparationIndicators,
+    uncut: Vec<bool>,
+    /// SIs for which no candidate exists (given the loops when last tried).
+    hopeless: Vec<bool>,
+    obstacles: Obstacles,
+    loops: Vec<Loop>,
+    candidates: Vec<Candidate>,
+    stats: SeparationStats,
+}
+
+/// Runs the greedy on a field, its covering and propagation graph.
+pub fn separate(
+    field: &CrossField,
+    covering: &Covering,
+    graph: &PropagationGraph,
+    options: &SeparationOptions,
+) -> Result<Separation, SeparateError> {
+    let mesh = field.mesh();
+    let sis = SeparationIndicators::new(field);
+    let n = sis.len();
+    let mut greedy = Greedy {
+        field,
+        covering,
+        graph,
+        stats: SeparationStats {
+            indicators: n,
+            ..SeparationStats::default()
+        },
+        sis,
+        uncut: vec![true; n],
+        hopeless: vec![false; n],
+        obstacles: Obstacles::new(mesh, graph.k_ring()),
+        loops: Vec::new(),
+        candidates: Vec::new(),
+    };
+    greedy.run(options);
+    let mut arrangement = Arrangement::new(mesh, field.singularities(), &greedy.loops)?;
+    for _ in 0..options.max_rounds {
+        if greedy.loops.len() >= options.max_loops {
+            break;
+        }
+        let added = greedy.post_validation_indicators(&arrangement);
+        if added == 0 {
+            break;
+        }
+        greedy.stats.rounds += 1;
+        let before = greedy.loops.len();
+        greedy.run(options);
+        if greedy.loops.len() == before {
+            break;
+        }
+        arrangement = Arrangement::new(mesh, field.singularities(), &greedy.loops)?;
+    }
+    greedy.stats.hopeless = greedy.hopeless.iter().filter(|&&h| h).count();
+    Ok(Separation {
+        loops: greedy.loops,
+        arrangement,
+        stats: greedy.stats,
+    })
+}
+
+impl Greedy<'_> {
+    fn mesh(&self) -> &TriMesh {
+        self.field.mesh()
+    }
+
+    /// Greedy steps until no candidate is left.
+    fn run(&mut self, options: &SeparationOptions) {
+        while self.loops.len() < options.max_loops {
+            self.fill_candidates();
+            // The largest candidate; ties to the earliest computed.
+            let Some(best) = (0..self.candidates.len()).max_by(|&a, &b| {
+                let (ca, cb) = (self.candidates[a].lp.cost, self.candidates[b].lp.cost);
+                ca.total_cmp(&cb).then(b.cmp(&a))
+            }) else {
+                break;
+            };
+            let c = self.candidates.swap_remove(best);
+            let runner_up = self
+                .candidates
+                .iter()
+                .map(|c| c.lp.cost)
+                .fold(f64::NEG_INFINITY, f64::max);
+            self.stats.picks.push((c.lp.cost, runner_up));
+            for &j in &c.cuts {
+                self.uncut[j as usize] = false;
+            }
+            let mesh = self.field.mesh();
+            self.obstacles.add_loop(mesh, &c.lp);
+            // Candidates that would cross the new loop on M2 (or run along it on the
+            // other sheet) are no longer admissible; the others keep only uncut SIs.
+            let uncut = &self.uncut;
+            let new = &c.lp;
+            let mut kept: Vec<Candidate> = std::mem::take(&mut self.candidates)
+                .into_par_iter()
+                .filter(|k| compatible(mesh, new, &k.lp))
+                .collect();
+            for k in &mut kept {
+                k.cuts.retain(|&j| uncut[j as usize]);
+            }
+            kept.retain(|k| !k.cuts.is_empty());
+            self.candidates = kept;
+            self.loops.push(c.lp);
+        }
+    }
+
+    /// Computes candidates for uncut SIs that no candidate cuts, longest SI first.
+    fn fill_candidates(&mut self) {
+        let n = self.sis.len();
+        let mut covered = vec![false; n];
+        for c in &self.candidates {
+            for &j in &c.cuts {
+                covered[j as usize] = true;
+            }
+        }
+        let mut order: Vec<u32> = (0..n as u32)
+            .filter(|&i| {
+                self.uncut[i as usize] && !covered[i as usize] && !self.hopeless[i as usize]
+            })
+            .collect();
+        let lengths: Vec<f64> = order.iter().map(|&i| self.sis.length(i as usize)).collect();
+        let mut by_length: Vec<usize> = (0..order.len()).collect();
+        by_length.sort_by(|&a, &b| lengths[b].total_cmp(&lengths[a]).then(a.cmp(&b)));
+        order = by_length.into_iter().map(|k| order[k]).collect();
+        for i in order {
+            if covered[i as usize] {
+                continue;
+            }
+            match self.candidate(i as usize) {
+                Some(lp) => {
+                    let cut = LoopCut::new(self.mesh(), self.covering, &lp);
+                    let cuts: Vec<u32> = (0..n as u32)
+                        .into_par_iter()
+                        .filter(|&j| self.uncut[j as usize] && cut.cuts(&self.sis.path(j as usize)))
+                        .collect();
+                    for &j in &cuts {
+                        covered[j as usize] = true;
+                    }
+                    if self.loops.is_empty() {
+                        self.stats.initial_candidates += 1;
+                    } else {
+                        self.stats.recomputed_candidates += 1;
+                    }
+                    if cuts.is_empty() {
+                        // Cannot happen (the candidate cuts its own SI); be safe.
+                        self.hopeless[i as usize] = true;
+                        continue;
+                    }
+                    self.candidates.push(Candidate { lp, cuts });
+                }
+                None => self.hopeless[i as usize] = true,
+            }
+        }
+    }
+
+    /// The candidate of SI `i`: the cheapest minimal loop through one of its vertices,
+    /// on sheet 0 or 1, that cuts it and is admissible.
+    fn candidate(&mut self, i: usize) -> Option<Loop> {
+        let mesh = self.field.mesh();
+        let path = self.sis.path(i);
+        let mut starts: Vec<(u32, u8)> = Vec::new();
+        for v in path.vertices(mesh) {
+            if !self.covering.is_branch_point(v) {
+                starts.push((v, 0));
+                starts.push((v, 1));
+            }
+        }
+        self.stats.searches += starts.len();
+        let search = LoopSearch::new(mesh, self.covering, self.graph).avoiding(&self.obstacles);
+        // A shared bound prunes the searches; it is kept a little above the best cost so
+        // that ties are found by every thread alike and the choice is deterministic.
+        let bound = AtomicU64::new(f64::INFINITY.to_bits());
+        let covering = self.covering;
+        let found: Vec<Option<(f64, usize, Loop)>> = starts
+            .par_iter()
+            .enumerate()
+            .map_init(SearchScratch::default, |scratch, (k, &(v, s))| {
+                let b = f64::from_bits(bound.load(Ordering::Relaxed));
+                let lp = search.minimal_loop(v, s, b, scratch)?;
+                if !LoopCut::new(mesh, covering, &lp).cuts(&path) || !admissible(mesh, &lp) {
+                    return None;
+                }
+                // Positive f64s order like their bit patterns.
+                let limit = lp.cost * (1.0 + 1e-4) + 1e-9;
+                bound.fetch_min(limit.to_bits(), Ordering::Relaxed);
+                Some((lp.cost, k, lp))
+            })
+            .collect();
+        found
+            .into_iter()
+            .flatten()
+            .min_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)))
+            .map(|(_, _, lp)| lp)
+    }
+
+    /// New SIs from the flood fill of the regions; returns how many.
+    fn post_validation_indicators(&mut self, arrangement: &Arrangement) -> usize {
+        let mut added = 0;
+        let mut new_paths: Vec<DualPath> = Vec::new();
+        for (r, region) in arrangement.regions().iter().enumerate() {
+            let sings = &region.singularities;
+            for pair in sings.windows(2) {
+                if let Some(p) = connecting_path(self.field, arrangement, pair[0], pair[1]) {
+                    new_paths.push(p);
+                }
+            }
+            if !region.is_disc() && region.faces > 0 {
+                new_paths.extend(region_generators(self.field, arrangement, r as u32));
+            }
+        }
+        for p in new_paths {
+            let len = dual_length(self.mesh(), &p);
+            self.sis.push_extra(p, len);
+            self.uncut.push(true);
+            self.hopeless.push(false);
+            self.stats.extra_indicators += 1;
+            added += 1;
+        }
+        added
+    }
+}
+
+/// Whether a loop may join the arrangement: no crossing with itself on M2, and never
+/// running along itself on the other M2 sheet (see [`crate::arrange`]).
+fn admissible(mesh: &TriMesh, lp: &Loop) -> bool {
+    let own = PathRef::closed(&lp.vertices).with_sheets(&lp.sheets);
+    if count_self_crossings(mesh, own).map_or(true, |c| c.on_m2 > 0) {
+        return false;
+    }
+    let mut edges: Vec<(u32, u8)> = (0..lp.vertices.len())
+        .filter_map(|i| {
+            let j = (i + 1) % lp.vertices.len();
+            let h = mesh.halfedge_between(lp.vertices[i], lp.vertices[j])?;
+            Some((mesh.edge(h), lp.sheets[i] % 2))
+        })
+        .collect();
+    edges.sort_unstable();
+    edges.dedup();
+    edges.windows(2).all(|w| w[0].0 != w[1].0)
+}
+
+/// Whether two loops may be in one arrangement: no crossing on M2, and no edge used on
+/// different M2 sheets.
+fn compatible(mesh: &TriMesh, a: &Loop, b: &Loop) -> bool {
+    let pa = PathRef::closed(&a.vertices).with_sheets(&a.sheets);
+    let pb = PathRef::closed(&b.vertices).with_sheets(&b.sheets);
+    if count_crossings(mesh, pa, pb).map_or(true, |c| c.on_m2 > 0) {
+        return false;
+    }
+    let sheet_edges = |lp: &Loop| {
+        let n = lp.vertices.len();
+        let mut e: Vec<(u32, u8)> = (0..n)
+            .filter_map(|i| {
+                let h = mesh.halfedge_between(lp.vertices[i], lp.vertices[(i + 1) % n])?;
+                Some((mesh.edge(h), lp.sheets[i] % 2))
+            })
+            .collect();
+        e.sort_unstable();
+        e
+    };
+    let (ea, eb) = (sheet_edges(a), sheet_edges(b));
+    !ea.iter()
+        .any(|&(e, s)| eb.binary_search(&(e, 1 - s)).is_ok())
+}
+
+/// The length of a dual path (centroid to centroid).
+fn dual_length(mesh: &TriMesh, p: &DualPath) -> f64 {
+    let c = |f: u32| mesh.face_centroid(f);
+    let mut len: f64 = p.faces.windows(2).map(|w| c(w[0]).distance(c(w[1]))).sum();
+    if p.closed && p.faces.len() > 1 {
+        len += c(p.faces[p.faces.len() - 1]).distance(c(p.faces[0]));
+    }
+    len
+}
+
+/// A dual path from singularity `a` to singularity `b` (indices), crossing as few loop
+/// strands as it can and then as short as it can.
+fn connecting_path(
+    field: &CrossField,
+    arrangement: &Arrangement,
+    a: u32,
+    b: u32,
+) -> Option<DualPath> {
+    let mesh = field.mesh();
+    let sa = field.singularities()[a as usize].vertex;
+    let sb = field.singularities()[b as usize].vertex;
+    let (lo, hi) = mesh.bounding_box();
+    let penalty = 10.0 * (hi - lo).length().max(1e-12);
+    let sources: Vec<u32> = mesh.vertex_faces(sa).collect();
+    let targets: Vec<u32> = mesh.vertex_faces(sb).collect();
+    let weight = |h: u32, t: u32| {
+        let strands = arrangement.strands_on_edge(mesh.edge(h)) as f64;
+        mesh.face_centroid(mesh.face(h))
+            .distance(mesh.face_centroid(mesh.face(t)))
+            + penalty * strands
+    };
+    let faces = dual_dijkstra(mesh, &sources, |f| targets.contains(&f), |_| true, weight)?;
+    DualPath::from_faces(mesh, field, faces, false)
+}
+
+/// Dijkstra on faces from `sources` to the first face with `is_target`, moving only to
+/// faces with `allowed`; returns the face sequence.
+fn dual_dijkstra(
+    mesh: &TriMesh,
+    sources: &[u32],
+    is_target: impl Fn(u32) -> bool,
+    allowed: impl Fn(u32) -> bool,
+    weight: impl Fn(u32, u32) -> f64,
+) -> Option<Vec<u32>> {
+    use std::cmp::Reverse;
+    use std::collections::BinaryHeap;
+    let nf = mesh.n_faces();
+    let mut dist = vec![f64::INFINITY; nf];
+    let mut parent = vec![u32::MAX; nf];
+    let mut heap = BinaryHeap::new();
+    for &f in sources {
+        dist[f as usize] = 0.0;
+        heap.push((Reverse(OrdF64(0.0)), f));
+    }
+    while let Some((Reverse(OrdF64(d)), f)) = heap.pop() {
+        if d > dist[f as usize] {
+            continue;
+        }
+        if is_target(f) {
+            let mut faces = vec![f];
+            let mut g = f;
+            while parent[g as usize] != u32::MAX {
+                g = parent[g as usize];
+                faces.push(g);
+            }
+            faces.reverse();
+            return Some(faces);
+        }
+        for i in 0..3 {
+            let h = 3 * f + i;
+            let Some(t) = mesh.twin(h) else { continue };
+            let g = mesh.face(t);
+            if !allowed(g) {
+                continue;
+            }
+            let nd = d + weight(h, t);
+            if nd < dist[g as usize] {
+                dist[g as usize] = nd;
+                parent[g as usize] = f;
+                heap.push((Reverse(OrdF64(nd)), g));
+            }
+        }
+    }
+    None
+}
+
+/// A totally ordered f64 for the heap.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct OrdF64(f64);
+impl Eq for OrdF64 {}
+impl PartialOrd for OrdF64 {
+    fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(other))
+    }
+}
+impl Ord for OrdF64 {
+    fn cmp(&self, other: &Self) -> std::cmp::Ordering {
+        self.0.total_cmp(&other.0)
+    }
+}
+
+/// Closed dual cycles generating the first homology of region `r` relative to its
+/// boundary: tree–cotree on the region's triangles, with every vertex on a loop merged
+/// into one node (so cycles around a hole of the region count, as well as handles).
+fn region_generators(field: &CrossField, arrangement: &Arrangement, r: u32) -> Vec<DualPath> {
+    let mesh = field.mesh();
+    let nf = mesh.n_faces();
+    let inside = |f: u32| arrangement.face_region(f) == r;
+    // An edge is interior to the region if no strand runs along it and both faces are in.
+    let interior = |h: u32| -> Option<u32> {
+        let t = mesh.twin(h)?;
+        (arrangement.strands_on_edge(mesh.edge(h)) == 0
+            && inside(mesh.face(h))
+            && inside(mesh.face(t)))
+        .then_some(t)
+    };
+    // Dual spanning forest by BFS (deterministic: faces and sides in order).
+    let mut parent = vec![u32::MAX; nf]; // the parent face
+    let mut seen = vec![false; nf];
+    let mut root = vec![u32::MAX; nf];
+    let mut in_tree = vec![false; mesh.n_edges()];
+    for f0 in 0..nf as u32 {
+        if seen[f0 as usize] || !inside(f0) {
+            continue;
+        }
+        seen[f0 as usize] = true;
+        root[f0 as usize] = f0;
+        let mut queue = std::collections::VecDeque::from([f0]);
+        while let Some(f) = queue.pop_front() {
+            for i in 0..3 {
+                let h = 3 * f + i;
+                let Some(t) = interior(h) else { continue };
+                let g = mesh.face(t);
+                if !seen[g as usize] {
+                    seen[g as usize] = true;
+                    parent[g as usize] = f;
+                    root[g as usize] = f0;
+                    in_tree[mesh.edge(h) as usize] = true;
+                    queue.push_back(g);
+                }
+            }
+        }
+    }
+    // Primal spanning forest over the remaining interior edges; loop vertices are one node.
+    let nv = mesh.n_vertices();
+    let boundary = nv as u32;
+    let node = |v: u32| {
+        if arrangement.vertex_region(v) == Some(r) {
+            v
+        } else {
+            boundary
+        }
+    };
+    let mut dsu: Vec<u32> = (0..=nv as u32).collect();
+    fn find(d: &mut [u32], mut x: u32) -> u32 {
+        while d[x as usize] != x {
+            d[x as usize] = d[d[x as usize] as usize];
+            x = d[x as usize];
+        }
+        x
+    }
+    let mut generators = Vec::new();
+    for e in 0..mesh.n_edges() as u32 {
+        let h = mesh.edge_halfedge(e);
+        if in_tree[e as usize] || interior(h).is_none() {
+            continue;
+        }
+        let [u, w] = mesh.edge_vertices(e);
+        let (a, b) = (find(&mut dsu, node(u)), find(&mut dsu, node(w)));
+        if a != b {
+            dsu[a.max(b) as usize] = a.min(b);
+        } else {
+            generators.push(h);
+        }
+    }
+    let mut out = Vec::new();
+    for h in generators {
+        let Some(t) = mesh.twin(h) else { continue };
+        let (f1, f2) = (mesh.face(h), mesh.face(t));
+        if root[f1 as usize] != root[f2 as usize] {
+            continue;
+        }
+        let up = |mut f: u32| {
+            let mut v = vec![f];
+            while parent[f as usize] != u32::MAX {
+                f = parent[f as usize];
+                v.push(f);
+            }
+            v
+        };
+        let (mut a, mut b) = (up(f1), up(f2));
+        // Drop the common part towards the root, keeping the meeting face once.
+        while a.len() > 1 && b.len() > 1 && a[a.len() - 2] == b[b.len() - 2] {
+            a.pop();
+            b.pop();
+        }
+        b.pop();
+        a.reverse();
+        // The cycle: meeting face … f1, then f2 … back towards the meeting face.
+        let mut faces = a;
+        faces.extend(b);
+        if faces.len() < 3 {
+            continue;
+        }
+        if let Some(p) = DualPath::from_faces(mesh, field, faces, true) {
+            out.push(p);
+        }
+    }
+    out
+}

@@ -1,0 +1,800 @@
+//! Separation indicators (paper section 5.2): dual paths standing for the homotopy classes
+//! of paths between singularities, and the cut test of a loop against them (heuristic I).
+//!
+//! Per singularity `a` a dual shortest-path tree T_a is grown over the faces (Dijkstra,
+//! edge weight = distance between the two face centroids, started from the faces around
+//! `a` at their centroid's distance from `a`). Only its parent half-edges and distances
+//! are kept, O(n·F) numbers for n singularities; every indicator is materialised from
+//! them on demand.
+//!
+//! * Class 0 of a pair (a, b): the T_a path to the face around `b` that ends it shortest.
+//! * Genus g > 0, after Erickson and Whittlesey (2005): a tree–cotree decomposition per
+//!   `a`. The primal cotree C_a is a maximum spanning tree, under the weight
+//!   σ(e) = dist_a(f1) + dist_a(f2) + |c(f1) − c(f2)|, of the mesh's edges that are not
+//!   dual to T_a edges; the edges in neither are `a`'s 2g generators. The self class i of
+//!   `a` runs along T_a to one face of generator i, across it, and back along T_a; class i
+//!   of a pair (a, b) goes back along T_b instead (with the immediate back-steps where the
+//!   two trees meet cancelled).
+//!
+//! Because T_a has one root per face around `a` (it is a tree only with `a` itself as the
+//! root), the cotree is built on the surface with `a` punctured: edges at `a` are left
+//! out. With them, the deg(a) − 1 edges between root faces would come out as spurious,
+//! contractible generators; without them exactly 2g remain on a closed surface
+//! (E − deg − (F − deg) − (V − 2) = 2 − χ). On a surface with boundary, all boundary
+//! vertices count as one vertex of the cotree, so that the 2g + b − 1 generators of its
+//! fundamental group come out (boundary edges have no dual edge and are never crossed).
+
+use std::cmp::Ordering;
+use std::collections::{BinaryHeap, HashSet};
+
+use glam::DVec3;
+use rayon::prelude::*;
+
+use crate::covering::Covering;
+use crate::field::CrossField;
+use crate::mesh::TriMesh;
+use crate::propagate::Loop;
+
+/// Marks "no half-edge / no face / no singularity".
+const NONE: u32 = u32::MAX;
+
+/// A path in the dual graph: a sequence of faces, consecutive ones sharing a mesh edge.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct DualPath {
+    /// The faces, in order.
+    pub faces: Vec<u32>,
+    /// Direction index k (0..4) in faces[i] of the path's lift 0, carried along by the
+    /// matchings: dirs[0] = 0, dirs[i+1] = (dirs[i] + matching(h)) % 4 with h the half-edge
+    /// of faces[i] on the edge shared with faces[i+1].
+    pub dirs: Vec<u8>,
+    /// The half-edge crossed at each step: crossed[i] lies in faces[i] and its twin in
+    /// faces[i+1] (len = faces.len() - 1, or faces.len() when closed: the last step goes
+    /// from the last face back to the first).
+    pub crossed: Vec<u32>,
+    /// Whether the path is a closed dual cycle (no endpoints) rather than a path between
+    /// singularities (whose first face is incident to its start singularity and last face
+    /// to its end).
+    pub closed: bool,
+}
+
+impl DualPath {
+    /// Builds dirs and crossed from a face sequence (consecutive faces adjacent), or None
+    /// if two consecutive faces share no edge (for a closed path also the last and the
+    /// first), if a face is out of range, or if `faces` is empty.
+    pub fn from_faces(
+        mesh: &TriMesh,
+        field: &CrossField,
+        faces: Vec<u32>,
+        closed: bool,
+    ) -> Option<DualPath> {
+        if faces.is_empty() || faces.iter().any(|&f| f as usize >= mesh.n_faces()) {
+            return None;
+        }
+        let n = faces.len();
+        let steps = if closed { n } else { n - 1 };
+        let mut crossed = Vec::with_capacity(steps);
+        for i in 0..steps {
+            crossed.push(shared_halfedge(mesh, faces[i], faces[(i + 1) % n])?);
+        }
+        let dirs = carry_dirs(&crossed, n, |h| field.matching(h));
+        Some(DualPath {
+            faces,
+            dirs,
+            crossed,
+            closed,
+        })
+    }
+
+    /// The distinct vertices of its faces, in first-seen order.
+    pub fn vertices(&self, mesh: &TriMesh) -> Vec<u32> {
+        let mut seen = HashSet::with_capacity(self.faces.len() + 2);
+        let mut out = Vec::with_capacity(self.faces.len() + 2);
+        for &f in &self.faces {
+            if f as usize >= mesh.n_faces() {
+                continue;
+            }
+            for v in mesh.triangle(f) {
+                if seen.insert(v) {
+                    out.push(v);
+                }
+            }
+        }
+        out
+    }
+
+    /// Number of faces.
+    pub fn len(&self) -> usize {
+        self.faces.len()
+    }
+
+    /// Whether it has no faces.
+    pub fn is_empty(&self) -> bool {
+        self.faces.is_empty()
+    }
+}
+
+/// The half-edge of `f` whose twin lies in `g`.
+fn shared_halfedge(mesh: &TriMesh, f: u32, g: u32) -> Option<u32> {
+    (3 * f..3 * f + 3).find(|&h| mesh.twin(h).is_some_and(|t| mesh.face(t) == g))
+}
+
+/// The lift-0 direction index per face of a path with `n` faces crossing `crossed`.
+fn carry_dirs(crossed: &[u32], n: usize, matching: impl Fn(u32) -> u8) -> Vec<u8> {
+    let mut dirs = Vec::with_capacity(n);
+    if n > 0 {
+        dirs.push(0u8);
+    }
+    for (i, &h) in crossed.iter().enumerate().take(n.saturating_sub(1)) {
+        dirs.push((dirs[i] + matching(h)) % 4);
+    }
+    dirs
+}
+
+/// What a separation indicator stands for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum SiKind {
+    /// A path between two singularities `a` < `b` (indices into
+    /// [`CrossField::singularities`]); class 0 is the shortest path, 1..=2g the classes
+    /// through `a`'s homotopy generators.
+    Pair {
+        /// The start singularity.
+        a: u32,
+        /// The end singularity.
+        b: u32,
+        /// The homotopy class.
+        class: u32,
+    },
+    /// A non-contractible path from singularity `a` back to itself, class 1..=2g.
+    SelfClass {
+        /// The singularity.
+        a: u32,
+        /// The homotopy class (the generator's number, from 1).
+        class: u32,
+    },
+    /// An explicit indicator added by [`SeparationIndicators::push_extra`].
+    Extra,
+}
+
+/// Per singularity: its dual shortest-path forest and its homotopy generators.
+#[derive(Debug, Clone)]
+struct Tree {
+    /// Per face, the half-edge of the face whose twin lies in its parent; [`NONE`] at the
+    /// roots (faces around the singularity) and at unreachable faces.
+    up: Vec<u32>,
+    /// Per face, the length of the tree path from the singularity (through the root
+    /// face's centroid); infinite where unreachable.
+    dist: Vec<f64>,
+    /// The generator half-edges, by increasing σ; each has a twin.
+    generators: Vec<u32>,
+    /// Their edges, in the same order.
+    generator_edges: Vec<u32>,
+}
+
+/// One indicator of the construction, in O(1) space.
+#[derive(Debug, Clone, Copy)]
+struct Record {
+    a: u32,
+    /// Equal to `a` for a self class.
+    b: u32,
+    class: u32,
+    /// Class 0: the end face around `b`. Otherwise: the half-edge crossed from T_a's side
+    /// to T_b's side.
+    link: u32,
+    length: f64,
+}
+
+/// The separation indicators of a cross field's singularities.
+///
+/// Order: for each pair (a < b) its classes 0..=2g, then the self classes 1..=2g of each
+/// singularity, then the extras. On a genus-0 surface that is one indicator per pair,
+/// n(n−1)/2 in all; on genus g, n(n−1)/2·(2g+1) + n·2g. Pairs that no dual path joins (on
+/// a disconnected surface) are left out.
+#[derive(Debug, Clone, Default)]
+pub struct SeparationIndicators {
+    twin: Vec<u32>,
+    matching: Vec<u8>,
+    /// Per face, the singularity at one of its corners, or [`NONE`] (no two singularities
+    /// share a face: they never share an edge).
+    face_singularity: Vec<u32>,
+    trees: Vec<Tree>,
+    records: Vec<Record>,
+    extras: Vec<(DualPath, f64)>,
+}
+
+/// A heap entry of the tree Dijkstra: smallest distance first, then smallest face, so
+/// that the trees do not depend on anything but the mesh.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Entry {
+    d: f64,
+    f: u32,
+}
+impl Eq for Entry {}
+impl Ord for Entry {
+    fn cmp(&self, other: &Self) -> Ordering {
+        other.d.total_cmp(&self.d).then(other.f.cmp(&self.f))
+    }
+}
+impl PartialOrd for Entry {
+    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
+        Some(self.cmp(other))
+    }
+}
+
+/// Disjoint sets with path halving and union by size.
+struct UnionFind {
+    parent: Vec<u32>,
+    size: Vec<u32>,
+}
+impl UnionFind {
+    fn new(n: usize) -> UnionFind {
+        UnionFind {
+            parent: (0..n as u32).collect(),
+            size: vec![1; n],
+        }
+    }
+    fn find(&mut self, mut x: u32) -> u32 {
+        while self.parent[x as usize] != x {
+            let p = self.parent[x as usize];
+            self.parent[x as usize] = self.parent[p as usize];
+            x = p;
+        }
+        x
+    }
+    /// Joins the sets of `x` and `y`; false if they were one already.
+    fn union(&mut self, x: u32, y: u32) -> bool {
+        let (mut x, mut y) = (self.find(x), self.find(y));
+        if x == y {
+            return false;
+        }
+        if self.size[x as usize] < self.size[y as usize] {
+            std::mem::swap(&mut x, &mut y);
+        }
+        self.parent[y as usize] = x;
+        self.size[x as usize] += self.size[y as usize];
+        true
+    }
+}
+
+/// What the construction shares between the singularities.
+struct Geometry<'a> {
+    mesh: &'a TriMesh,
+    centroids: Vec<DVec3>,
+    /// Per half-edge, the distance between the centroids of its face and the face across
+    /// (0 on the boundary).
+    step: Vec<f64>,
+}
+
+impl Geometry<'_> {
+    /// The dual shortest-path forest of singular vertex `v`.
+    fn tree(&self, v: u32) -> (Vec<u32>, Vec<f64>) {
+        let mesh = self.mesh;
+        let twins = mesh.twins();
+        let nf = mesh.n_faces();
+        let mut dist = vec![f64::INFINITY; nf];
+        let mut up = vec![NONE; nf];
+        let mut heap = BinaryHeap::new();
+        let p = mesh.position(v);
+        for f in mesh.vertex_faces(v) {
+            let d = self.centroids[f as usize].distance(p);
+            if d < dist[f as usize] {
+                dist[f as usize] = d;
+                heap.push(Entry { d, f });
+            }
+        }
+        while let Some(Entry { d, f }) = heap.pop() {
+            if d > dist[f as usize] {
+                continue; // stale: each face is pushed only on strict improvement
+            }
+            for h in 3 * f..3 * f + 3 {
+                let t = twins[h as usize];
+                if t == NONE {
+                    continue;
+                }
+                let g = t / 3;
+                let nd = d + self.step[h as usize];
+                if nd < dist[g as usize] {
+                    dist[g as usize] = nd;
+                    up[g as usize] = t;
+                    heap.push(Entry { d: nd, f: g });
+                }
+            }
+        }
+        (up, dist)
+    }
+
+    /// The generators of singular vertex `v` with forest (`up`, `dist`): the edges in
+    /// neither the forest's dual nor the maximum σ spanning tree of the rest (with `v`
+    /// punctured, boundary vertices merged), as half-edges by increasing σ.
+    fn generators(&self, v: u32, up: &[u32], dist: &[f64]) -> Vec<u32> {
+        let mesh = self.mesh;
+        let mut dual_tree = vec![false; mesh.n_edges()];
+        for &h in up {
+            if h != NONE {
+                dual_tree[mesh.edge(h) as usize] = true;
+            }
+        }
+        let mut candidates: Vec<(f64, u32)> = Vec::new();
+        for e in 0..mesh.n_edges() as u32 {
+            let h = mesh.edge_halfedge(e);
+            let Some(t) = mesh.twin(h) else { continue };
+            if dual_tree[e as usize] || mesh.tail(h) == v || mesh.head(h) == v {
+                continue;
+            }
+            let sigma =
+                dist[mesh.face(h) as usize] + dist[mesh.face(t) as usize] + self.step[h as usize];
+            // Edges of a component T_v never reaches close no loop through `v`.
+            if sigma.is_finite() {
+                candidates.push((sigma, e));
+            }
+        }
+        // Maximum spanning tree: heaviest first, ties by edge index.
+        candidates.sort_unstable_by(|x, y| y.0.total_cmp(&x.0).then(x.1.cmp(&y.1)));
+        let mut sets = UnionFind::new(mesh.n_vertices());
+        let mut first_boundary = NONE;
+        for w in 0..mesh.n_vertices() as u32 {
+            if mesh.is_boundary_vertex(w) {
+                if first_boundary == NONE {
+                    first_boundary = w;
+                } else {
+                    sets.union(first_boundary, w);
+                }
+            }
+        }
+        let mut leftover: Vec<(f64, u32)> = Vec::new();
+        for &(sigma, e) in &candidates {
+            let [x, y] = mesh.edge_vertices(e);
+            if !sets.union(x, y) {
+                leftover.push((sigma, e));
+            }
+        }
+        leftover.sort_unstable_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
+        leftover
+            .into_iter()
+            .map(|(_, e)| mesh.edge_halfedge(e))
+            .collect()
+    }
+}
+
+/// Builds a dual path step by step, cancelling immediate back-steps (… f, g, f …).
+#[derive(Debug, Default)]
+struct Reducer {
+    faces: Vec<u32>,
+    crossed: Vec<u32>,
+}
+
+impl Reducer {
+    fn start(&mut self, f: u32) {
+        self.faces.clear();
+        self.crossed.clear();
+        self.faces.push(f);
+    }
+    /// Steps across `h` (in the current last face) into `g`.
+    fn step(&mut self, h: u32, g: u32) {
+        let n = self.faces.len();
+        if n >= 2 && self.faces[n - 2] == g {
+            self.faces.pop();
+            self.crossed.pop();
+        } else {
+            self.faces.push(g);
+            self.crossed.push(h);
+        }
+    }
+}
+
+impl SeparationIndicators {
+    /// Builds the indicators of all of `field`'s singularities (the trees in parallel; the
+    /// result does not depend on the number of threads).
+    pub fn new(field: &CrossField) -> SeparationIndicators {
+        let mesh = field.mesh();
+        let singularities = field.singularities();
+        let twin = mesh.twins().to_vec();
+        let matching: Vec<u8> = (0..mesh.n_halfedges() as u32)
+            .map(|h| field.matching(h) % 4)
+            .collect();
+        let mut face_singularity = vec![NONE; mesh.n_faces()];
+        for (i, s) in singularities.iter().enumerate() {
+            for f in mesh.vertex_faces(s.vertex) {
+                face_singularity[f as usize] = i as u32;
+            }
+        }
+        let centroids: Vec<DVec3> = (0..mesh.n_faces() as u32)
+            .map(|f| mesh.face_centroid(f))
+            .collect();
+        let step: Vec<f64> = (0..mesh.n_halfedges() as u32)
+            .map(|h| match mesh.twin(h) {
+                Some(t) => {
+                    centroids[mesh.face(h) as usize].distance(centroids[mesh.face(t) as usize])
+                }
+                None => 0.0,
+            })
+            .collect();
+        let geometry = Geometry {
+            mesh,
+            centroids,
+            step,
+        };
+        let trees: Vec<Tree> = singularities
+            .par_iter()
+            .map(|s| {
+                let (up, dist) = geometry.tree(s.vertex);
+                let generators = geometry.generators(s.vertex, &up, &dist);
+                let generator_edges = generators.iter().map(|&h| mesh.edge(h)).collect();
+                Tree {
+                    up,
+                    dist,
+                    generators,
+                    generator_edges,
+                }
+            })
+            .collect();
+        let mut si = SeparationIndicators {
+            twin,
+            matching,
+            face_singularity,
+            trees,
+            records: Vec::new(),
+            extras: Vec::new(),
+        };
+        let ends: Vec<(u32, DVec3)> = singularities
+            .iter()
+            .map(|s| (s.vertex, mesh.position(s.vertex)))
+            .collect();
+        let n = singularities.len();
+        let pairs: Vec<Vec<Record>> = (0..n)
+            .into_par_iter()
+            .map_init(Reducer::default, |reducer, a| {
+                let mut out = Vec::new();
+                for b in a + 1..n {
+                    si.pair_records(&geometry, &ends, a, b, reducer, &mut out);
+                }
+                out
+            })
+            .collect();
+        let mut records: Vec<Record> = pairs.into_iter().flatten().collect();
+        for (a, tree) in si.trees.iter().enumerate() {
+            for (i, &h) in tree.generators.iter().enumerate() {
+                let t = si.twin[h as usize];
+                let length = tree.dist[(h / 3) as usize]
+                    + geometry.step[h as usize]
+                    + tree.dist[(t / 3) as usize];
+                records.push(Record {
+                    a: a as u32,
+                    b: a as u32,
+                    class: i as u32 + 1,
+                    link: h,
+                    length,
+                });
+            }
+        }
+        si.records = records;
+        si
+    }
+
+    /// Appends the records of pair (`a`, `b`), `a` < `b`, to `out`; `ends` holds each
+    /// singularity's vertex and position.
+    fn pair_records(
+        &self,
+        geometry: &Geometry<'_>,
+        ends: &[(u32, DVec3)],
+        a: usize,
+        b: usize,
+        reducer: &mut Reducer,
+        out: &mut Vec<Record>,
+    ) {
+        let mesh = geometry.mesh;
+        let (ta, tb) = (&self.trees[a], &self.trees[b]);
+        let (pa, pb) = (ends[a].1, ends[b].1);
+        // Class 0: the best face around b to end the T_a path in.
+        let mut best = (f64::INFINITY, NONE);
+        for f in mesh.vertex_faces(ends[b].0) {
+            let d = ta.dist[f as usize] + geometry.centroids[f as usize].distance(pb);
+            if d < best.0 {
+                best = (d, f);
+            }
+        }
+        if best.1 == NONE {
+            return; // b is out of a's reach
+        }
+        out.push(Record {
+            a: a as u32,
+            b: b as u32,
+            class: 0,
+            link: best.1,
+            length: best.0,
+        });
+        for (i, &g) in ta.generators.iter().enumerate() {
+            // Either way across the generator is a valid representative: take the shorter.
+            let mut choice = (f64::INFINITY, NONE);
+            for h in [g, self.twin[g as usize]] {
+                let t = self.twin[h as usize];
+                let (f1, f2) = ((h / 3) as usize, (t / 3) as usize);
+                let mut length = ta.dist[f1] + geometry.step[h as usize] + tb.dist[f2];
+                if !length.is_finite() {
+                    continue;
+                }
+                if tb.up[f2] == t {
+                    // T_b leads straight back across h: measure the reduced path.
+                    self.build_crossing(a, b, h, reducer);
+                    length = reduced_length(geometry, reducer, pa, pb);
+                }
+                if length < choice.0 {
+                    choice = (length, h);
+                }
+            }
+            if choice.1 != NONE {
+                out.push(Record {
+                    a: a as u32,
+                    b: b as u32,
+                    class: i as u32 + 1,
+                    link: choice.1,
+                    length: choice.0,
+                });
+            }
+        }
+    }
+
+    /// Number of indicators.
+    pub fn len(&self) -> usize {
+        self.records.len() + self.extras.len()
+    }
+
+    /// Whether there are none.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// What indicator `i` stands for ([`SiKind::Extra`] also for an out-of-range `i`).
+    pub fn kind(&self, i: usize) -> SiKind {
+        match self.records.get(i) {
+            Some(r) if r.a == r.b => SiKind::SelfClass {
+                a: r.a,
+                class: r.class,
+            },
+            Some(r) => SiKind::Pair {
+                a: r.a,
+                b: r.b,
+                class: r.class,
+            },
+            None => SiKind::Extra,
+        }
+    }
+
+    /// Materialises SI i (on the fly from the compact trees; deterministic). An empty
+    /// path for an out-of-range `i`.
+    pub fn path(&self, i: usize) -> DualPath {
+        let mut out = DualPath::default();
+        self.path_into(i, &mut out);
+        out
+    }
+
+    /// As [`SeparationIndicators::path`], reusing `out`'s buffers.
+    pub fn path_into(&self, i: usize, out: &mut DualPath) {
+        out.faces.clear();
+        out.dirs.clear();
+        out.crossed.clear();
+        out.closed = false;
+        if let Some(r) = self.records.get(i) {
+            let mut reducer = Reducer {
+                faces: std::mem::take(&mut out.faces),
+                crossed: std::mem::take(&mut out.crossed),
+            };
+            if r.class == 0 {
+                self.push_tree_path(r.a as usize, r.link, &mut reducer);
+            } else {
+                self.build_crossing(r.a as usize, r.b as usize, r.link, &mut reducer);
+            }
+            out.faces = reducer.faces;
+            out.crossed = reducer.crossed;
+            let matching = &self.matching;
+            out.dirs = carry_dirs(&out.crossed, out.faces.len(), |h| {
+                matching.get(h as usize).copied().unwrap_or(0)
+            });
+        } else if let Some((p, _)) = self.extras.get(i - self.records.len()) {
+            out.clone_from(p);
+        }
+    }
+
+    /// Its length (sum of centroid-to-centroid distances, plus from the start singularity
+    /// to the first centroid and last centroid to the end singularity), stored at
+    /// construction. NaN for an out-of-range `i`.
+    pub fn length(&self, i: usize) -> f64 {
+        match self.records.get(i) {
+            Some(r) => r.length,
+            None => self
+                .extras
+                .get(i - self.records.len())
+                .map_or(f64::NAN, |e| e.1),
+        }
+    }
+
+    /// Adds an explicit SI (post-validation adds these); returns its index.
+    pub fn push_extra(&mut self, path: DualPath, length: f64) -> usize {
+        self.extras.push((path, length));
+        self.len() - 1
+    }
+
+    /// The singularities (indices) at the two ends of SI i, if it has ends: (a, b) for a
+    /// pair, (a, a) for a self class; for an extra, the singularities at the corners of
+    /// its first and last faces, if it is open and both have one.
+    pub fn ends(&self, i: usize) -> Option<(u32, u32)> {
+        if let Some(r) = self.records.get(i) {
+            return Some((r.a, r.b));
+        }
+        let (p, _) = self.extras.get(i - self.records.len())?;
+        if p.closed {
+            return None;
+        }
+        let at = |f: Option<&u32>| {
+            f.and_then(|&f| self.face_singularity.get(f as usize).copied())
+                .filter(|&s| s != NONE)
+        };
+        Some((at(p.faces.first())?, at(p.faces.last())?))
+    }
+
+    /// The homotopy generators of singularity `a` (index into the field's singularities)
+    /// as mesh edges, in the order of its classes 1, 2, …: 2g of them on a closed surface
+    /// of genus g.
+    pub fn generators(&self, a: usize) -> &[u32] {
+        self.trees.get(a).map_or(&[], |t| &t.generator_edges)
+    }
+
+    /// The heap memory held, in bytes.
+    pub fn memory_bytes(&self) -> usize {
+        let trees: usize = self
+            .trees
+            .iter()
+            .map(|t| {
+                t.up.capacity() * 4
+                    + t.dist.capacity() * 8
+                    + (t.generators.capacity() + t.generator_edges.capacity()) * 4
+            })
+            .sum();
+        let extras: usize = self
+            .extras
+            .iter()
+            .map(|(p, _)| p.faces.capacity() * 4 + p.crossed.capacity() * 4 + p.dirs.capacity())
+            .sum();
+        self.twin.capacity() * 4
+            + self.matching.capacity()
+            + self.face_singularity.capacity() * 4
+            + self.trees.capacity() * std::mem::size_of::<Tree>()
+            + trees
+            + self.records.capacity() * std::mem::size_of::<Record>()
+            + self.extras.capacity() * std::mem::size_of::<(DualPath, f64)>()
+            + extras
+    }
+
+    /// Starts `reducer` with the T_a path from its root to face `f`.
+    fn push_tree_path(&self, a: usize, f: u32, reducer: &mut Reducer) {
+        let up = &self.trees[a].up;
+        // Walk up to the root, then replay downwards; the forest has no cycles, the
+        // bound only guards against a corrupted one.
+        let mut chain = Vec::new();
+        let mut cur = f;
+        while let Some(&h) = up.get(cur as usize) {
+            if h == NONE || chain.len() > up.len() {
+                break;
+            }
+            chain.push(cur);
+            cur = self.twin[h as usize] / 3;
+        }
+        reducer.start(cur);
+        for &child in chain.iter().rev() {
+            let h = up[child as usize];
+            reducer.step(self.twin[h as usize], child);
+        }
+    }
+
+    /// Fills `reducer` with T_a's path to face(h), the step across `h`, and T_b's path
+    /// from the face across back to its root, back-steps cancelled.
+    fn build_crossing(&self, a: usize, b: usize, h: u32, reducer: &mut Reducer) {
+        let t = self.twin[h as usize];
+        self.push_tree_path(a, h / 3, reducer);
+        reducer.step(h, t / 3);
+        let up = &self.trees[b].up;
+        let mut cur = t / 3;
+        for _ in 0..up.len() {
+            let u = up[cur as usize];
+            if u == NONE {
+                break;
+            }
+            let g = self.twin[u as usize] / 3;
+            reducer.step(u, g);
+            cur = g;
+        }
+    }
+}
+
+/// The length of the path in `reducer` from point `pa` to point `pb`.
+fn reduced_length(geometry: &Geometry<'_>, reducer: &Reducer, pa: DVec3, pb: DVec3) -> f64 {
+    let (Some(&first), Some(&last)) = (reducer.faces.first(), reducer.faces.last()) else {
+        return f64::INFINITY;
+    };
+    let inner: f64 = reducer
+        .crossed
+        .iter()
+        .map(|&h| geometry.step[h as usize])
+        .sum();
+    pa.distance(geometry.centroids[first as usize])
+        + inner
+        + geometry.centroids[last as usize].distance(pb)
+}
+
+/// A loop prepared for fast cut tests against many SIs.
+///
+/// Per half-edge along the loop (both half-edges of each mesh edge the loop runs along),
+/// the loop's direction index k in that half-edge's face, once per pass of the loop; a
+/// bit set over the half-edges answers "no pass here" for most steps of a dual path.
+#[derive(Debug, Clone, Default)]
+pub struct LoopCut {
+    /// Bit h set iff half-edge h carries a pass.
+    mask: Vec<u64>,
+    /// (half-edge, k), sorted.
+    passes: Vec<(u32, u8)>,
+}
+
+impl LoopCut {
+    /// Prepares loop `lp` (on `mesh`, lifted with `covering`). Steps between vertices that
+    /// share no edge are ignored.
+    pub fn new(mesh: &TriMesh, covering: &Covering, lp: &Loop) -> LoopCut {
+        let n = lp.vertices.len().min(lp.sheets.len());
+        let nv = mesh.n_vertices();
+        let mut passes = Vec::with_capacity(2 * n);
+        for i in 0..n {
+            let j = (i + 1) % n;
+            let (v, w) = (lp.vertices[i], lp.vertices[j]);
+            if v as usize >= nv || w as usize >= nv {
+                continue;
+            }
+            let Some(h) = mesh.halfedge_between(v, w) else {
+                continue;
+            };
+            passes.push((h, covering.direction_in_face(h, lp.sheets[i] % 4)));
+            if let Some(t) = mesh.twin(h) {
+                passes.push((t, covering.direction_in_face(t, lp.sheets[j] % 4)));
+            }
+        }
+        passes.sort_unstable();
+        let mut mask = vec![0u64; mesh.n_halfedges().div_ceil(64)];
+        for &(h, _) in &passes {
+            mask[(h / 64) as usize] |= 1u64 << (h % 64);
+        }
+        LoopCut { mask, passes }
+    }
+
+    /// How often the loop crosses each of the SI's four lifts on M4: a step of the dual
+    /// path across edge e (from faces[i] to faces[i+1]) crosses every pass of the loop
+    /// along e once; the crossing lies on lift j = (k_L − dirs[i]) mod 4, k_L = the loop's
+    /// direction index in faces[i] there.
+    pub fn crossings(&self, path: &DualPath) -> [u32; 4] {
+        let mut count = [0u32; 4];
+        for (i, &h) in path.crossed.iter().enumerate() {
+            let hit = self
+                .mask
+                .get((h / 64) as usize)
+                .is_some_and(|w| (w >> (h % 64)) & 1 == 1);
+            if !hit {
+                continue;
+            }
+            let d = path.dirs.get(i).copied().unwrap_or(0) % 4;
+            let start = self.passes.partition_point(|&(x, _)| x < h);
+            for &(_, k) in self.passes[start..].iter().take_while(|&&(x, _)| x == h) {
+                count[usize::from((4 + k - d) % 4)] += 1;
+            }
+        }
+        count
+    }
+
+    /// Heuristic I of the paper: cut iff the total is odd, or it is even, non-zero and
+    /// spread over more than one lift.
+    pub fn cuts(&self, path: &DualPath) -> bool {
+        let c = self.crossings(path);
+        let total: u32 = c.iter().sum();
+        total % 2 == 1 || c.iter().filter(|&&x| x > 0).count() > 1
+    }
+
+    /// Number of loop passes recorded (two per interior edge step).
+    pub fn n_passes(&self) -> usize {
+        self.passes.len()
+    }
+}
