@@ -3,8 +3,13 @@
 
 use std::time::Instant;
 
-use dualloops::field::FieldOptions;
-use dualloops::report::{INFO_SHARP_ANGLE_DEG, ParamsReport};
+use dualloops::covering::Covering;
+use dualloops::field::{CrossField, FieldOptions};
+use dualloops::mesh::io::ObjWriter;
+use dualloops::preview::{PreviewOptions, Scene, render_png};
+use dualloops::propagate::{Loop, PropagationGraph, PropagationOptions};
+use dualloops::report::{ArrangementReport, INFO_SHARP_ANGLE_DEG, LoopsReport, ParamsReport};
+use dualloops::separate::{Separation, SeparationOptions, loop_deviation, separate};
 
 use crate::cli::{Features, LayoutArgs};
 use crate::error::CliError;
@@ -40,8 +45,28 @@ fn pipeline(args: &LayoutArgs) -> Result<(), CliError> {
         ..FieldOptions::default()
     };
     let run = field::compute(&surface, &options)?;
+    let field = &run.field;
+    let t = Instant::now();
+    let covering = Covering::new(field);
+    let covering_seconds = t.elapsed().as_secs_f64();
+    let t = Instant::now();
+    let propagation = PropagationOptions {
+        alpha: args.alpha,
+        k_ring: K_RING,
+    };
+    let graph = PropagationGraph::new(field, &covering, &propagation);
+    let separation =
+        separate(field, &covering, &graph, &SeparationOptions::default()).map_err(|e| {
+            CliError::Stage {
+                stage: "loops",
+                message: e.to_string(),
+            }
+        })?;
+    let loops_seconds = t.elapsed().as_secs_f64();
     let out = OutputDir::create(&args.output)?;
-    field::write_outputs(&out, &run.field, false)?;
+    field::write_outputs(&out, field, false)?;
+    out.write("loops.obj", &loops_obj(field, &separation.loops))?;
+    out.write("preview.png", &loops_preview(field, &separation.loops)?)?;
     let mut report = field::report(
         &surface,
         &run,
@@ -53,16 +78,124 @@ fn pipeline(args: &LayoutArgs) -> Result<(), CliError> {
         k_ring: K_RING,
         feature_angle_deg: feature_angle,
     });
+    let (mean_dev, max_dev) = loop_deviation(field, &covering, &separation.loops);
+    report.loops = Some(LoopsReport {
+        count: separation.loops.len(),
+        total_cost: separation.loops.iter().map(|l| l.cost).sum(),
+        extra_added: 0,
+        extra_removed: 0,
+        mean_abs_deviation_deg: mean_dev,
+        max_abs_deviation_deg: max_dev,
+    });
+    report.arrangement = Some(arrangement_report(&separation));
+    report.timings_s.covering = Some(covering_seconds);
+    report.timings_s.loops = Some(loops_seconds);
+    report.timings_s.total = Some(start.elapsed().as_secs_f64());
     out.write_report(&report)?;
     if args.json {
         print_json(&report)?;
     }
+    let a = report.arrangement.unwrap_or_default();
     Err(CliError::Partial {
-        what: "the loop stage of `dualloops layout`",
+        what: "the primal layout stage of `dualloops layout`",
         done: format!(
-            "the cross field was computed and report.json, singularities.obj and \
+            "{} dual loops separate {} singularities into {} regions (all discs: {}, \
+             unseparated pairs: {}); report.json, loops.obj, singularities.obj and \
              preview.png written to {}",
+            separation.loops.len(),
+            field.singularities().len(),
+            a.regions,
+            a.all_regions_discs,
+            a.unseparated_singularity_pairs,
             out.path().display()
         ),
     })
+}
+
+/// The `arrangement` section from the greedy's last flood fill.
+fn arrangement_report(separation: &Separation) -> ArrangementReport {
+    let arr = &separation.arrangement;
+    ArrangementReport {
+        intersections: arr.intersections(),
+        segments: arr.segments(),
+        regions: arr.regions().len(),
+        irregular_regions: arr.irregular_regions(),
+        all_regions_discs: arr.all_regions_discs(),
+        valence_matches_index: arr.valence_matches_index(),
+        unseparated_singularity_pairs: arr.unseparated_singularity_pairs(),
+    }
+}
+
+/// The loops as closed polylines, one object each.
+fn loops_obj(field: &CrossField, loops: &[Loop]) -> Vec<u8> {
+    let mesh = field.mesh();
+    let mut obj = ObjWriter::new();
+    obj.comment(&format!("{} dual loops", loops.len()));
+    for (i, lp) in loops.iter().enumerate() {
+        obj.object(&format!("loop_{i}"));
+        obj.comment(&format!("c_alpha cost {}", lp.cost));
+        let mut ids: Vec<_> = lp
+            .vertices
+            .iter()
+            .map(|&v| obj.vertex(mesh.position(v)))
+            .collect();
+        if let Some(&first) = ids.first() {
+            ids.push(first);
+        }
+        obj.polyline(&ids);
+    }
+    obj.finish()
+}
+
+/// The surface with its loops (a colour per loop) and singularities.
+fn loops_preview(field: &CrossField, loops: &[Loop]) -> Result<Vec<u8>, CliError> {
+    let mesh = field.mesh();
+    let polylines = loops
+        .iter()
+        .enumerate()
+        .map(|(i, lp)| {
+            let mut points: Vec<_> = lp.vertices.iter().map(|&v| mesh.position(v)).collect();
+            if let Some(&first) = points.first() {
+                points.push(first);
+            }
+            (points, palette(i), 2.0)
+        })
+        .collect();
+    let points = field
+        .singularities()
+        .iter()
+        .map(|s| {
+            let colour = if s.index_quarters > 0 {
+                [220, 40, 40]
+            } else {
+                [40, 80, 220]
+            };
+            (mesh.position(s.vertex), colour, 5.0)
+        })
+        .collect();
+    let scene = Scene {
+        mesh: Some(mesh),
+        polylines,
+        points,
+        ..Scene::default()
+    };
+    render_png(&scene, &PreviewOptions::default()).map_err(|e| CliError::Stage {
+        stage: "preview",
+        message: e.to_string(),
+    })
+}
+
+/// Distinct dark colours for lines.
+fn palette(i: usize) -> [u8; 3] {
+    const COLOURS: [[u8; 3]; 8] = [
+        [31, 119, 180],
+        [214, 39, 40],
+        [44, 160, 44],
+        [148, 103, 189],
+        [255, 127, 14],
+        [23, 190, 207],
+        [140, 86, 75],
+        [188, 189, 34],
+    ];
+    COLOURS[i % COLOURS.len()]
 }

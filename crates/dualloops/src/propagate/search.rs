@@ -101,6 +101,50 @@ impl SearchScratch {
     }
 }
 
+/// A set of mesh edges a loop must cross an odd number of times: the edges a dual path
+/// (a separation indicator) crosses. A loop that runs along such an edge crosses the path
+/// there once.
+#[derive(Debug, Clone)]
+pub struct OddCrossing {
+    edges: Vec<bool>,
+    /// Vertices within the graph radius of an edge of the set (only supports from these
+    /// can contain one).
+    near: Vec<bool>,
+}
+
+impl OddCrossing {
+    /// The constraint for `edges`, on a propagation graph of radius `k_ring`.
+    pub fn new(mesh: &TriMesh, edges: &[u32], k_ring: u32) -> OddCrossing {
+        let mut set = vec![false; mesh.n_edges()];
+        let mut near = vec![false; mesh.n_vertices()];
+        let mut frontier = Vec::new();
+        for &e in edges {
+            if let Some(x) = set.get_mut(e as usize) {
+                *x = true;
+                for v in mesh.edge_vertices(e) {
+                    if !near[v as usize] {
+                        near[v as usize] = true;
+                        frontier.push(v);
+                    }
+                }
+            }
+        }
+        for _ in 0..k_ring {
+            let mut next = Vec::new();
+            for &v in &frontier {
+                for w in mesh.one_ring(v) {
+                    if !near[w as usize] {
+                        near[w as usize] = true;
+                        next.push(w);
+                    }
+                }
+            }
+            frontier = next;
+        }
+        OddCrossing { edges: set, near }
+    }
+}
+
 /// Searches minimal loops on a propagation graph.
 #[derive(Debug, Clone, Copy)]
 pub struct LoopSearch<'a> {
@@ -108,6 +152,7 @@ pub struct LoopSearch<'a> {
     covering: &'a Covering,
     graph: &'a PropagationGraph,
     obstacles: Option<&'a Obstacles>,
+    odd: Option<&'a OddCrossing>,
 }
 
 impl<'a> LoopSearch<'a> {
@@ -118,6 +163,7 @@ impl<'a> LoopSearch<'a> {
             covering,
             graph,
             obstacles: None,
+            odd: None,
         }
     }
 
@@ -125,6 +171,16 @@ impl<'a> LoopSearch<'a> {
     pub fn avoiding(self, obstacles: &'a Obstacles) -> Self {
         LoopSearch {
             obstacles: Some(obstacles),
+            ..self
+        }
+    }
+
+    /// The same search, for loops that cross the edges of `odd` an odd number of times
+    /// (the front carries the parity of its crossings; paper section 5.2 needs loops
+    /// that cut a separation indicator, and an odd crossing count is a sure cut).
+    pub fn crossing_odd(self, odd: &'a OddCrossing) -> Self {
+        LoopSearch {
+            odd: Some(odd),
             ..self
         }
     }
@@ -138,7 +194,8 @@ impl<'a> LoopSearch<'a> {
         bound: f64,
         scratch: &mut SearchScratch,
     ) -> Option<Loop> {
-        let nodes = 4 * self.graph.n_vertices();
+        // Nodes are (vertex, sheet, parity of crossings with `odd`).
+        let nodes = 8 * self.graph.n_vertices();
         if vertex as usize >= self.graph.n_vertices() || sheet > 3 {
             return None;
         }
@@ -148,7 +205,9 @@ impl<'a> LoopSearch<'a> {
             return None;
         }
         scratch.prepare(nodes);
-        let start = 4 * vertex + u32::from(sheet);
+        let start = 8 * vertex + 2 * u32::from(sheet);
+        // Without the parity constraint every node has parity 0.
+        let goal = start | u32::from(self.odd.is_some());
         let epoch = scratch.epoch;
         scratch.dist[start as usize] = 0.0;
         scratch.flags[start as usize] = 0;
@@ -169,24 +228,24 @@ impl<'a> LoopSearch<'a> {
             if bits != scratch.dist[n as usize].to_bits() {
                 continue; // a stale entry
             }
-            let (v, s) = (n / 4, (n % 4) as u8);
+            let (v, s, parity) = (n / 8, ((n / 2) % 4) as u8, n % 2);
             let constrained = self.obstacles.filter(|o| o.near(v));
+            let odd = self.odd.filter(|o| o.near[v as usize]);
             let flags = scratch.flags[n as usize];
             for e in self.graph.edges(v, s) {
                 let t = self.graph.target(e);
                 let ts = (s + self.graph.transition(e)) % 4;
-                let m = 4 * t + u32::from(ts);
                 let nd = d + self.graph.weight(e);
-                let new_flags = match constrained {
-                    None => 0,
-                    Some(o) => {
-                        match walk_support(self, o, e, s, flags, &mut scratch.support) {
-                            Some(f) => f,
-                            None => continue, // would cross a loop on M2
-                        }
+                let (new_flags, flip) = if constrained.is_none() && odd.is_none() {
+                    (0, 0)
+                } else {
+                    match walk_support(self, constrained, odd, e, s, flags, &mut scratch.support) {
+                        Some(r) => r,
+                        None => continue, // would cross a loop on M2
                     }
                 };
-                if m == start {
+                let m = 8 * t + 2 * u32::from(ts) + (parity ^ flip);
+                if m == goal {
                     // Closing on the start, which is on no loop of this M2 sheet.
                     if nd < best {
                         best = nd;
@@ -271,24 +330,32 @@ impl<'a> LoopSearch<'a> {
 }
 
 /// Follows the support of graph edge `e` from sheet `s` with `flags`, returning the flags
-/// at its head, or `None` if it crosses an obstacle loop on M2.
+/// at its head and the parity of its crossings with `odd`, or `None` if it crosses an
+/// obstacle loop on M2.
 fn walk_support(
     search: &LoopSearch<'_>,
-    obstacles: &Obstacles,
+    obstacles: Option<&Obstacles>,
+    odd: Option<&OddCrossing>,
     e: u32,
     s: u8,
     mut flags: PassFlags,
     support: &mut Vec<u32>,
-) -> Option<PassFlags> {
+) -> Option<(PassFlags, u32)> {
     support.clear();
     search.graph.support(e, support);
     let mut sheet = s;
+    let mut flip = 0;
     for &h in support.iter() {
-        let next = search.covering.step(h, sheet);
-        flags = obstacles.step(search.mesh, h, sheet, next, flags)?;
-        sheet = next;
+        if let Some(o) = odd {
+            flip ^= u32::from(o.edges[search.mesh.edge(h) as usize]);
+        }
+        if let Some(o) = obstacles {
+            let next = search.covering.step(h, sheet);
+            flags = o.step(search.mesh, h, sheet, next, flags)?;
+            sheet = next;
+        }
     }
-    Some(flags)
+    Some((flags, flip))
 }
 
 /// Removes back-and-forth steps (`… u, v, u …`) where consecutive supports retrace an

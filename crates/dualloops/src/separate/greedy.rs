@@ -22,7 +22,7 @@ use crate::covering::Covering;
 use crate::crossing::{PathRef, count_crossings, count_self_crossings};
 use crate::field::CrossField;
 use crate::mesh::TriMesh;
-use crate::propagate::{Loop, LoopSearch, Obstacles, PropagationGraph, SearchScratch};
+use crate::propagate::{Loop, LoopSearch, Obstacles, OddCrossing, PropagationGraph, SearchScratch};
 
 /// Options of the greedy.
 #[derive(Debug, Clone, PartialEq)]
@@ -70,6 +70,8 @@ pub struct SeparationStats {
     pub picks: Vec<(f64, f64)>,
     /// Indicators that no admissible loop cuts.
     pub hopeless: usize,
+    /// Candidate searches that needed the odd-crossing constraint.
+    pub odd_searches: usize,
 }
 
 /// The greedy's result: the dual loops and their arrangement.
@@ -249,19 +251,52 @@ impl Greedy<'_> {
     }
 
     /// The candidate of SI `i`: the cheapest minimal loop through one of its vertices,
-    /// on sheet 0 or 1, that cuts it and is admissible.
+    /// on sheet 0 or 1, that cuts it and is admissible. For an SI of the post-validation,
+    /// if none of those minimal loops cuts it (close singularities, or a region squeezed
+    /// between loops), the cheapest loop through its vertices that crosses it an odd
+    /// number of times. (Not for the initial SIs: such loops are long, and max-first
+    /// would pick them before the loops that make the layout.)
     fn candidate(&mut self, i: usize) -> Option<Loop> {
         let mesh = self.field.mesh();
         let path = self.sis.path(i);
+        // A loop crosses the SI only by running along an edge it crosses, through both
+        // ends of that edge: one end of every crossed edge is start enough.
         let mut starts: Vec<(u32, u8)> = Vec::new();
-        for v in path.vertices(mesh) {
-            if !self.covering.is_branch_point(v) {
+        let mut seen = std::collections::HashSet::new();
+        for &h in &path.crossed {
+            let v = mesh.tail(h);
+            let v = if self.covering.is_branch_point(v) {
+                mesh.head(h)
+            } else {
+                v
+            };
+            if !self.covering.is_branch_point(v) && seen.insert(v) {
                 starts.push((v, 0));
                 starts.push((v, 1));
             }
         }
         self.stats.searches += starts.len();
         let search = LoopSearch::new(mesh, self.covering, self.graph).avoiding(&self.obstacles);
+        let found = self.cheapest_cut(search, &path, &starts);
+        if found.is_some() || i < self.stats.indicators {
+            return found;
+        }
+        self.stats.searches += starts.len();
+        self.stats.odd_searches += 1;
+        let crossed: Vec<u32> = path.crossed.iter().map(|&h| mesh.edge(h)).collect();
+        let odd = OddCrossing::new(mesh, &crossed, self.graph.k_ring());
+        self.cheapest_cut(search.crossing_odd(&odd), &path, &starts)
+    }
+
+    /// The cheapest admissible loop cutting `path` among the minimal loops of `search`
+    /// through `starts`.
+    fn cheapest_cut(
+        &self,
+        search: LoopSearch<'_>,
+        path: &DualPath,
+        starts: &[(u32, u8)],
+    ) -> Option<Loop> {
+        let mesh = self.field.mesh();
         // A shared bound prunes the searches; it is kept a little above the best cost so
         // that ties are found by every thread alike and the choice is deterministic.
         let bound = AtomicU64::new(f64::INFINITY.to_bits());
@@ -272,7 +307,7 @@ impl Greedy<'_> {
             .map_init(SearchScratch::default, |scratch, (k, &(v, s))| {
                 let b = f64::from_bits(bound.load(Ordering::Relaxed));
                 let lp = search.minimal_loop(v, s, b, scratch)?;
-                if !LoopCut::new(mesh, covering, &lp).cuts(&path) || !admissible(mesh, &lp) {
+                if !LoopCut::new(mesh, covering, &lp).cuts(path) || !admissible(mesh, &lp) {
                     return None;
                 }
                 // Positive f64s order like their bit patterns.
@@ -567,4 +602,38 @@ fn region_generators(field: &CrossField, arrangement: &Arrangement, r: u32) -> V
         }
     }
     out
+}
+
+/// The length-weighted mean and the largest angle, in degrees, between the loops' edges
+/// and the field line of their M2 sheet (measured in both faces beside each edge).
+pub fn loop_deviation(field: &CrossField, covering: &Covering, loops: &[Loop]) -> (f64, f64) {
+    let mesh = field.mesh();
+    let (mut sum, mut weight, mut max) = (0.0f64, 0.0f64, 0.0f64);
+    for lp in loops {
+        let n = lp.vertices.len();
+        for i in 0..n {
+            let (a, b) = (lp.vertices[i], lp.vertices[(i + 1) % n]);
+            let Some(h) = mesh.halfedge_between(a, b) else {
+                continue;
+            };
+            let len = mesh.halfedge_vector(h).length();
+            let mut sides = vec![(h, lp.sheets[i])];
+            if let Some(t) = mesh.twin(h) {
+                sides.push((t, lp.sheets[(i + 1) % n]));
+            }
+            for &(g, s) in &sides {
+                let f = mesh.face(g);
+                let dir = field.direction(f, covering.direction_in_face(g, s));
+                let normal = mesh.face_normal(f);
+                let e = mesh.halfedge_vector(g);
+                let e = e - normal * e.dot(normal);
+                let cos = (e.dot(dir).abs() / e.length().max(1e-300)).min(1.0);
+                let angle = cos.acos().to_degrees();
+                sum += angle * len / sides.len() as f64;
+                max = max.max(angle);
+            }
+            weight += len;
+        }
+    }
+    (if weight > 0.0 { sum / weight } else { 0.0 }, max)
 }

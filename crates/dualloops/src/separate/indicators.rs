@@ -43,13 +43,13 @@ const NONE: u32 = u32::MAX;
 pub struct DualPath {
     /// The faces, in order.
     pub faces: Vec<u32>,
-    /// Direction index k (0..4) in faces[i] of the path's lift 0, carried along by the
-    /// matchings: dirs[0] = 0, dirs[i+1] = (dirs[i] + matching(h)) % 4 with h the half-edge
-    /// of faces[i] on the edge shared with faces[i+1].
+    /// Direction index k (0..4) in `faces[i]` of the path's lift 0, carried along by the
+    /// matchings: `dirs[0] = 0`, `dirs[i+1] = (dirs[i] + matching(h)) % 4` with h the
+    /// half-edge of `faces[i]` on the edge shared with `faces[i+1]`.
     pub dirs: Vec<u8>,
-    /// The half-edge crossed at each step: crossed[i] lies in faces[i] and its twin in
-    /// faces[i+1] (len = faces.len() - 1, or faces.len() when closed: the last step goes
-    /// from the last face back to the first).
+    /// The half-edge crossed at each step: `crossed[i]` lies in `faces[i]` and its twin
+    /// in `faces[i+1]` (`len = faces.len() - 1`, or `faces.len()` when closed: the last
+    /// step goes from the last face back to the first).
     pub crossed: Vec<u32>,
     /// Whether the path is a closed dual cycle (no endpoints) rather than a path between
     /// singularities (whose first face is incident to its start singularity and last face
@@ -363,11 +363,6 @@ struct Reducer {
 }
 
 impl Reducer {
-    fn start(&mut self, f: u32) {
-        self.faces.clear();
-        self.crossed.clear();
-        self.faces.push(f);
-    }
     /// Steps across `h` (in the current last face) into `g`.
     fn step(&mut self, h: u32, g: u32) {
         let n = self.faces.len();
@@ -664,25 +659,27 @@ impl SeparationIndicators {
             + extras
     }
 
-    /// Starts `reducer` with the T_a path from its root to face `f`.
+    /// Starts `reducer` with the T_a path from its root to face `f` (a tree path has no
+    /// back-steps to cancel).
     fn push_tree_path(&self, a: usize, f: u32, reducer: &mut Reducer) {
         let up = &self.trees[a].up;
-        // Walk up to the root, then replay downwards; the forest has no cycles, the
-        // bound only guards against a corrupted one.
-        let mut chain = Vec::new();
+        reducer.faces.clear();
+        reducer.crossed.clear();
+        reducer.faces.push(f);
+        // Walk up to the root, then reverse; the forest has no cycles, the bound only
+        // guards against a corrupted one.
         let mut cur = f;
         while let Some(&h) = up.get(cur as usize) {
-            if h == NONE || chain.len() > up.len() {
+            if h == NONE || reducer.faces.len() > up.len() {
                 break;
             }
-            chain.push(cur);
-            cur = self.twin[h as usize] / 3;
+            let t = self.twin[h as usize];
+            cur = t / 3;
+            reducer.faces.push(cur);
+            reducer.crossed.push(t);
         }
-        reducer.start(cur);
-        for &child in chain.iter().rev() {
-            let h = up[child as usize];
-            reducer.step(self.twin[h as usize], child);
-        }
+        reducer.faces.reverse();
+        reducer.crossed.reverse();
     }
 
     /// Fills `reducer` with T_a's path to face(h), the step across `h`, and T_b's path
@@ -763,9 +760,9 @@ impl LoopCut {
     }
 
     /// How often the loop crosses each of the SI's four lifts on M4: a step of the dual
-    /// path across edge e (from faces[i] to faces[i+1]) crosses every pass of the loop
-    /// along e once; the crossing lies on lift j = (k_L − dirs[i]) mod 4, k_L = the loop's
-    /// direction index in faces[i] there.
+    /// path across edge e (from `faces[i]` to `faces[i+1]`) crosses every pass of the
+    /// loop along e once; the crossing lies on lift j = (k_L − `dirs[i]`) mod 4, k_L = the
+    /// loop's direction index in `faces[i]` there.
     pub fn crossings(&self, path: &DualPath) -> [u32; 4] {
         let mut count = [0u32; 4];
         for (i, &h) in path.crossed.iter().enumerate() {

@@ -4,5 +4,7 @@
 pub mod greedy;
 pub mod indicators;
 
-pub use greedy::{SeparateError, Separation, SeparationOptions, SeparationStats, separate};
+pub use greedy::{
+    SeparateError, Separation, SeparationOptions, SeparationStats, loop_deviation, separate,
+};
 pub use indicators::{DualPath, LoopCut, SeparationIndicators, SiKind};
