@@ -188,15 +188,36 @@ fn layout_refuses_open_surfaces_and_says_what_is_not_built() {
     assert_eq!(json["params"]["feature_angle_deg"], 40.0);
     assert_eq!(json["params"]["alpha"], 30.0);
     assert_eq!(json["field"]["index_sum"], 2.0);
-    assert!(json["loops"].is_null());
+    // The loop stage ran; the primal stage is not built.
+    assert!(json["loops"]["count"].is_u64());
+    assert!(json["arrangement"]["regions"].is_u64());
+    assert!(json["layout"].is_null());
     assert!(dir.path().join("dualloops-out/report.json").is_file());
 
-    // No input: the demo surface.
+    // No input: the demo surface, whose loops separate all its singularities.
     let dir = tempfile::tempdir().unwrap();
-    let out = dualloops_in(dir.path(), &[]);
+    let out = dualloops_in(dir.path(), &["--json"]);
     assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
     assert!(stderr(&out).contains("not yet implemented"));
     assert!(dir.path().join("dualloops-out/preview.png").is_file());
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).expect("stdout is JSON");
+    let loops = json["loops"]["count"].as_u64().unwrap();
+    assert!(loops > 0);
+    assert_eq!(json["arrangement"]["all_regions_discs"], true);
+    assert_eq!(json["arrangement"]["unseparated_singularity_pairs"], 0);
+    // loops.obj holds one closed polyline per loop.
+    let obj = std::fs::read_to_string(dir.path().join("dualloops-out/loops.obj")).unwrap();
+    assert_eq!(obj.lines().filter(|l| l.starts_with("o loop_")).count() as u64, loops);
+    assert_eq!(obj.lines().filter(|l| l.starts_with("l ")).count() as u64, loops);
+    for line in obj.lines().filter(|l| l.starts_with("l ")) {
+        let ids: Vec<&str> = line.split_whitespace().skip(1).collect();
+        assert!(ids.len() >= 4 && ids.first() == ids.last(), "closed: {line}");
+    }
+    // --alpha takes effect: a different anisotropy gives different loops.
+    let out = dualloops_in(dir.path(), &["--json", "--alpha", "3", "-o", "alpha3"]);
+    let other: serde_json::Value = serde_json::from_slice(&out.stdout).expect("stdout is JSON");
+    assert_eq!(other["params"]["alpha"], 3.0);
+    assert_ne!(other["loops"]["total_cost"], json["loops"]["total_cost"]);
 }
 
 /// `info --json` agrees with the independent Python checker on every shared mesh.
