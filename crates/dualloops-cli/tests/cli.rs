@@ -207,11 +207,20 @@ fn layout_refuses_open_surfaces_and_says_what_is_not_built() {
     assert_eq!(json["arrangement"]["unseparated_singularity_pairs"], 0);
     // loops.obj holds one closed polyline per loop.
     let obj = std::fs::read_to_string(dir.path().join("dualloops-out/loops.obj")).unwrap();
-    assert_eq!(obj.lines().filter(|l| l.starts_with("o loop_")).count() as u64, loops);
-    assert_eq!(obj.lines().filter(|l| l.starts_with("l ")).count() as u64, loops);
+    assert_eq!(
+        obj.lines().filter(|l| l.starts_with("o loop_")).count() as u64,
+        loops
+    );
+    assert_eq!(
+        obj.lines().filter(|l| l.starts_with("l ")).count() as u64,
+        loops
+    );
     for line in obj.lines().filter(|l| l.starts_with("l ")) {
         let ids: Vec<&str> = line.split_whitespace().skip(1).collect();
-        assert!(ids.len() >= 4 && ids.first() == ids.last(), "closed: {line}");
+        assert!(
+            ids.len() >= 4 && ids.first() == ids.last(),
+            "closed: {line}"
+        );
     }
     // --alpha takes effect: a different anisotropy gives different loops.
     let out = dualloops_in(dir.path(), &["--json", "--alpha", "3", "-o", "alpha3"]);

@@ -3,33 +3,14 @@
 
 mod common;
 
+use common::{Setup, setup};
+
 use common::Rng;
 use dualloops::DVec3;
 use dualloops::arrange::Arrangement;
-use dualloops::covering::Covering;
 use dualloops::crossing::{PathRef, count_crossings, count_self_crossings};
-use dualloops::field::{CrossField, FieldOptions, cross_field};
 use dualloops::mesh::{TriMesh, shapes};
-use dualloops::propagate::{
-    Loop, LoopSearch, Obstacles, PropagationGraph, PropagationOptions, SearchScratch,
-};
-
-struct Setup {
-    field: CrossField,
-    covering: Covering,
-    graph: PropagationGraph,
-}
-
-fn setup(mesh: &TriMesh) -> Setup {
-    let field = cross_field(mesh, &FieldOptions::default()).unwrap();
-    let covering = Covering::new(&field);
-    let graph = PropagationGraph::new(&field, &covering, &PropagationOptions::default());
-    Setup {
-        field,
-        covering,
-        graph,
-    }
-}
+use dualloops::propagate::{Loop, LoopSearch, Obstacles, PropagationOptions, SearchScratch};
 
 /// Up to `count` loops from random starts, each avoiding the ones before on M2.
 fn greedy_loops(setup: &Setup, count: usize, seed: u64) -> Vec<Loop> {

@@ -3,7 +3,8 @@
 //! test against a slow reference and on a known arrangement, determinism.
 
 mod common;
-use common::Rng;
+
+use common::{Rng, Setup, setup};
 
 use std::collections::{HashSet, VecDeque};
 
@@ -11,7 +12,7 @@ use dualloops::DVec3;
 use dualloops::covering::Covering;
 use dualloops::field::{CrossField, FieldOptions, cross_field};
 use dualloops::mesh::{TriMesh, io, shapes};
-use dualloops::propagate::{Loop, LoopSearch, PropagationGraph, PropagationOptions, SearchScratch};
+use dualloops::propagate::{Loop, LoopSearch, SearchScratch};
 use dualloops::separate::indicators::{DualPath, LoopCut, SeparationIndicators, SiKind};
 
 fn field(mesh: &TriMesh) -> CrossField {
@@ -548,23 +549,6 @@ fn from_faces_extras_and_vertices() {
     let all: HashSet<u32> = p.faces.iter().flat_map(|&g| mesh.triangle(g)).collect();
     assert_eq!(set, all);
     assert_eq!(&vs[..3], &mesh.triangle(p.faces[0])[..]);
-}
-
-struct Setup {
-    field: CrossField,
-    covering: Covering,
-    graph: PropagationGraph,
-}
-
-fn setup(mesh: &TriMesh) -> Setup {
-    let field = field(mesh);
-    let covering = Covering::new(&field);
-    let graph = PropagationGraph::new(&field, &covering, &PropagationOptions::default());
-    Setup {
-        field,
-        covering,
-        graph,
-    }
 }
 
 /// Minimal loops from a few seeded starts.

@@ -2,27 +2,8 @@
 //! admissibility, parallel = serial.
 
 use dualloops::DVec3;
-use dualloops::covering::Covering;
-use dualloops::field::{CrossField, FieldOptions, cross_field};
 use dualloops::mesh::{TriMesh, shapes};
-use dualloops::propagate::{Loop, LoopSearch, PropagationGraph, PropagationOptions, SearchScratch};
-
-struct Setup {
-    field: CrossField,
-    covering: Covering,
-    graph: PropagationGraph,
-}
-
-fn setup(mesh: &TriMesh) -> Setup {
-    let field = cross_field(mesh, &FieldOptions::default()).unwrap();
-    let covering = Covering::new(&field);
-    let graph = PropagationGraph::new(&field, &covering, &PropagationOptions::default());
-    Setup {
-        field,
-        covering,
-        graph,
-    }
-}
+use dualloops::propagate::{Loop, LoopSearch, PropagationOptions, SearchScratch};
 
 /// The vertex nearest to `p`.
 fn nearest(mesh: &TriMesh, p: DVec3) -> u32 {
@@ -207,7 +188,8 @@ fn a_bound_below_the_minimum_finds_nothing() {
 }
 
 mod common;
-use common::Rng;
+
+use common::{Rng, Setup, setup};
 
 use dualloops::crossing::{PathRef, count_crossings, count_self_crossings};
 use dualloops::propagate::Obstacles;

@@ -3,20 +3,24 @@
 
 mod common;
 
+use common::setup;
 use dualloops::DVec3;
-use dualloops::covering::Covering;
 use dualloops::crossing::{PathRef, count_crossings, count_self_crossings};
-use dualloops::field::{CrossField, FieldOptions, cross_field};
+use dualloops::field::CrossField;
+use dualloops::mesh::io::read_soup;
 use dualloops::mesh::{TriMesh, shapes};
-use dualloops::propagate::{PropagationGraph, PropagationOptions};
 use dualloops::separate::{Separation, SeparationOptions, separate};
 
 fn run(mesh: &TriMesh) -> (CrossField, Separation) {
-    let field = cross_field(mesh, &FieldOptions::default()).unwrap();
-    let covering = Covering::new(&field);
-    let graph = PropagationGraph::new(&field, &covering, &PropagationOptions::default());
-    let sep = separate(&field, &covering, &graph, &SeparationOptions::default()).unwrap();
-    (field, sep)
+    let s = setup(mesh);
+    let sep = separate(
+        &s.field,
+        &s.covering,
+        &s.graph,
+        &SeparationOptions::default(),
+    )
+    .unwrap();
+    (s.field, sep)
 }
 
 /// The checks every separation must pass: M2-simple (independent checker), every region
@@ -95,4 +99,64 @@ fn the_greedy_adds_the_largest_candidate_first() {
         );
         assert_eq!(cost, sep.loops[k].cost);
     }
+}
+
+/// Shared meshes that keep singularities together, and why. Each stays an exception only
+/// while it still fails: the test says when one starts to pass.
+const EXCEPTIONS: [(&str, &str); 3] = [
+    (
+        "cube",
+        "12 triangles, every vertex singular: no vertex is left for a loop to pass \
+         between two singularities (the mesh would need refining)",
+    ),
+    (
+        "rockerarm_5k",
+        "a +¼/−¼ dipole one edge apart: no admissible loop crosses the indicator \
+         between them an odd number of times",
+    ),
+    (
+        "spot",
+        "two +¼ singularities about one edge apart: no admissible loop crosses the \
+         indicator between them an odd number of times",
+    ),
+];
+
+/// The shared meshes up to 10,000 faces (the larger ones are measured by the
+/// `separation_table` example: minutes of searches would not fit the test budget).
+#[test]
+fn shared_meshes_separate_into_discs() {
+    let Some(dir) = common::meshes_dir() else {
+        return;
+    };
+    let mut checked = 0;
+    for path in common::obj_files(&dir) {
+        let name = path.file_stem().unwrap().to_string_lossy().into_owned();
+        let soup = read_soup(&path).unwrap();
+        let (mesh, _) = TriMesh::from_soup(soup).unwrap();
+        if mesh.n_faces() > 10_000 || !mesh.is_closed() {
+            continue;
+        }
+        let (field, sep) = run(&mesh);
+        let exception = EXCEPTIONS.iter().find(|(n, _)| *n == name);
+        let unseparated = sep.arrangement.unseparated_singularity_pairs();
+        eprintln!(
+            "{name}: {} singularities, {} loops, {} regions, {unseparated} unseparated pairs",
+            field.singularities().len(),
+            sep.loops.len(),
+            sep.arrangement.regions().len()
+        );
+        match exception {
+            Some((_, why)) => {
+                assert!(unseparated > 0, "{name} now separates: drop its exception");
+                eprintln!("  exception: {why}");
+                // Everything but the separation must still hold.
+                let arr = &sep.arrangement;
+                assert!(arr.all_regions_discs(), "{name}");
+                assert!(arr.valence_matches_index(), "{name}");
+            }
+            None => check(&name, &field, &sep),
+        }
+        checked += 1;
+    }
+    assert!(checked >= 8, "only {checked} shared meshes checked");
 }

@@ -4,6 +4,33 @@
 
 use std::path::{Path, PathBuf};
 
+use dualloops::covering::Covering;
+use dualloops::field::{CrossField, FieldOptions, cross_field};
+use dualloops::mesh::TriMesh;
+use dualloops::propagate::{PropagationGraph, PropagationOptions};
+
+/// A field with its covering and default propagation graph: the input of loop searches.
+pub struct Setup {
+    /// The cross field (owning the mesh).
+    pub field: CrossField,
+    /// Its covering.
+    pub covering: Covering,
+    /// The propagation graph with default options.
+    pub graph: PropagationGraph,
+}
+
+/// The default field, covering and propagation graph of `mesh`.
+pub fn setup(mesh: &TriMesh) -> Setup {
+    let field = cross_field(mesh, &FieldOptions::default()).expect("a field");
+    let covering = Covering::new(&field);
+    let graph = PropagationGraph::new(&field, &covering, &PropagationOptions::default());
+    Setup {
+        field,
+        covering,
+        graph,
+    }
+}
+
 /// The shared test meshes: `DUALLOOPS_MESHES` if set (and then it must exist: the test
 /// fails rather than skips), else the folder beside the checkout if there is one.
 pub fn meshes_dir() -> Option<PathBuf> {
