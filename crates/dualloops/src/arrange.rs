@@ -56,6 +56,18 @@ pub enum ArrangeError {
         /// Its vertex position.
         index: usize,
     },
+    /// Two strands along one edge lie on different M2 sheets: transversal loops running
+    /// along each other, which the arrangement does not resolve (the loop search never
+    /// builds them).
+    #[error("loops {first} and {second} run along edge {edge} on different M2 sheets")]
+    TransversalOverlap {
+        /// The edge.
+        edge: u32,
+        /// One loop.
+        first: u32,
+        /// The other (possibly the same loop).
+        second: u32,
+    },
     /// More loop passes through one vertex than the arrangement can resolve.
     #[error("{passes} loop passes through vertex {vertex} (at most {MAX_CHORDS} are supported)")]
     TooManyPasses {
@@ -114,6 +126,8 @@ pub struct Arrangement {
     cell_base: Vec<u32>,
     singularity_region: Vec<u32>,
     intersections: usize,
+    /// Every intersection: its vertex and the two loops.
+    crossings: Vec<(u32, u32, u32)>,
     free_loops: usize,
     /// Per edge, its strands left to right of the canonical half-edge.
     strands: Vec<Vec<Strand>>,
@@ -128,10 +142,36 @@ impl Arrangement {
         loops: &[Loop],
     ) -> Result<Arrangement, ArrangeError> {
         let paths: Vec<&[u32]> = loops.iter().map(|l| l.vertices.as_slice()).collect();
-        Self::from_paths(mesh, singularities, &paths)
+        let arrangement = Self::from_paths(mesh, singularities, &paths)?;
+        // Parallel strands must share their M2 sheet (read at the canonical tail, as
+        // sheet numbers are relative to each vertex).
+        for (e, list) in arrangement.strands.iter().enumerate() {
+            let tail = mesh.tail(mesh.edge_halfedge(e as u32));
+            let sheet = |s: &Strand| {
+                let lp = &loops[s.loop_id as usize];
+                let n = lp.vertices.len();
+                let i = s.seg as usize;
+                let at = if lp.vertices[i] == tail {
+                    i
+                } else {
+                    (i + 1) % n
+                };
+                lp.sheets.get(at).map_or(0, |x| x % 2)
+            };
+            let Some(first) = list.first() else { continue };
+            if let Some(other) = list.iter().find(|s| sheet(s) != sheet(first)) {
+                return Err(ArrangeError::TransversalOverlap {
+                    edge: e as u32,
+                    first: first.loop_id,
+                    second: other.loop_id,
+                });
+            }
+        }
+        Ok(arrangement)
     }
 
-    /// The same from bare closed vertex paths.
+    /// The same from bare closed vertex paths (without sheets: strands sharing an edge
+    /// are taken to be parallel, on one M2 sheet).
     pub fn from_paths(
         mesh: &TriMesh,
         singularities: &[Singularity],
@@ -148,6 +188,12 @@ impl Arrangement {
     /// Loop intersections (transversal crossings on the surface, self crossings included).
     pub fn intersections(&self) -> usize {
         self.intersections
+    }
+
+    /// Every intersection: the vertex it is at and the two loops crossing there (the
+    /// same loop twice for a self crossing).
+    pub fn crossings(&self) -> &[(u32, u32, u32)] {
+        &self.crossings
     }
 
     /// Loop segments: dual edges between intersections (a loop without intersections is
@@ -558,6 +604,7 @@ impl<'a> Builder<'a> {
         let mut rim: Vec<Rim> = Vec::new();
         let mut chords: Vec<(usize, usize, u32)> = Vec::new();
         let mut loop_crossed = vec![false; self.loops.len()];
+        let mut crossing_list = Vec::new();
         for v in 0..mesh.n_vertices() as u32 {
             cell_base.push(next);
             self.rim(v, &gap_base, &mut rim);
@@ -572,6 +619,7 @@ impl<'a> Builder<'a> {
             for &(a, b) in &disc.crossings {
                 loop_crossed[chords[a].2 as usize] = true;
                 loop_crossed[chords[b].2 as usize] = true;
+                crossing_list.push((v, chords[a].2, chords[b].2));
             }
             intersections += disc.crossings.len();
             next += disc.cells;
@@ -621,6 +669,7 @@ impl<'a> Builder<'a> {
             cell_base,
             singularity_region,
             intersections,
+            crossings: crossing_list,
             free_loops,
             strands: self.strands,
         })

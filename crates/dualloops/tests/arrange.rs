@@ -7,7 +7,7 @@ use common::{Setup, setup};
 
 use common::Rng;
 use dualloops::DVec3;
-use dualloops::arrange::Arrangement;
+use dualloops::arrange::{ArrangeError, Arrangement};
 use dualloops::crossing::{PathRef, count_crossings, count_self_crossings};
 use dualloops::mesh::{TriMesh, shapes};
 use dualloops::propagate::{Loop, LoopSearch, Obstacles, PropagationOptions, SearchScratch};
@@ -135,6 +135,23 @@ fn one_circle_on_a_sphere_makes_two_discs() {
     let thin: Vec<_> = arr.regions().iter().filter(|r| r.faces == 0).collect();
     assert_eq!(thin.len(), 1);
     assert_eq!(thin[0].euler, 0, "an annulus");
+    // Two copies on different M2 sheets would be transversal loops running along each
+    // other, which the arrangement refuses rather than resolving wrongly.
+    let copy = |sheet: u8| Loop {
+        vertices: circle.clone(),
+        sheets: vec![sheet; circle.len()],
+        graph_edges: Vec::new(),
+        corners: Vec::new(),
+        start: (circle[0], sheet),
+        cost: 0.0,
+    };
+    let same = Arrangement::new(&mesh, &[], &[copy(0), copy(2)]).unwrap();
+    assert_eq!(same.regions().len(), 3);
+    let err = Arrangement::new(&mesh, &[], &[copy(0), copy(1)]).unwrap_err();
+    assert!(
+        matches!(err, ArrangeError::TransversalOverlap { .. }),
+        "{err}"
+    );
 }
 
 #[test]

@@ -23,25 +23,32 @@ fn run(mesh: &TriMesh) -> (CrossField, Separation) {
     (s.field, sep)
 }
 
-/// The checks every separation must pass: M2-simple (independent checker), every region
-/// a disc with at most one singularity, Theorem 4.1 on every region.
-fn check(name: &str, field: &CrossField, sep: &Separation) {
+/// The checks every separation must pass: M2-simple (independent checker), exact
+/// intersections, every region a disc, Theorem 4.1 on every region.
+fn check_arrangement(name: &str, field: &CrossField, sep: &Separation) {
     let mesh = field.mesh();
     let path = |i: usize| {
         let l = &sep.loops[i];
         PathRef::closed(&l.vertices).with_sheets(&l.sheets)
     };
+    let mut on_m = 0;
     for i in 0..sep.loops.len() {
-        assert_eq!(
-            count_self_crossings(mesh, path(i)).unwrap().on_m2,
-            0,
-            "{name}: loop {i}"
-        );
+        let own = count_self_crossings(mesh, path(i)).unwrap();
+        assert_eq!(own.on_m2, 0, "{name}: loop {i}");
+        on_m += own.on_m;
         for j in 0..i {
             let c = count_crossings(mesh, path(i), path(j)).unwrap();
             assert_eq!(c.on_m2, 0, "{name}: loops {i} and {j} cross on M2");
+            on_m += c.on_m;
         }
     }
+    // The arrangement's intersections are exactly the checker's crossings (this caught
+    // transversal loops sharing edges).
+    assert_eq!(
+        sep.arrangement.intersections(),
+        on_m,
+        "{name}: intersections"
+    );
     let arr = &sep.arrangement;
     for (r, region) in arr.regions().iter().enumerate() {
         assert!(
@@ -50,15 +57,17 @@ fn check(name: &str, field: &CrossField, sep: &Separation) {
             region.euler
         );
         assert!(
-            region.singularities.len() <= 1,
-            "{name}: region {r}: {:?}",
-            region.singularities
-        );
-        assert!(
             region.valence_matches_index(),
             "{name}: region {r}: {region:?}"
         );
     }
+}
+
+/// [`check_arrangement`], and every singularity in its own region.
+fn check(name: &str, field: &CrossField, sep: &Separation) {
+    check_arrangement(name, field, sep);
+    let unseparated = sep.arrangement.unseparated_singularity_pairs();
+    assert_eq!(unseparated, 0, "{name}: unseparated singularities");
 }
 
 #[test]
@@ -150,9 +159,7 @@ fn shared_meshes_separate_into_discs() {
                 assert!(unseparated > 0, "{name} now separates: drop its exception");
                 eprintln!("  exception: {why}");
                 // Everything but the separation must still hold.
-                let arr = &sep.arrangement;
-                assert!(arr.all_regions_discs(), "{name}");
-                assert!(arr.valence_matches_index(), "{name}");
+                check_arrangement(&name, &field, &sep);
             }
             None => check(&name, &field, &sep),
         }

@@ -31,6 +31,10 @@ pub struct SeparationOptions {
     pub max_loops: usize,
     /// The most post-validation rounds. Default: `16`.
     pub max_rounds: usize,
+    /// Search every how-manieth vertex of an SI first, then the ones around the best
+    /// (see the candidate search). `1` searches from every vertex, as the paper does.
+    /// Default: `3`.
+    pub start_stride: usize,
 }
 
 impl Default for SeparationOptions {
@@ -38,6 +42,7 @@ impl Default for SeparationOptions {
         SeparationOptions {
             max_loops: 1000,
             max_rounds: 16,
+            start_stride: 3,
         }
     }
 }
@@ -103,6 +108,7 @@ struct Greedy<'a> {
     loops: Vec<Loop>,
     candidates: Vec<Candidate>,
     stats: SeparationStats,
+    start_stride: usize,
 }
 
 /// Runs the greedy on a field, its covering and propagation graph.
@@ -129,6 +135,7 @@ pub fn separate(
         obstacles: Obstacles::new(mesh, graph.k_ring()),
         loops: Vec::new(),
         candidates: Vec::new(),
+        start_stride: options.start_stride,
     };
     greedy.run(options);
     let mut arrangement = Arrangement::new(mesh, field.singularities(), &greedy.loops)?;
@@ -275,36 +282,89 @@ impl Greedy<'_> {
                 starts.push((v, 1));
             }
         }
-        self.stats.searches += starts.len();
         let search = LoopSearch::new(mesh, self.covering, self.graph).avoiding(&self.obstacles);
-        let found = self.cheapest_cut(search, &path, &starts);
+        let (found, searches) = self.cheapest_cut(search, &path, &starts, self.start_stride);
+        self.stats.searches += searches;
         if found.is_some() || i < self.stats.indicators {
             return found;
         }
-        self.stats.searches += starts.len();
         self.stats.odd_searches += 1;
         let crossed: Vec<u32> = path.crossed.iter().map(|&h| mesh.edge(h)).collect();
         let odd = OddCrossing::new(mesh, &crossed, self.graph.k_ring());
-        self.cheapest_cut(search.crossing_odd(&odd), &path, &starts)
+        // Every start: this is the last resort for the SI.
+        let (found, searches) = self.cheapest_cut(search.crossing_odd(&odd), &path, &starts, 1);
+        self.stats.searches += searches;
+        found
     }
 
     /// The cheapest admissible loop cutting `path` among the minimal loops of `search`
-    /// through `starts`.
+    /// through `starts` (which follow the SI in order), and how many searches it took.
+    ///
+    /// With a stride above 1, every stride-th start is searched first, then the starts
+    /// around the best one: neighbouring starts have similar minimal loops, and this
+    /// saves most searches, which are nearly all of the stage's time.
     fn cheapest_cut(
         &self,
         search: LoopSearch<'_>,
         path: &DualPath,
         starts: &[(u32, u8)],
-    ) -> Option<Loop> {
+        stride: usize,
+    ) -> (Option<Loop>, usize) {
+        // Starts come in pairs (sheets 0 and 1 of one vertex): stride over vertices.
+        let vertices = starts.len() / 2;
+        let stride = stride.max(1);
+        if stride == 1 || vertices <= 4 * stride {
+            let all: Vec<usize> = (0..starts.len()).collect();
+            let best = self.search_starts(search, path, starts, &all, f64::INFINITY);
+            return (best.map(|b| b.2), all.len());
+        }
+        let coarse: Vec<usize> = (0..vertices)
+            .step_by(stride)
+            .flat_map(|v| [2 * v, 2 * v + 1])
+            .collect();
+        let mut searches = coarse.len();
+        let Some(first) = self.search_starts(search, path, starts, &coarse, f64::INFINITY) else {
+            // Nothing cuts from the coarse starts: try the others before giving up.
+            let rest: Vec<usize> = (0..starts.len())
+                .filter(|k| (k / 2) % stride != 0)
+                .collect();
+            searches += rest.len();
+            let best = self.search_starts(search, path, starts, &rest, f64::INFINITY);
+            return (best.map(|b| b.2), searches);
+        };
+        let centre = first.1 / 2;
+        let near: Vec<usize> = (centre.saturating_sub(stride - 1)..(centre + stride).min(vertices))
+            .filter(|v| v % stride != 0)
+            .flat_map(|v| [2 * v, 2 * v + 1])
+            .collect();
+        searches += near.len();
+        let bound = first.0 * (1.0 + 1e-4) + 1e-9;
+        let best = match self.search_starts(search, path, starts, &near, bound) {
+            Some(b) if (b.0, b.1) < (first.0, first.1) => b,
+            _ => first,
+        };
+        (Some(best.2), searches)
+    }
+
+    /// The cheapest admissible cutting loop among the minimal loops through
+    /// `starts[k]` for `k` in `which`, cheaper than `bound`: its cost, start and loop.
+    fn search_starts(
+        &self,
+        search: LoopSearch<'_>,
+        path: &DualPath,
+        starts: &[(u32, u8)],
+        which: &[usize],
+        bound: f64,
+    ) -> Option<(f64, usize, Loop)> {
         let mesh = self.field.mesh();
         // A shared bound prunes the searches; it is kept a little above the best cost so
         // that ties are found by every thread alike and the choice is deterministic.
-        let bound = AtomicU64::new(f64::INFINITY.to_bits());
+        let bound = AtomicU64::new(bound.to_bits());
         let covering = self.covering;
-        let found: Vec<Option<(f64, usize, Loop)>> = starts
+        let found: Vec<Option<(f64, usize, Loop)>> = which
             .par_iter()
-            .enumerate()
-            .map_init(SearchScratch::default, |scratch, (k, &(v, s))| {
+            .map_init(SearchScratch::default, |scratch, &k| {
+                let (v, s) = starts[k];
                 let b = f64::from_bits(bound.load(Ordering::Relaxed));
                 let lp = search.minimal_loop(v, s, b, scratch)?;
                 if !LoopCut::new(mesh, covering, &lp).cuts(path) || !admissible(mesh, &lp) {
@@ -320,7 +380,6 @@ impl Greedy<'_> {
             .into_iter()
             .flatten()
             .min_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)))
-            .map(|(_, _, lp)| lp)
     }
 
     /// New SIs from the flood fill of the regions; returns how many.
@@ -357,14 +416,7 @@ fn admissible(mesh: &TriMesh, lp: &Loop) -> bool {
     if count_self_crossings(mesh, own).map_or(true, |c| c.on_m2 > 0) {
         return false;
     }
-    let mut edges: Vec<(u32, u8)> = (0..lp.vertices.len())
-        .filter_map(|i| {
-            let j = (i + 1) % lp.vertices.len();
-            let h = mesh.halfedge_between(lp.vertices[i], lp.vertices[j])?;
-            Some((mesh.edge(h), lp.sheets[i] % 2))
-        })
-        .collect();
-    edges.sort_unstable();
+    let mut edges = sheet_edges(mesh, lp);
     edges.dedup();
     edges.windows(2).all(|w| w[0].0 != w[1].0)
 }
@@ -377,20 +429,27 @@ fn compatible(mesh: &TriMesh, a: &Loop, b: &Loop) -> bool {
     if count_crossings(mesh, pa, pb).map_or(true, |c| c.on_m2 > 0) {
         return false;
     }
-    let sheet_edges = |lp: &Loop| {
-        let n = lp.vertices.len();
-        let mut e: Vec<(u32, u8)> = (0..n)
-            .filter_map(|i| {
-                let h = mesh.halfedge_between(lp.vertices[i], lp.vertices[(i + 1) % n])?;
-                Some((mesh.edge(h), lp.sheets[i] % 2))
-            })
-            .collect();
-        e.sort_unstable();
-        e
-    };
-    let (ea, eb) = (sheet_edges(a), sheet_edges(b));
+    let (ea, eb) = (sheet_edges(mesh, a), sheet_edges(mesh, b));
     !ea.iter()
         .any(|&(e, s)| eb.binary_search(&(e, 1 - s)).is_ok())
+}
+
+/// The mesh edges of a loop with its M2 sheet on each, sorted. Sheet numbers are relative
+/// to each vertex, so the sheet is read at the same end of the edge for every loop: the
+/// tail of its canonical half-edge.
+fn sheet_edges(mesh: &TriMesh, lp: &Loop) -> Vec<(u32, u8)> {
+    let n = lp.vertices.len();
+    let mut edges: Vec<(u32, u8)> = (0..n)
+        .filter_map(|i| {
+            let j = (i + 1) % n;
+            let h = mesh.halfedge_between(lp.vertices[i], lp.vertices[j])?;
+            let e = mesh.edge(h);
+            let at = if mesh.edge_halfedge(e) == h { i } else { j };
+            Some((e, lp.sheets[at] % 2))
+        })
+        .collect();
+    edges.sort_unstable();
+    edges
 }
 
 /// The length of a dual path (centroid to centroid).
