@@ -14,9 +14,9 @@ use dualloops::separate::{SeparationOptions, separate};
 
 fn main() {
     println!(
-        "| model | faces | sing. | SIs (+extra) | candidates init + later | odd | loops | regions | discs | unsep. pairs (distance / mean edge) | field s | loops s |"
+        "| model | faces | sing. | SIs (+extra) | candidates init + later | searches | odd | loops | regions | discs | unsep. pairs (distance / mean edge) | field s | loops s |"
     );
-    println!("|---|---:|---:|---:|---:|---:|---:|---:|---|---:|---:|---:|");
+    println!("|---|---:|---:|---:|---:|---:|---:|---:|---:|---|---:|---:|---:|");
     for path in std::env::args().skip(1) {
         let name = std::path::Path::new(&path)
             .file_stem()
@@ -79,13 +79,14 @@ fn main() {
             apart.join(", ")
         );
         println!(
-            "| {name} | {} | {} | {} (+{}) | {} + {} | {} | {} | {} | {} | {} | {field_s:.2} | {loops_s:.2} |",
+            "| {name} | {} | {} | {} (+{}) | {} + {} | {} | {} | {} | {} | {} | {} | {field_s:.2} | {loops_s:.2} |",
             mesh.n_faces(),
             field.singularities().len(),
             st.indicators,
             st.extra_indicators,
             st.initial_candidates,
             st.recomputed_candidates,
+            st.searches,
             st.odd_searches,
             sep.loops.len(),
             arr.regions().len(),
