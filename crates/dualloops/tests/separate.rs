@@ -167,3 +167,30 @@ fn shared_meshes_separate_into_discs() {
     }
     assert!(checked >= 8, "only {checked} shared meshes checked");
 }
+
+/// The same loops whatever the number of threads (the parallel candidate searches share
+/// a bound, which must not change the choice).
+#[test]
+fn separation_does_not_depend_on_threads() {
+    let mesh = shapes::demo();
+    let s = setup(&mesh);
+    let in_pool = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            separate(
+                &s.field,
+                &s.covering,
+                &s.graph,
+                &SeparationOptions::default(),
+            )
+            .unwrap()
+        })
+    };
+    let (one, three) = (in_pool(1), in_pool(3));
+    assert!(!one.loops.is_empty());
+    assert_eq!(one.loops, three.loops);
+    assert_eq!(one.stats, three.stats);
+}
