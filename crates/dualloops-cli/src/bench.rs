@@ -2,15 +2,16 @@
 
 use std::time::Instant;
 
-use dualloops::field::FieldOptions;
-use dualloops::report::{INFO_SHARP_ANGLE_DEG, Report};
+use dualloops::report::Report;
 
 use crate::cli::BenchArgs;
 use crate::error::CliError;
+use crate::input;
+use crate::layout::{DEFAULT_ALPHA, run_stages};
 use crate::output::print_json;
-use crate::{field, input};
 
-/// Runs `dualloops bench`: the stages that are built, on every file, then says which
+/// Runs `dualloops bench` (default parameters): the stages that are built, on every
+/// file, then says which
 /// stage is missing (exit 1) so that no one mistakes the table for a finished one.
 pub fn run(args: &BenchArgs) -> Result<(), CliError> {
     let mut reports: Vec<Report> = Vec::new();
@@ -24,8 +25,7 @@ pub fn run(args: &BenchArgs) -> Result<(), CliError> {
         let start = Instant::now();
         let surface = input::load(Some(path))?;
         surface.require_closed_connected()?;
-        let run = field::compute(&surface, &FieldOptions::default())?;
-        let report = field::report(&surface, &run, INFO_SHARP_ANGLE_DEG, start);
+        let report = run_stages(&surface, DEFAULT_ALPHA, None, start)?.report;
         if !args.json {
             let name = path.file_name().map_or_else(
                 || path.display().to_string(),
@@ -35,8 +35,8 @@ pub fn run(args: &BenchArgs) -> Result<(), CliError> {
                 "{:<24} {:>8} {:>13} {:>6} {:>6} {:>8} {:>6} {:>9.2}",
                 name,
                 surface.mesh.n_faces(),
-                run.field.singularities().len(),
-                "-",
+                report.field.as_ref().map_or(0, |f| f.singularities),
+                report.loops.as_ref().map_or(0, |l| l.count),
                 "-",
                 "-",
                 "-",
@@ -49,7 +49,7 @@ pub fn run(args: &BenchArgs) -> Result<(), CliError> {
         print_json(&reports)?;
     }
     Err(CliError::Partial {
-        what: "the loop stage of `dualloops bench`",
+        what: "the primal layout stage of `dualloops bench`",
         done: "the columns shown as - are not computed yet".to_owned(),
     })
 }

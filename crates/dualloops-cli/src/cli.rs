@@ -46,7 +46,7 @@ pub struct LayoutArgs {
     #[arg(short, long, default_value = "dualloops-out")]
     pub output: PathBuf,
     /// Anisotropy α ≥ 1 of the loop cost c_α.
-    #[arg(long, default_value_t = 30.0, value_parser = parse_alpha)]
+    #[arg(long, default_value_t = crate::layout::DEFAULT_ALPHA, value_parser = parse_alpha)]
     pub alpha: f64,
     /// Sharp-feature angle in degrees, or `off`.
     #[arg(long, default_value = "off", value_parser = parse_features)]

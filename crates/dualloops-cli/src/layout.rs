@@ -8,16 +8,22 @@ use dualloops::field::{CrossField, FieldOptions};
 use dualloops::mesh::io::ObjWriter;
 use dualloops::preview::{PreviewOptions, Scene, render_png};
 use dualloops::propagate::{Loop, PropagationGraph, PropagationOptions};
-use dualloops::report::{ArrangementReport, INFO_SHARP_ANGLE_DEG, LoopsReport, ParamsReport};
+use dualloops::report::{
+    ArrangementReport, INFO_SHARP_ANGLE_DEG, LoopsReport, ParamsReport, Report, peak_memory_bytes,
+};
 use dualloops::separate::{Separation, SeparationOptions, loop_deviation, separate};
 
 use crate::cli::{Features, LayoutArgs};
 use crate::error::CliError;
+use crate::input::Surface;
 use crate::output::{OutputDir, print_json};
 use crate::{field, input};
 
 /// The k of the k-ring propagation graph (paper: 4).
 const K_RING: u32 = 4;
+
+/// The anisotropy α of c_α when not given (paper: 30).
+pub const DEFAULT_ALPHA: f64 = 30.0;
 
 /// Runs the layout pipeline on the given thread count.
 pub fn run(args: &LayoutArgs) -> Result<(), CliError> {
@@ -32,53 +38,56 @@ pub fn run(args: &LayoutArgs) -> Result<(), CliError> {
     pool.install(|| pipeline(args))
 }
 
-fn pipeline(args: &LayoutArgs) -> Result<(), CliError> {
-    let start = Instant::now();
-    let surface = input::load(args.input.as_deref())?;
-    surface.require_closed_connected()?;
-    let feature_angle = match args.features {
-        Features::Off => None,
-        Features::Angle(deg) => Some(deg),
-    };
+/// The stages that are built, run on one surface: the field, the dual loops, and the
+/// report with every section they fill.
+pub struct Stages {
+    /// The cross field (on the possibly refined mesh).
+    pub field: CrossField,
+    /// The dual loops and their arrangement.
+    pub separation: Separation,
+    /// The report so far.
+    pub report: Report,
+}
+
+/// Runs the field and the loop stage on `surface`.
+pub fn run_stages(
+    surface: &Surface,
+    alpha: f64,
+    feature_angle: Option<f64>,
+    start: Instant,
+) -> Result<Stages, CliError> {
     let options = FieldOptions {
         feature_angle_deg: feature_angle,
         ..FieldOptions::default()
     };
-    let run = field::compute(&surface, &options)?;
-    let field = &run.field;
+    let run = field::compute(surface, &options)?;
     let t = Instant::now();
-    let covering = Covering::new(field);
+    let covering = Covering::new(&run.field);
     let covering_seconds = t.elapsed().as_secs_f64();
     let t = Instant::now();
     let propagation = PropagationOptions {
-        alpha: args.alpha,
+        alpha,
         k_ring: K_RING,
     };
-    let graph = PropagationGraph::new(field, &covering, &propagation);
-    let separation =
-        separate(field, &covering, &graph, &SeparationOptions::default()).map_err(|e| {
-            CliError::Stage {
-                stage: "loops",
-                message: e.to_string(),
-            }
+    let graph = PropagationGraph::new(&run.field, &covering, &propagation);
+    let separation = separate(&run.field, &covering, &graph, &SeparationOptions::default())
+        .map_err(|e| CliError::Stage {
+            stage: "loops",
+            message: e.to_string(),
         })?;
     let loops_seconds = t.elapsed().as_secs_f64();
-    let out = OutputDir::create(&args.output)?;
-    field::write_outputs(&out, field, false)?;
-    out.write("loops.obj", &loops_obj(field, &separation.loops))?;
-    out.write("preview.png", &loops_preview(field, &separation.loops)?)?;
     let mut report = field::report(
-        &surface,
+        surface,
         &run,
         feature_angle.unwrap_or(INFO_SHARP_ANGLE_DEG),
         start,
     );
     report.params = Some(ParamsReport {
-        alpha: args.alpha,
+        alpha,
         k_ring: K_RING,
         feature_angle_deg: feature_angle,
     });
-    let (mean_dev, max_dev) = loop_deviation(field, &covering, &separation.loops);
+    let (mean_dev, max_dev) = loop_deviation(&run.field, &covering, &separation.loops);
     report.loops = Some(LoopsReport {
         count: separation.loops.len(),
         total_cost: separation.loops.iter().map(|l| l.cost).sum(),
@@ -91,11 +100,33 @@ fn pipeline(args: &LayoutArgs) -> Result<(), CliError> {
     report.timings_s.covering = Some(covering_seconds);
     report.timings_s.loops = Some(loops_seconds);
     report.timings_s.total = Some(start.elapsed().as_secs_f64());
-    out.write_report(&report)?;
+    report.peak_memory_bytes = peak_memory_bytes();
+    Ok(Stages {
+        field: run.field,
+        separation,
+        report,
+    })
+}
+
+fn pipeline(args: &LayoutArgs) -> Result<(), CliError> {
+    let start = Instant::now();
+    let surface = input::load(args.input.as_deref())?;
+    surface.require_closed_connected()?;
+    let feature_angle = match args.features {
+        Features::Off => None,
+        Features::Angle(deg) => Some(deg),
+    };
+    let stages = run_stages(&surface, args.alpha, feature_angle, start)?;
+    let (field, separation) = (&stages.field, &stages.separation);
+    let out = OutputDir::create(&args.output)?;
+    field::write_outputs(&out, field, false)?;
+    out.write("loops.obj", &loops_obj(field, &separation.loops))?;
+    out.write("preview.png", &loops_preview(field, &separation.loops)?)?;
+    out.write_report(&stages.report)?;
     if args.json {
-        print_json(&report)?;
+        print_json(&stages.report)?;
     }
-    let a = report.arrangement.unwrap_or_default();
+    let a = stages.report.arrangement.clone().unwrap_or_default();
     Err(CliError::Partial {
         what: "the primal layout stage of `dualloops layout`",
         done: format!(

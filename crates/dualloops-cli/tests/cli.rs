@@ -327,11 +327,12 @@ fn bench_prints_a_row_per_mesh_and_says_what_is_missing() {
     assert_eq!(rows.len(), 2);
     assert_eq!(rows[0]["input"]["faces"], 8);
     assert_eq!(rows[0]["field"]["index_sum"], 2.0);
+    // The loop stage runs in bench too, and its loop count is the table's.
+    let loops = rows[0]["loops"]["count"].as_u64().expect("loops counted");
     let out = dualloops_in(dir.path(), &["bench", p]);
     let table = String::from_utf8(out.stdout).unwrap();
     assert!(table.starts_with("name"), "{table}");
-    assert!(
-        table.lines().nth(1).unwrap().starts_with("octahedron.obj"),
-        "{table}"
-    );
+    let row: Vec<&str> = table.lines().nth(1).unwrap().split_whitespace().collect();
+    assert_eq!(row[0], "octahedron.obj", "{table}");
+    assert_eq!(row[3], loops.to_string(), "{table}");
 }
