@@ -809,3 +809,170 @@ fn fertility_counts_and_build_time() {
         per_loop * 1e3
     );
 }
+
+/// Loops around vertex rings near the vertices of a few SIs, lifted with the covering:
+/// they need not close on M4, which gives the cut test odd lift patterns.
+fn ring_loops(mesh: &TriMesh, covering: &Covering, si: &SeparationIndicators) -> Vec<Loop> {
+    (0..si.len())
+        .step_by(si.len() / 8 + 1)
+        .filter_map(|i| {
+            let p = si.path(i);
+            let v = *p.vertices(mesh).iter().find(|&&v| {
+                !mesh.is_boundary_vertex(v)
+                    && mesh.one_ring(v).all(|w| !covering.is_branch_point(w))
+            })?;
+            let ring = Covering::ring_around(mesh, v);
+            let mut sheets = vec![(i % 4) as u8];
+            for &h in &ring[..ring.len() - 1] {
+                sheets.push(covering.step(h, *sheets.last().unwrap()));
+            }
+            Some(Loop {
+                vertices: ring.iter().map(|&h| mesh.tail(h)).collect(),
+                sheets,
+                graph_edges: Vec::new(),
+                corners: Vec::new(),
+                start: (mesh.tail(ring[0]), 0),
+                cost: 0.0,
+            })
+        })
+        .collect()
+}
+
+#[test]
+fn cut_by_matches_the_materialised_filter() {
+    let mut meshes = vec![
+        ("rounded box", rounded_box()),
+        ("genus 2", shapes::genus2(1)),
+        ("demo", shapes::demo()),
+    ];
+    if let Some(dir) = common::meshes_dir() {
+        for name in ["double_torus.obj", "kitten.obj"] {
+            let path = dir.join(name);
+            if path.is_file() {
+                meshes.push((name, io::load(&path).unwrap().mesh));
+            }
+        }
+    }
+    let mut rng = Rng(2024);
+    let (mut checked, mut cut_higher, mut cancelled, mut cut_cancelled) = (0, 0, 0, 0);
+    for (k, (name, mesh)) in meshes.iter().enumerate() {
+        let setup = setup(mesh);
+        let (mesh, covering) = (setup.field.mesh(), &setup.covering);
+        let mut si = SeparationIndicators::new(&setup.field);
+        let nr = si.len();
+        // Pair SIs of class ≥ 1 whose path no longer crosses their generator: T_b led
+        // straight back across it and the reduction cancelled the step.
+        let is_cancelled: Vec<bool> = (0..nr)
+            .map(|i| match si.kind(i) {
+                SiKind::Pair { a, class, .. } if class > 0 => {
+                    let e = si.generators(a as usize)[class as usize - 1];
+                    !si.path(i).crossed.iter().any(|&h| mesh.edge(h) == e)
+                }
+                _ => false,
+            })
+            .collect();
+        cancelled += is_cancelled.iter().filter(|&&c| c).count();
+        eprintln!(
+            "{name}: {} faces, genus {}, {} singularities, {nr} SIs",
+            mesh.n_faces(),
+            mesh.genus(),
+            setup.field.singularities().len()
+        );
+        // Extras: copies of constructed SIs, a reversed one, a closed ring.
+        for _ in 0..3 {
+            let i = rng.below(nr);
+            si.push_extra(si.path(i), si.length(i));
+        }
+        let mut rev = si.path(rng.below(nr)).faces;
+        rev.reverse();
+        let rev = DualPath::from_faces(mesh, &setup.field, rev, false).unwrap();
+        si.push_extra(rev, 1.0);
+        let v = (0..mesh.n_vertices() as u32)
+            .find(|&v| !mesh.is_boundary_vertex(v) && !covering.is_branch_point(v))
+            .unwrap();
+        let ring =
+            DualPath::from_faces(mesh, &setup.field, mesh.vertex_faces(v).collect(), true).unwrap();
+        si.push_extra(ring, 1.0);
+        let paths: Vec<DualPath> = (0..si.len()).map(|i| si.path(i)).collect();
+        let mut loops = some_loops(&setup, 5, 31 + k as u64);
+        assert!(loops.len() >= 3, "{name}: only {} loops", loops.len());
+        loops.extend(ring_loops(mesh, covering, &si));
+        for lp in &loops {
+            let cut = LoopCut::new(mesh, covering, lp);
+            let all = vec![true; si.len()];
+            let half: Vec<bool> = (0..si.len()).map(|_| rng.below(2) == 0).collect();
+            let few: Vec<bool> = (0..si.len()).map(|_| rng.below(10) == 0).collect();
+            let short: Vec<bool> = all[..si.len() / 2].to_vec();
+            for mask in [&all, &half, &few, &short, &Vec::new()] {
+                let want: Vec<u32> = (0..si.len() as u32)
+                    .filter(|&j| mask.get(j as usize) == Some(&true))
+                    .filter(|&j| cut.cuts(&paths[j as usize]))
+                    .collect();
+                assert_eq!(si.cut_by(&cut, mask), want, "{name}");
+                checked += want.len();
+            }
+            for j in 0..nr {
+                if !cut.cuts(&paths[j]) {
+                    continue;
+                }
+                match si.kind(j) {
+                    SiKind::Pair { class: 0, .. } => {}
+                    _ => cut_higher += 1,
+                }
+                cut_cancelled += usize::from(is_cancelled[j]);
+            }
+        }
+    }
+    eprintln!(
+        "{checked} cut SIs agree; {cut_higher} cuts of class ≥ 1; {cancelled} SIs with \
+         cancelled generator steps, {cut_cancelled} of those cut"
+    );
+    assert!(cut_higher > 0, "no class ≥ 1 SI was cut");
+    assert!(
+        cancelled > 0 && cut_cancelled > 0,
+        "the reduction went untested"
+    );
+}
+
+#[test]
+fn cut_by_on_casting_agrees_and_is_faster() {
+    let Some(dir) = common::meshes_dir() else {
+        return;
+    };
+    let path = dir.join("casting.obj");
+    if !path.is_file() {
+        eprintln!("{} not found: skipped", path.display());
+        return;
+    }
+    let setup = setup(&io::load(&path).unwrap().mesh);
+    let (mesh, covering) = (setup.field.mesh(), &setup.covering);
+    let si = SeparationIndicators::new(&setup.field);
+    let mut loops = some_loops(&setup, 4, 5);
+    loops.extend(ring_loops(mesh, covering, &si).into_iter().take(4));
+    let mut rng = Rng(99);
+    let uncut: Vec<bool> = (0..si.len()).map(|_| rng.below(4) != 0).collect();
+    let (mut slow, mut fast, mut cut) = (0.0, 0.0, 0);
+    for lp in &loops {
+        let lc = LoopCut::new(mesh, covering, lp);
+        let start = std::time::Instant::now();
+        let want: Vec<u32> = (0..si.len() as u32)
+            .filter(|&j| uncut[j as usize] && lc.cuts(&si.path(j as usize)))
+            .collect();
+        slow += start.elapsed().as_secs_f64();
+        let start = std::time::Instant::now();
+        let got = si.cut_by(&lc, &uncut);
+        fast += start.elapsed().as_secs_f64();
+        assert_eq!(got, want);
+        cut += want.len();
+    }
+    let n = loops.len().max(1) as f64;
+    eprintln!(
+        "casting: {} SIs, {} loops, {cut} cuts; per loop {:.1} ms materialising (serial), \
+         {:.2} ms cut_by",
+        si.len(),
+        loops.len(),
+        slow / n * 1e3,
+        fast / n * 1e3
+    );
+    assert!(cut > 0);
+}

@@ -233,10 +233,7 @@ impl Greedy<'_> {
             match self.candidate(i as usize) {
                 Some(lp) => {
                     let cut = LoopCut::new(self.mesh(), self.covering, &lp);
-                    let cuts: Vec<u32> = (0..n as u32)
-                        .into_par_iter()
-                        .filter(|&j| self.uncut[j as usize] && cut.cuts(&self.sis.path(j as usize)))
-                        .collect();
+                    let cuts: Vec<u32> = self.sis.cut_by(&cut, &self.uncut);
                     for &j in &cuts {
                         covered[j as usize] = true;
                     }

@@ -181,6 +181,9 @@ struct Record {
     /// to T_b's side.
     link: u32,
     length: f64,
+    /// Where `path` joins the halves of a class ≥ 1 SI (kept for the cut tests of
+    /// [`SeparationIndicators::cut_by`]); [`Junction::Across`] for class 0.
+    junction: Junction,
 }
 
 /// The separation indicators of a cross field's singularities.
@@ -458,9 +461,14 @@ impl SeparationIndicators {
                     class: i as u32 + 1,
                     link: h,
                     length,
+                    junction: Junction::Across,
                 });
             }
         }
+        records
+            .par_iter_mut()
+            .filter(|r| r.class > 0)
+            .for_each(|r| r.junction = si.junction(r.a as usize, r.b as usize, r.link));
         si.records = records;
         si
     }
@@ -496,6 +504,7 @@ impl SeparationIndicators {
             class: 0,
             link: best.1,
             length: best.0,
+            junction: Junction::Across,
         });
         for (i, &g) in ta.generators.iter().enumerate() {
             // Either way across the generator is a valid representative: take the shorter.
@@ -523,6 +532,7 @@ impl SeparationIndicators {
                     class: i as u32 + 1,
                     link: choice.1,
                     length: choice.0,
+                    junction: Junction::Across,
                 });
             }
         }
@@ -659,6 +669,188 @@ impl SeparationIndicators {
             + extras
     }
 
+    /// The SIs among those with `uncut[i]` that `cut` cuts (heuristic I), in increasing
+    /// index order — identical to filtering with `cut.cuts(&self.path(i))`, but without
+    /// materialising paths. Indices beyond `uncut` count as cut already.
+    ///
+    /// One pass over each forest T_a gives the counts of every tree path root → f and
+    /// f → root (parents first; a tree path's direction indices depend on the tree
+    /// only); a class-0 SI is then one look-up, a class-i SI the T_a part, the step across
+    /// its half-edge and the T_b part rotated to the direction where they meet. The
+    /// scratch is O(F) per forest in flight, none of it kept.
+    pub fn cut_by(&self, cut: &LoopCut, uncut: &[bool]) -> Vec<u32> {
+        if cut.passes.is_empty() {
+            return Vec::new(); // no crossings at all: nothing is cut
+        }
+        let is_uncut = |i: usize| uncut.get(i).copied().unwrap_or(false);
+        let nr = self.records.len();
+        let todo: Vec<u32> = (0..nr as u32).filter(|&i| is_uncut(i as usize)).collect();
+        let record = |k: usize| &self.records[todo[k] as usize];
+        // Per forest, the positions in `todo` that need its first half (T_a) or second
+        // half (T_b), as flat lists grouped by forest (counting sort).
+        let nt = self.trees.len();
+        let (mut first_start, mut second_start) = (vec![0u32; nt + 1], vec![0u32; nt + 1]);
+        let usable = |r: &Record| {
+            r.junction != Junction::Broken && (r.a as usize) < nt && (r.b as usize) < nt
+        };
+        for k in 0..todo.len() {
+            let r = record(k);
+            if usable(r) {
+                first_start[r.a as usize + 1] += 1;
+                if r.class > 0 {
+                    second_start[r.b as usize + 1] += 1;
+                }
+            }
+        }
+        for t in 0..nt {
+            first_start[t + 1] += first_start[t];
+            second_start[t + 1] += second_start[t];
+        }
+        let (mut first_fill, mut second_fill) = (first_start.clone(), second_start.clone());
+        let mut first = vec![0u32; first_start[nt] as usize];
+        let mut second = vec![0u32; second_start[nt] as usize];
+        for k in 0..todo.len() {
+            let r = record(k);
+            if usable(r) {
+                first[first_fill[r.a as usize] as usize] = k as u32;
+                first_fill[r.a as usize] += 1;
+                if r.class > 0 {
+                    second[second_fill[r.b as usize] as usize] = k as u32;
+                    second_fill[r.b as usize] += 1;
+                }
+            }
+        }
+        // The first half's counts and the direction index at which the second half
+        // starts; the second half's counts (in its own start direction).
+        let parts: Vec<HalfCounts> = (0..nt)
+            .into_par_iter()
+            .map_init(TreeCounts::default, |tc, t| {
+                let firsts = &first[first_start[t] as usize..first_start[t + 1] as usize];
+                let seconds = &second[second_start[t] as usize..second_start[t + 1] as usize];
+                if firsts.is_empty() && seconds.is_empty() {
+                    return (Vec::new(), Vec::new());
+                }
+                if !tc.fill(&self.trees[t].up, &self.twin, &self.matching, cut) {
+                    return (Vec::new(), Vec::new()); // left out: those SIs fall back
+                }
+                let at = |f: u32| (f as usize) < tc.faces.len();
+                let mut a_parts = Vec::with_capacity(firsts.len());
+                for &k in firsts {
+                    let r = record(k as usize);
+                    let part = match r.junction {
+                        _ if r.class == 0 => {
+                            at(r.link).then(|| (tc.faces[r.link as usize].down, 0))
+                        }
+                        Junction::Across => {
+                            let f1 = r.link / 3;
+                            at(f1).then(|| {
+                                let d = tc.faces[f1 as usize].dir;
+                                let m = self.matching.get(r.link as usize).copied().unwrap_or(0);
+                                let step = rotated(cut.pass_counts(r.link), d);
+                                (added(tc.faces[f1 as usize].down, step), (d + m) % 4)
+                            })
+                        }
+                        Junction::At(c) => {
+                            at(c).then(|| (tc.faces[c as usize].down, tc.faces[c as usize].dir))
+                        }
+                        Junction::Broken => None,
+                    };
+                    if let Some((lifts, d)) = part {
+                        a_parts.push((k, lifts, d));
+                    }
+                }
+                let mut b_parts = Vec::with_capacity(seconds.len());
+                for &k in seconds {
+                    let r = record(k as usize);
+                    let face = match r.junction {
+                        Junction::Across => self.twin.get(r.link as usize).map(|&t| t / 3),
+                        Junction::At(c) => Some(c),
+                        Junction::Broken => None,
+                    };
+                    if let Some(f) = face.filter(|&f| at(f)) {
+                        b_parts.push((k, tc.faces[f as usize].up));
+                    }
+                }
+                (a_parts, b_parts)
+            })
+            .collect();
+        let mut a_part: Vec<Option<(Lifts, u8)>> = vec![None; todo.len()];
+        let mut b_part: Vec<Option<Lifts>> = vec![None; todo.len()];
+        for (a_parts, b_parts) in parts {
+            for (k, lifts, d) in a_parts {
+                a_part[k as usize] = Some((lifts, d));
+            }
+            for (k, lifts) in b_parts {
+                b_part[k as usize] = Some(lifts);
+            }
+        }
+        let mut out: Vec<u32> = (0..todo.len())
+            .into_par_iter()
+            .filter_map(|k| {
+                let i = todo[k];
+                let counts = match (a_part[k], b_part[k]) {
+                    (Some((lifts, _)), _) if record(k).class == 0 => Some(lifts),
+                    (Some((lifts, d)), Some(rest)) => Some(added(lifts, rotated(rest, d))),
+                    _ => None,
+                };
+                let cuts = match counts {
+                    Some(c) => heuristic_cuts(c),
+                    // Something unexpected in the forests: ask the materialised path.
+                    None => cut.cuts(&self.path(i as usize)),
+                };
+                cuts.then_some(i)
+            })
+            .collect();
+        // The few explicit SIs are stored materialised.
+        let extras: Vec<u32> = (0..self.extras.len())
+            .into_par_iter()
+            .filter(|&k| is_uncut(nr + k) && cut.cuts(&self.extras[k].0))
+            .map(|k| (nr + k) as u32)
+            .collect();
+        out.extend(extras);
+        out
+    }
+
+    /// Where [`SeparationIndicators::path`]'s reduction joins the halves of the class ≥ 1
+    /// SI of (`a`, `b`) across `h`. The Reducer cancels only right at the junction (each
+    /// tree path is free of back-steps): the step across h against T_a's last step
+    /// (face(h)'s T_a parent is the face across), or T_b's first step against the step
+    /// across h (T_b leads straight back); then, from the face c reached, T_b's step
+    /// from c against T_a's step into c as long as both trees give c the same parent.
+    fn junction(&self, a: usize, b: usize, h: u32) -> Junction {
+        let (Some(ta), Some(tb)) = (self.trees.get(a), self.trees.get(b)) else {
+            return Junction::Broken;
+        };
+        let parent = |up: &[u32], f: u32| -> Option<u32> {
+            let u = *up.get(f as usize)?;
+            if u == NONE {
+                return None;
+            }
+            self.twin.get(u as usize).map(|&x| x / 3)
+        };
+        let Some(&t) = self.twin.get(h as usize) else {
+            return Junction::Broken;
+        };
+        if t == NONE {
+            return Junction::Broken;
+        }
+        let (f1, f2) = (h / 3, t / 3);
+        let mut c = if parent(&ta.up, f1) == Some(f2) {
+            f2
+        } else if parent(&tb.up, f2) == Some(f1) {
+            f1
+        } else {
+            return Junction::Across;
+        };
+        for _ in 0..=ta.up.len() {
+            match (parent(&ta.up, c), parent(&tb.up, c)) {
+                (Some(x), Some(y)) if x == y => c = x,
+                _ => return Junction::At(c),
+            }
+        }
+        Junction::Broken
+    }
+
     /// Starts `reducer` with the T_a path from its root to face `f` (a tree path has no
     /// back-steps to cancel).
     fn push_tree_path(&self, a: usize, f: u32, reducer: &mut Reducer) {
@@ -785,13 +977,146 @@ impl LoopCut {
     /// Heuristic I of the paper: cut iff the total is odd, or it is even, non-zero and
     /// spread over more than one lift.
     pub fn cuts(&self, path: &DualPath) -> bool {
-        let c = self.crossings(path);
-        let total: u32 = c.iter().sum();
-        total % 2 == 1 || c.iter().filter(|&&x| x > 0).count() > 1
+        heuristic_cuts(self.crossings(path))
+    }
+
+    /// Per direction index k, how many passes of the loop run along half-edge `h`: a
+    /// dual step across `h` at direction index d adds `rotated(.., d)` of it to the
+    /// crossing counts.
+    #[inline]
+    fn pass_counts(&self, h: u32) -> Lifts {
+        let mut count = [0u32; 4];
+        let hit = self
+            .mask
+            .get((h / 64) as usize)
+            .is_some_and(|w| (w >> (h % 64)) & 1 == 1);
+        if hit {
+            let start = self.passes.partition_point(|&(x, _)| x < h);
+            for &(_, k) in self.passes[start..].iter().take_while(|&&(x, _)| x == h) {
+                count[usize::from(k % 4)] += 1;
+            }
+        }
+        count
     }
 
     /// Number of loop passes recorded (two per interior edge step).
     pub fn n_passes(&self) -> usize {
         self.passes.len()
+    }
+}
+
+/// Crossing counts per lift 0..4.
+type Lifts = [u32; 4];
+
+/// Heuristic I on crossing counts (see [`LoopCut::cuts`]).
+fn heuristic_cuts(c: Lifts) -> bool {
+    let total: u32 = c.iter().sum();
+    total % 2 == 1 || c.iter().filter(|&&x| x > 0).count() > 1
+}
+
+/// The counts `v` of a path (or per-k pass counts) seen by a path whose lift 0 starts at
+/// direction index `s`: a pass of direction k lies on lift (k − d − s) mod 4, which is
+/// lift (k − d) − s of `v`'s reckoning.
+#[inline]
+fn rotated(v: Lifts, s: u8) -> Lifts {
+    let s = usize::from(s % 4);
+    [v[s], v[(s + 1) % 4], v[(s + 2) % 4], v[(s + 3) % 4]]
+}
+
+#[inline]
+fn added(a: Lifts, b: Lifts) -> Lifts {
+    [
+        a[0].wrapping_add(b[0]),
+        a[1].wrapping_add(b[1]),
+        a[2].wrapping_add(b[2]),
+        a[3].wrapping_add(b[3]),
+    ]
+}
+
+/// One forest's share of a [`SeparationIndicators::cut_by`]: per position of an SI, the
+/// counts of its first half with the direction index its second half starts at, and the
+/// counts of second halves (in their own start direction).
+type HalfCounts = (Vec<(u32, Lifts, u8)>, Vec<(u32, Lifts)>);
+
+/// How [`SeparationIndicators::path`] joins the two halves of a class ≥ 1 indicator
+/// across its half-edge h (f1 = face(h), f2 = the face across).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Junction {
+    /// Nothing cancels: T_a's path to f1, the step across h, T_b's path from f2.
+    Across,
+    /// Back-steps cancel: T_a's path to this face, then T_b's path from it.
+    At(u32),
+    /// The forests are not what the construction builds (a cycle, a dangling
+    /// half-edge): only the materialised path is to be trusted.
+    Broken,
+}
+
+/// The crossing counts of one face's tree paths against one loop.
+#[derive(Debug, Clone, Copy, Default)]
+struct FaceCounts {
+    /// Root → f, lift 0 starting at the root's direction 0.
+    down: Lifts,
+    /// f → root, lift 0 starting at f's direction 0.
+    up: Lifts,
+    /// Direction index in f of the root → f path's lift 0 (its last `dirs` entry).
+    dir: u8,
+    done: bool,
+}
+
+/// The crossing counts of the tree paths of one forest against one loop, for every face
+/// (scratch of [`SeparationIndicators::cut_by`], reused between forests; one record per
+/// face so that a parent's look-up is one cache line).
+#[derive(Debug, Default)]
+struct TreeCounts {
+    faces: Vec<FaceCounts>,
+    chain: Vec<u32>,
+}
+
+impl TreeCounts {
+    /// Fills the counts of `up` (a forest's parent half-edges) against `cut`; false if it
+    /// is not a forest of twins (never for one the construction built).
+    fn fill(&mut self, up: &[u32], twin: &[u32], matching: &[u8], cut: &LoopCut) -> bool {
+        let nf = up.len();
+        self.faces.clear();
+        self.faces.resize(nf, FaceCounts::default());
+        let m = |h: u32| matching.get(h as usize).copied().unwrap_or(0);
+        for f in 0..nf as u32 {
+            // Climb to a finished face or a root, then finish the chain top-down: parents
+            // before children without storing an order.
+            self.chain.clear();
+            let mut cur = f;
+            while !self.faces[cur as usize].done {
+                self.chain.push(cur);
+                let u = up[cur as usize];
+                if u == NONE {
+                    break;
+                }
+                let Some(&x) = twin.get(u as usize) else {
+                    return false;
+                };
+                if x as usize / 3 >= nf || self.chain.len() > nf {
+                    return false; // dangling, or a cycle
+                }
+                cur = x / 3;
+            }
+            while let Some(c) = self.chain.pop() {
+                let c = c as usize;
+                let u = up[c];
+                let mut fc = FaceCounts {
+                    done: true,
+                    ..FaceCounts::default()
+                };
+                if u != NONE {
+                    // Parent p, entered from p across x = twin(u); left upwards across u.
+                    let x = twin[u as usize];
+                    let p = self.faces[(x / 3) as usize];
+                    fc.down = added(p.down, rotated(cut.pass_counts(x), p.dir));
+                    fc.dir = (p.dir + m(x)) % 4;
+                    fc.up = added(cut.pass_counts(u), rotated(p.up, m(u)));
+                }
+                self.faces[c] = fc;
+            }
+        }
+        true
     }
 }
