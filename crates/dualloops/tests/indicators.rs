@@ -768,28 +768,7 @@ fn fertility_counts_and_build_time() {
     // vertices of a few SIs (lifted with the covering; they need not close on M4).
     let mesh = f.mesh();
     let covering = Covering::new(&f);
-    let rings: Vec<Loop> = (0..si.len())
-        .step_by(si.len() / 20 + 1)
-        .filter_map(|i| {
-            let v = *paths[i].vertices(mesh).iter().find(|&&v| {
-                !mesh.is_boundary_vertex(v)
-                    && mesh.one_ring(v).all(|w| !covering.is_branch_point(w))
-            })?;
-            let ring = Covering::ring_around(mesh, v);
-            let mut sheets = vec![0u8];
-            for &h in &ring[..ring.len() - 1] {
-                sheets.push(covering.step(h, *sheets.last().unwrap()));
-            }
-            Some(Loop {
-                vertices: ring.iter().map(|&h| mesh.tail(h)).collect(),
-                sheets,
-                graph_edges: Vec::new(),
-                corners: Vec::new(),
-                start: (mesh.tail(ring[0]), 0),
-                cost: 0.0,
-            })
-        })
-        .collect();
+    let rings = ring_loops(mesh, &covering, &si, 20);
     let start = std::time::Instant::now();
     let mut cut = 0;
     for lp in &rings {
@@ -812,30 +791,40 @@ fn fertility_counts_and_build_time() {
 
 /// Loops around vertex rings near the vertices of a few SIs, lifted with the covering:
 /// they need not close on M4, which gives the cut test odd lift patterns.
-fn ring_loops(mesh: &TriMesh, covering: &Covering, si: &SeparationIndicators) -> Vec<Loop> {
+fn ring_loops(
+    mesh: &TriMesh,
+    covering: &Covering,
+    si: &SeparationIndicators,
+    count: usize,
+) -> Vec<Loop> {
     (0..si.len())
-        .step_by(si.len() / 8 + 1)
+        .step_by(si.len() / count + 1)
         .filter_map(|i| {
             let p = si.path(i);
             let v = *p.vertices(mesh).iter().find(|&&v| {
                 !mesh.is_boundary_vertex(v)
                     && mesh.one_ring(v).all(|w| !covering.is_branch_point(w))
             })?;
-            let ring = Covering::ring_around(mesh, v);
-            let mut sheets = vec![(i % 4) as u8];
-            for &h in &ring[..ring.len() - 1] {
-                sheets.push(covering.step(h, *sheets.last().unwrap()));
-            }
-            Some(Loop {
-                vertices: ring.iter().map(|&h| mesh.tail(h)).collect(),
-                sheets,
-                graph_edges: Vec::new(),
-                corners: Vec::new(),
-                start: (mesh.tail(ring[0]), 0),
-                cost: 0.0,
-            })
+            ring_loop(mesh, covering, v, (i % 4) as u8)
         })
         .collect()
+}
+
+/// The ring of neighbours around `v` as a loop, lifted from sheet `sheet`.
+fn ring_loop(mesh: &TriMesh, covering: &Covering, v: u32, sheet: u8) -> Option<Loop> {
+    let ring = Covering::ring_around(mesh, v);
+    let mut sheets = vec![sheet];
+    for &h in &ring[..ring.len().checked_sub(1)?] {
+        sheets.push(covering.step(h, *sheets.last()?));
+    }
+    Some(Loop {
+        vertices: ring.iter().map(|&h| mesh.tail(h)).collect(),
+        sheets,
+        graph_edges: Vec::new(),
+        corners: Vec::new(),
+        start: (mesh.tail(ring[0]), sheet),
+        cost: 0.0,
+    })
 }
 
 #[test]
@@ -896,7 +885,7 @@ fn cut_by_matches_the_materialised_filter() {
         let paths: Vec<DualPath> = (0..si.len()).map(|i| si.path(i)).collect();
         let mut loops = some_loops(&setup, 5, 31 + k as u64);
         assert!(loops.len() >= 3, "{name}: only {} loops", loops.len());
-        loops.extend(ring_loops(mesh, covering, &si));
+        loops.extend(ring_loops(mesh, covering, &si, 8));
         for lp in &loops {
             let cut = LoopCut::new(mesh, covering, lp);
             let all = vec![true; si.len()];
@@ -948,7 +937,7 @@ fn cut_by_on_casting_agrees_and_is_faster() {
     let (mesh, covering) = (setup.field.mesh(), &setup.covering);
     let si = SeparationIndicators::new(&setup.field);
     let mut loops = some_loops(&setup, 4, 5);
-    loops.extend(ring_loops(mesh, covering, &si).into_iter().take(4));
+    loops.extend(ring_loops(mesh, covering, &si, 8).into_iter().take(4));
     let mut rng = Rng(99);
     let uncut: Vec<bool> = (0..si.len()).map(|_| rng.below(4) != 0).collect();
     let (mut slow, mut fast, mut cut) = (0.0, 0.0, 0);
