@@ -73,6 +73,14 @@ fn main() {
         }
         apart.truncate(4);
         let arr = &sep.arrangement;
+        let bad = arr
+            .regions()
+            .iter()
+            .filter(|r| !r.valence_matches_index())
+            .count();
+        if bad > 0 {
+            eprintln!("{name}: {bad} regions against Theorem 4.1");
+        }
         let unseparated = format!(
             "{} ({})",
             arr.unseparated_singularity_pairs(),
