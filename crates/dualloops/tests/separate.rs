@@ -51,6 +51,7 @@ fn check_arrangement(name: &str, field: &CrossField, sep: &Separation, theorem: 
         "{name}: intersections"
     );
     let arr = &sep.arrangement;
+    check_sides(name, mesh, sep);
     for (r, region) in arr.regions().iter().enumerate() {
         assert!(
             region.is_disc(),
@@ -216,4 +217,45 @@ fn separation_does_not_depend_on_threads() {
     assert!(!one.loops.is_empty());
     assert_eq!(one.loops, three.loops);
     assert_eq!(one.stats, three.stats);
+}
+
+/// Along a loop between two intersections the regions on its left and on its right do not
+/// change: a consistency check of the arrangement's strand order and vertex cells, read
+/// through the gaps beside each strand.
+fn check_sides(name: &str, mesh: &TriMesh, sep: &Separation) {
+    let arr = &sep.arrangement;
+    // Where each strand sits on its edge.
+    let mut position = std::collections::HashMap::new();
+    for e in 0..mesh.n_edges() as u32 {
+        for (j, (l, seg)) in arr.edge_strands(e).enumerate() {
+            position.insert((l, seg), (e, j));
+        }
+    }
+    let crossed: std::collections::HashSet<(u32, u32)> = arr
+        .crossings()
+        .iter()
+        .flat_map(|&(v, a, b)| [(a, v), (b, v)])
+        .collect();
+    for (l, lp) in sep.loops.iter().enumerate() {
+        let n = lp.vertices.len();
+        let sides = |i: usize| {
+            let (e, j) = position[&(l as u32, i as u32)];
+            let h = mesh.edge_halfedge(e);
+            let along = mesh.tail(h) == lp.vertices[i];
+            let (left, right) = (arr.gap_region(e, j), arr.gap_region(e, j + 1));
+            if along { (left, right) } else { (right, left) }
+        };
+        for i in 0..n {
+            // Segment i enters vertex i + 1; the next one leaves it.
+            let v = lp.vertices[(i + 1) % n];
+            if crossed.contains(&(l as u32, v)) {
+                continue;
+            }
+            assert_eq!(
+                sides(i),
+                sides((i + 1) % n),
+                "{name}: loop {l} changes sides at vertex {v} without an intersection"
+            );
+        }
+    }
 }
