@@ -84,13 +84,14 @@ pub struct SearchScratch {
 
 impl SearchScratch {
     fn prepare(&mut self, nodes: usize) {
-        if self.dist.len() != nodes {
-            self.dist = vec![0.0; nodes];
-            self.parent_edge = vec![NONE; nodes];
-            self.parent_node = vec![NONE; nodes];
-            self.flags = vec![0; nodes];
-            self.stamp = vec![0; nodes];
-            self.epoch = 0;
+        // Grow only: a plain search after a parity search (twice the nodes) keeps the
+        // arrays. Entries are valid only when stamped with the current epoch.
+        if self.dist.len() < nodes {
+            self.dist.resize(nodes, 0.0);
+            self.parent_edge.resize(nodes, NONE);
+            self.parent_node.resize(nodes, NONE);
+            self.flags.resize(nodes, 0);
+            self.stamp.resize(nodes, 0);
         }
         self.epoch = self.epoch.wrapping_add(1);
         if self.epoch == 0 {
@@ -194,8 +195,10 @@ impl<'a> LoopSearch<'a> {
         bound: f64,
         scratch: &mut SearchScratch,
     ) -> Option<Loop> {
-        // Nodes are (vertex, sheet, parity of crossings with `odd`).
-        let nodes = 8 * self.graph.n_vertices();
+        // Nodes are 4 v + s, plus `layer` for parity 1 of the crossings with `odd`: the
+        // plain search keeps its compact 4 V nodes.
+        let layer = 4 * self.graph.n_vertices() as u32;
+        let nodes = layer as usize * (1 + usize::from(self.odd.is_some()));
         if vertex as usize >= self.graph.n_vertices() || sheet > 3 {
             return None;
         }
@@ -205,9 +208,13 @@ impl<'a> LoopSearch<'a> {
             return None;
         }
         scratch.prepare(nodes);
-        let start = 8 * vertex + 2 * u32::from(sheet);
+        let start = 4 * vertex + u32::from(sheet);
         // Without the parity constraint every node has parity 0.
-        let goal = start | u32::from(self.odd.is_some());
+        let goal = if self.odd.is_some() {
+            start + layer
+        } else {
+            start
+        };
         let epoch = scratch.epoch;
         scratch.dist[start as usize] = 0.0;
         scratch.flags[start as usize] = 0;
@@ -228,7 +235,9 @@ impl<'a> LoopSearch<'a> {
             if bits != scratch.dist[n as usize].to_bits() {
                 continue; // a stale entry
             }
-            let (v, s, parity) = (n / 8, ((n / 2) % 4) as u8, n % 2);
+            let parity = u32::from(n >= layer);
+            let lifted = n - parity * layer;
+            let (v, s) = (lifted / 4, (lifted % 4) as u8);
             let constrained = self.obstacles.filter(|o| o.near(v));
             let odd = self.odd.filter(|o| o.near[v as usize]);
             let flags = scratch.flags[n as usize];
@@ -244,7 +253,7 @@ impl<'a> LoopSearch<'a> {
                         None => continue, // would cross a loop on M2
                     }
                 };
-                let m = 8 * t + 2 * u32::from(ts) + (parity ^ flip);
+                let m = 4 * t + u32::from(ts) + (parity ^ flip) * layer;
                 if m == goal {
                     // Closing on the start, which is on no loop of this M2 sheet.
                     if nd < best {
