@@ -2,6 +2,7 @@
 
 use std::time::Instant;
 
+use dualloops::DVec3;
 use dualloops::field::{CrossField, FieldOptions, cross_field};
 use dualloops::mesh::io::ObjWriter;
 use dualloops::preview::{PreviewOptions, Scene, render_png};
@@ -135,9 +136,9 @@ fn singularities_obj(field: &CrossField) -> Vec<u8> {
     obj.finish()
 }
 
-/// The surface with its singularities: red for positive, blue for negative index.
-fn field_scene(field: &CrossField) -> Scene<'_> {
-    let points = field
+/// The singularities as preview points: red for positive, blue for negative index.
+pub fn singularity_points(field: &CrossField) -> Vec<(DVec3, [u8; 3], f64)> {
+    field
         .singularities()
         .iter()
         .map(|s| {
@@ -148,7 +149,12 @@ fn field_scene(field: &CrossField) -> Scene<'_> {
             };
             (field.mesh().position(s.vertex), colour, 5.0)
         })
-        .collect();
+        .collect()
+}
+
+/// The surface with its singularities.
+fn field_scene(field: &CrossField) -> Scene<'_> {
+    let points = singularity_points(field);
     Scene {
         mesh: Some(field.mesh()),
         points,

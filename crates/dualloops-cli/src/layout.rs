@@ -192,18 +192,7 @@ fn loops_preview(field: &CrossField, loops: &[Loop]) -> Result<Vec<u8>, CliError
             (points, palette(i), 2.0)
         })
         .collect();
-    let points = field
-        .singularities()
-        .iter()
-        .map(|s| {
-            let colour = if s.index_quarters > 0 {
-                [220, 40, 40]
-            } else {
-                [40, 80, 220]
-            };
-            (mesh.position(s.vertex), colour, 5.0)
-        })
-        .collect();
+    let points = field::singularity_points(field);
     let scene = Scene {
         mesh: Some(mesh),
         polylines,

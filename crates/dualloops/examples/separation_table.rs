@@ -7,8 +7,7 @@ use std::time::Instant;
 
 use dualloops::covering::Covering;
 use dualloops::field::{FieldOptions, cross_field};
-use dualloops::mesh::TriMesh;
-use dualloops::mesh::io::read_soup;
+use dualloops::mesh::io::load;
 use dualloops::propagate::{PropagationGraph, PropagationOptions};
 use dualloops::separate::{SeparationOptions, separate};
 
@@ -21,14 +20,8 @@ fn main() {
         let name = std::path::Path::new(&path)
             .file_stem()
             .map_or(path.clone(), |s| s.to_string_lossy().into_owned());
-        let mesh = match read_soup(std::path::Path::new(&path)) {
-            Ok(soup) => match TriMesh::from_soup(soup) {
-                Ok((m, _)) => m,
-                Err(e) => {
-                    println!("| {name} | error: {e} |");
-                    continue;
-                }
-            },
+        let mesh = match load(std::path::Path::new(&path)) {
+            Ok(loaded) => loaded.mesh,
             Err(e) => {
                 println!("| {name} | error: {e} |");
                 continue;

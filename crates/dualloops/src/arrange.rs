@@ -34,6 +34,7 @@ use thiserror::Error;
 use crate::field::Singularity;
 use crate::mesh::TriMesh;
 use crate::propagate::Loop;
+use crate::union_find::UnionFind;
 
 /// Why the loops do not form an arrangement.
 #[derive(Debug, Clone, PartialEq, Eq, Error)]
@@ -374,28 +375,6 @@ fn inside(p: (f64, f64), q: (f64, f64), x: (f64, f64)) -> bool {
     (q.0 - p.0) * (x.1 - p.1) - (q.1 - p.1) * (x.0 - p.0) < 0.0
 }
 
-/// Union–find over pieces.
-struct Dsu(Vec<u32>);
-
-impl Dsu {
-    fn find(&mut self, mut x: u32) -> u32 {
-        while self.0[x as usize] != x {
-            let p = self.0[x as usize];
-            self.0[x as usize] = self.0[p as usize];
-            x = p;
-        }
-        x
-    }
-    fn union(&mut self, a: u32, b: u32) {
-        let (a, b) = (self.find(a), self.find(b));
-        if a != b {
-            // The smaller root wins, so the result does not depend on union order.
-            let (lo, hi) = if a < b { (a, b) } else { (b, a) };
-            self.0[hi as usize] = lo;
-        }
-    }
-}
-
 /// One item of the rim of a vertex disc, counter-clockwise.
 #[derive(Debug, Clone, Copy)]
 enum Rim {
@@ -625,7 +604,7 @@ impl<'a> Builder<'a> {
             next += disc.cells;
         }
         cell_base.push(next);
-        let mut dsu = Dsu((0..next).collect());
+        let mut dsu = UnionFind::new(next as usize);
         for (a, b) in unions {
             dsu.union(a, b);
         }

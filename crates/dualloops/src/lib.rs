@@ -31,6 +31,7 @@ pub mod preview;
 pub mod propagate;
 pub mod report;
 pub mod separate;
+mod union_find;
 
 pub use glam::DVec3;
 pub use mesh::{MeshError, TriMesh};

@@ -23,6 +23,7 @@ use crate::crossing::{PathRef, count_crossings, count_self_crossings};
 use crate::field::CrossField;
 use crate::mesh::TriMesh;
 use crate::propagate::{Loop, LoopSearch, Obstacles, OddCrossing, PropagationGraph, SearchScratch};
+use crate::union_find::UnionFind;
 
 /// Options of the greedy.
 #[derive(Debug, Clone, PartialEq)]
@@ -602,14 +603,7 @@ fn region_generators(field: &CrossField, arrangement: &Arrangement, r: u32) -> V
             boundary
         }
     };
-    let mut dsu: Vec<u32> = (0..=nv as u32).collect();
-    fn find(d: &mut [u32], mut x: u32) -> u32 {
-        while d[x as usize] != x {
-            d[x as usize] = d[d[x as usize] as usize];
-            x = d[x as usize];
-        }
-        x
-    }
+    let mut sets = UnionFind::new(nv + 1);
     let mut generators = Vec::new();
     for e in 0..mesh.n_edges() as u32 {
         let h = mesh.edge_halfedge(e);
@@ -617,10 +611,7 @@ fn region_generators(field: &CrossField, arrangement: &Arrangement, r: u32) -> V
             continue;
         }
         let [u, w] = mesh.edge_vertices(e);
-        let (a, b) = (find(&mut dsu, node(u)), find(&mut dsu, node(w)));
-        if a != b {
-            dsu[a.max(b) as usize] = a.min(b);
-        } else {
+        if !sets.union(node(u), node(w)) {
             generators.push(h);
         }
     }

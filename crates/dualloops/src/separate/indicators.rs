@@ -34,6 +34,7 @@ use crate::covering::Covering;
 use crate::field::CrossField;
 use crate::mesh::TriMesh;
 use crate::propagate::Loop;
+use crate::union_find::UnionFind;
 
 /// Marks "no half-edge / no face / no singularity".
 const NONE: u32 = u32::MAX;
@@ -220,41 +221,6 @@ impl Ord for Entry {
 impl PartialOrd for Entry {
     fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
         Some(self.cmp(other))
-    }
-}
-
-/// Disjoint sets with path halving and union by size.
-struct UnionFind {
-    parent: Vec<u32>,
-    size: Vec<u32>,
-}
-impl UnionFind {
-    fn new(n: usize) -> UnionFind {
-        UnionFind {
-            parent: (0..n as u32).collect(),
-            size: vec![1; n],
-        }
-    }
-    fn find(&mut self, mut x: u32) -> u32 {
-        while self.parent[x as usize] != x {
-            let p = self.parent[x as usize];
-            self.parent[x as usize] = self.parent[p as usize];
-            x = p;
-        }
-        x
-    }
-    /// Joins the sets of `x` and `y`; false if they were one already.
-    fn union(&mut self, x: u32, y: u32) -> bool {
-        let (mut x, mut y) = (self.find(x), self.find(y));
-        if x == y {
-            return false;
-        }
-        if self.size[x as usize] < self.size[y as usize] {
-            std::mem::swap(&mut x, &mut y);
-        }
-        self.parent[y as usize] = x;
-        self.size[x as usize] += self.size[y as usize];
-        true
     }
 }
 
