@@ -3,39 +3,13 @@
 
 mod common;
 
-use common::{Setup, setup};
+use common::{Setup, random_loops, setup};
 
-use common::Rng;
 use dualloops::DVec3;
 use dualloops::arrange::{ArrangeError, Arrangement};
 use dualloops::crossing::{PathRef, count_crossings, count_self_crossings};
 use dualloops::mesh::{TriMesh, shapes};
-use dualloops::propagate::{Loop, LoopSearch, Obstacles, PropagationOptions, SearchScratch};
-
-/// Up to `count` loops from random starts, each avoiding the ones before on M2.
-fn greedy_loops(setup: &Setup, count: usize, seed: u64) -> Vec<Loop> {
-    let mesh = setup.field.mesh();
-    let mut obstacles = Obstacles::new(mesh, PropagationOptions::default().k_ring);
-    let mut loops = Vec::new();
-    let mut rng = Rng(seed);
-    let mut scratch = SearchScratch::default();
-    for _ in 0..20 * count {
-        if loops.len() == count {
-            break;
-        }
-        let v = rng.below(mesh.n_vertices()) as u32;
-        let s = rng.below(4) as u8;
-        if setup.covering.is_branch_point(v) {
-            continue;
-        }
-        let search = LoopSearch::new(mesh, &setup.covering, &setup.graph).avoiding(&obstacles);
-        if let Some(lp) = search.minimal_loop(v, s, f64::INFINITY, &mut scratch) {
-            obstacles.add_loop(mesh, &lp);
-            loops.push(lp);
-        }
-    }
-    loops
-}
+use dualloops::propagate::Loop;
 
 fn path(lp: &Loop) -> PathRef<'_> {
     PathRef::closed(&lp.vertices).with_sheets(&lp.sheets)
@@ -169,7 +143,7 @@ fn greedy_loop_sets_satisfy_the_invariants() {
     for (name, mesh) in &shapes {
         let setup = setup(mesh);
         for seed in 0..4 {
-            let loops = greedy_loops(&setup, 3 + 2 * seed as usize, seed);
+            let loops = random_loops(&setup, 3 + 2 * seed as usize, seed, true);
             let arr = check_invariants(&format!("{name} seed {seed}"), &setup, &loops);
             assert!(arr.regions().len() > usize::from(!loops.is_empty()));
             let m = setup.field.mesh();

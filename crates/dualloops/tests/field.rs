@@ -202,11 +202,7 @@ fn curvature_of_known_shapes() {
 fn field_is_deterministic_across_runs_and_thread_counts() {
     let mesh = shapes::demo();
     let run = |threads: usize| {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap();
-        pool.install(|| {
+        common::with_threads(threads, || {
             let f = field(&mesh);
             let angles: Vec<u64> = (0..f.mesh().n_faces() as u32)
                 .map(|x| f.angle(x).to_bits())

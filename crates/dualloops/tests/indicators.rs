@@ -4,7 +4,7 @@
 
 mod common;
 
-use common::{Rng, Setup, setup};
+use common::{Rng, random_loops, setup};
 
 use std::collections::{HashSet, VecDeque};
 
@@ -551,29 +551,6 @@ fn from_faces_extras_and_vertices() {
     assert_eq!(&vs[..3], &mesh.triangle(p.faces[0])[..]);
 }
 
-/// Minimal loops from a few seeded starts.
-fn some_loops(setup: &Setup, count: usize, seed: u64) -> Vec<Loop> {
-    let mesh = setup.field.mesh();
-    let search = LoopSearch::new(mesh, &setup.covering, &setup.graph);
-    let mut scratch = SearchScratch::default();
-    let mut rng = Rng(seed);
-    let mut loops = Vec::new();
-    for _ in 0..10 * count {
-        if loops.len() == count {
-            break;
-        }
-        let v = rng.below(mesh.n_vertices()) as u32;
-        if setup.covering.is_branch_point(v) {
-            continue;
-        }
-        let s = rng.below(4) as u8;
-        if let Some(lp) = search.minimal_loop(v, s, f64::INFINITY, &mut scratch) {
-            loops.push(lp);
-        }
-    }
-    loops
-}
-
 /// Crossings by scanning every loop step for every step of the path.
 fn slow_crossings(mesh: &TriMesh, covering: &Covering, lp: &Loop, p: &DualPath) -> [u32; 4] {
     let mut count = [0u32; 4];
@@ -605,7 +582,7 @@ fn loop_cut_matches_slow_reference() {
         let setup = setup(mesh);
         let (mesh, covering) = (setup.field.mesh(), &setup.covering);
         let si = SeparationIndicators::new(&setup.field);
-        let loops = some_loops(&setup, 6, 11 + k as u64);
+        let loops = random_loops(&setup, 6, 11 + k as u64, false);
         assert!(loops.len() >= 4, "only {} loops", loops.len());
         let paths: Vec<DualPath> = (0..si.len()).map(|i| si.path(i)).collect();
         let mut crossed_any = 0;
@@ -717,11 +694,7 @@ fn deterministic_across_runs_and_thread_counts() {
     let mesh = shapes::genus2(1);
     let f = field(&mesh);
     let run = |threads: usize| {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap();
-        pool.install(|| {
+        common::with_threads(threads, || {
             let si = SeparationIndicators::new(&f);
             (0..si.len())
                 .map(|i| (si.kind(i), si.length(i).to_bits(), si.path(i)))
@@ -883,7 +856,7 @@ fn cut_by_matches_the_materialised_filter() {
             DualPath::from_faces(mesh, &setup.field, mesh.vertex_faces(v).collect(), true).unwrap();
         si.push_extra(ring, 1.0);
         let paths: Vec<DualPath> = (0..si.len()).map(|i| si.path(i)).collect();
-        let mut loops = some_loops(&setup, 5, 31 + k as u64);
+        let mut loops = random_loops(&setup, 5, 31 + k as u64, false);
         assert!(loops.len() >= 3, "{name}: only {} loops", loops.len());
         loops.extend(ring_loops(mesh, covering, &si, 8));
         for lp in &loops {
@@ -936,7 +909,7 @@ fn cut_by_on_casting_agrees_and_is_faster() {
     let setup = setup(&io::load(&path).unwrap().mesh);
     let (mesh, covering) = (setup.field.mesh(), &setup.covering);
     let si = SeparationIndicators::new(&setup.field);
-    let mut loops = some_loops(&setup, 4, 5);
+    let mut loops = random_loops(&setup, 4, 5, false);
     loops.extend(ring_loops(mesh, covering, &si, 8).into_iter().take(4));
     let mut rng = Rng(99);
     let uncut: Vec<bool> = (0..si.len()).map(|_| rng.below(4) != 0).collect();

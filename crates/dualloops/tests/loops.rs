@@ -189,7 +189,7 @@ fn a_bound_below_the_minimum_finds_nothing() {
 
 mod common;
 
-use common::{Rng, Setup, setup};
+use common::{Setup, setup};
 
 use dualloops::crossing::{PathRef, count_crossings, count_self_crossings};
 use dualloops::propagate::Obstacles;
@@ -272,45 +272,30 @@ fn uncrossed_loops(
     greedy: bool,
 ) -> (usize, usize) {
     let mesh = setup.field.mesh();
-    let mut obstacles = Obstacles::new(mesh, PropagationOptions::default().k_ring);
-    let mut loops: Vec<Loop> = Vec::new();
-    let mut rng = Rng(seed);
-    let mut scratch = SearchScratch::default();
-    let (mut found, mut on_m) = (0, 0);
-    for _ in 0..20 * count {
-        if found == count {
-            break;
-        }
-        let v = rng.below(mesh.n_vertices()) as u32;
-        let s = rng.below(4) as u8;
-        if setup.covering.is_branch_point(v) {
-            continue;
-        }
-        let search = LoopSearch::new(mesh, &setup.covering, &setup.graph).avoiding(&obstacles);
-        let Some(lp) = search.minimal_loop(v, s, f64::INFINITY, &mut scratch) else {
-            continue;
-        };
-        check_loop(setup, &lp);
-        let own = count_self_crossings(mesh, path(&lp)).expect("valid loop");
+    let loops = common::random_loops(setup, count, seed, greedy);
+    let mut on_m = 0;
+    for (k, lp) in loops.iter().enumerate() {
+        check_loop(setup, lp);
+        let own = count_self_crossings(mesh, path(lp)).expect("valid loop");
+        let (v, s) = lp.start;
         assert_eq!(
             own.on_m2, 0,
-            "{name} seed {seed}: loop {found} (from ({v}, {s})) crosses itself on M2"
+            "{name} seed {seed}: loop {k} (from ({v}, {s})) crosses itself on M2"
         );
-        found += 1;
         if greedy {
-            for (i, other) in loops.iter().enumerate() {
-                let c = count_crossings(mesh, path(&lp), path(other)).expect("valid loops");
+            for (i, other) in loops[..k].iter().enumerate() {
+                let c = count_crossings(mesh, path(lp), path(other)).expect("valid loops");
                 assert_eq!(
-                    c.on_m2, 0,
-                    "{name} seed {seed}: loop {found} crosses loop {i} on M2"
+                    c.on_m2,
+                    0,
+                    "{name} seed {seed}: loop {} crosses loop {i} on M2",
+                    k + 1
                 );
                 on_m += c.on_m;
             }
-            obstacles.add_loop(mesh, &lp);
-            loops.push(lp);
         }
     }
-    (found, on_m)
+    (loops.len(), on_m)
 }
 
 #[test]

@@ -7,7 +7,7 @@ use common::setup;
 use dualloops::DVec3;
 use dualloops::crossing::{PathRef, count_crossings, count_self_crossings};
 use dualloops::field::CrossField;
-use dualloops::mesh::io::read_soup;
+use dualloops::mesh::io;
 use dualloops::mesh::{TriMesh, shapes};
 use dualloops::separate::{Separation, SeparationOptions, separate};
 
@@ -164,8 +164,7 @@ fn shared_meshes_separate_into_discs() {
     let mut checked = 0;
     for path in common::obj_files(&dir) {
         let name = path.file_stem().unwrap().to_string_lossy().into_owned();
-        let soup = read_soup(&path).unwrap();
-        let (mesh, _) = TriMesh::from_soup(soup).unwrap();
+        let mesh = io::load(&path).unwrap().mesh;
         if mesh.n_faces() > 25_000 || !mesh.is_closed() {
             continue;
         }
@@ -199,11 +198,7 @@ fn separation_does_not_depend_on_threads() {
     let mesh = shapes::demo();
     let s = setup(&mesh);
     let in_pool = |threads: usize| {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap();
-        pool.install(|| {
+        common::with_threads(threads, || {
             separate(
                 &s.field,
                 &s.covering,

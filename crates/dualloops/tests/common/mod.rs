@@ -7,7 +7,9 @@ use std::path::{Path, PathBuf};
 use dualloops::covering::Covering;
 use dualloops::field::{CrossField, FieldOptions, cross_field};
 use dualloops::mesh::TriMesh;
-use dualloops::propagate::{PropagationGraph, PropagationOptions};
+use dualloops::propagate::{
+    Loop, LoopSearch, Obstacles, PropagationGraph, PropagationOptions, SearchScratch,
+};
 
 /// A field with its covering and default propagation graph: the input of loop searches.
 pub struct Setup {
@@ -61,6 +63,44 @@ pub fn obj_files(dir: &Path) -> Vec<PathBuf> {
         .collect();
     files.sort();
     files
+}
+
+/// Up to `count` minimal loops from seeded random starts (20 tries per loop). With
+/// `greedy`, each loop is an obstacle for the next, so they never cross on M2, as in a
+/// greedy arrangement.
+pub fn random_loops(setup: &Setup, count: usize, seed: u64, greedy: bool) -> Vec<Loop> {
+    let mesh = setup.field.mesh();
+    let mut obstacles = Obstacles::new(mesh, setup.graph.k_ring());
+    let mut loops = Vec::new();
+    let mut rng = Rng(seed);
+    let mut scratch = SearchScratch::default();
+    for _ in 0..20 * count {
+        if loops.len() == count {
+            break;
+        }
+        let v = rng.below(mesh.n_vertices()) as u32;
+        let s = rng.below(4) as u8;
+        if setup.covering.is_branch_point(v) {
+            continue;
+        }
+        let search = LoopSearch::new(mesh, &setup.covering, &setup.graph).avoiding(&obstacles);
+        if let Some(lp) = search.minimal_loop(v, s, f64::INFINITY, &mut scratch) {
+            if greedy {
+                obstacles.add_loop(mesh, &lp);
+            }
+            loops.push(lp);
+        }
+    }
+    loops
+}
+
+/// Runs `f` on a pool of `threads` worker threads (for determinism tests).
+pub fn with_threads<R: Send>(threads: usize, f: impl FnOnce() -> R + Send) -> R {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .expect("a thread pool")
+        .install(f)
 }
 
 /// SplitMix64: a tiny deterministic generator, so the tests need no `rand`.
