@@ -120,7 +120,7 @@ fn field_obj(field: &CrossField) -> Vec<u8> {
 }
 
 /// The singular vertices as points, each with its index in a comment.
-fn singularities_obj(field: &CrossField) -> Vec<u8> {
+pub fn singularities_obj(field: &CrossField) -> Vec<u8> {
     let mut obj = ObjWriter::new();
     obj.comment(&format!(
         "{} cross-field singularities, index sum {}",

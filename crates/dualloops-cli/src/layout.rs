@@ -1,15 +1,17 @@
-//! `dualloops layout` (and `dualloops` with no subcommand): the whole pipeline, as far
-//! as it is built.
+//! `dualloops layout` (and `dualloops` with no subcommand): the whole pipeline, from
+//! the surface to the quad layout and its files.
 
+use std::path::Path;
 use std::time::Instant;
 
 use dualloops::covering::Covering;
 use dualloops::field::{CrossField, FieldOptions};
 use dualloops::mesh::io::ObjWriter;
-use dualloops::preview::{PreviewOptions, Scene, render_png};
+use dualloops::primal::{Layout, LayoutOptions, build_layout};
 use dualloops::propagate::{Loop, PropagationGraph, PropagationOptions};
 use dualloops::report::{
-    ArrangementReport, INFO_SHARP_ANGLE_DEG, LoopsReport, ParamsReport, Report, peak_memory_bytes,
+    ArrangementReport, INFO_SHARP_ANGLE_DEG, LayoutReport, LoopsReport, ParamsReport, Report,
+    peak_memory_bytes,
 };
 use dualloops::separate::{Separation, SeparationOptions, loop_deviation, separate};
 
@@ -17,7 +19,8 @@ use crate::cli::{Features, LayoutArgs};
 use crate::error::CliError;
 use crate::input::Surface;
 use crate::output::{OutputDir, print_json};
-use crate::{field, input};
+use crate::progress::Progress;
+use crate::{field, input, layout_files};
 
 /// The k of the k-ring propagation graph (paper: 4).
 const K_RING: u32 = 4;
@@ -38,29 +41,34 @@ pub fn run(args: &LayoutArgs) -> Result<(), CliError> {
     pool.install(|| pipeline(args))
 }
 
-/// The stages that are built, run on one surface: the field, the dual loops, and the
+/// The stages run on one surface: the field, the dual loops, the layout, and the
 /// report with every section they fill.
 pub struct Stages {
     /// The cross field (on the possibly refined mesh).
     pub field: CrossField,
     /// The dual loops and their arrangement.
     pub separation: Separation,
-    /// The report so far.
+    /// The quad layout (on the field's mesh refined once more).
+    pub layout: Layout,
+    /// The report.
     pub report: Report,
 }
 
-/// Runs the field and the loop stage on `surface`.
+/// Runs the field, loop and layout stages on `surface`, showing each on `progress`.
 pub fn run_stages(
     surface: &Surface,
     alpha: f64,
     feature_angle: Option<f64>,
     start: Instant,
+    progress: &mut Progress,
 ) -> Result<Stages, CliError> {
     let options = FieldOptions {
         feature_angle_deg: feature_angle,
         ..FieldOptions::default()
     };
+    progress.stage("field");
     let run = field::compute(surface, &options)?;
+    progress.stage("loops");
     let t = Instant::now();
     let covering = Covering::new(&run.field);
     let covering_seconds = t.elapsed().as_secs_f64();
@@ -76,6 +84,16 @@ pub fn run_stages(
             message: e.to_string(),
         })?;
     let loops_seconds = t.elapsed().as_secs_f64();
+    progress.stage("layout");
+    let t = Instant::now();
+    let layout =
+        build_layout(&run.field, &separation.loops, &LayoutOptions::default()).map_err(|e| {
+            CliError::Stage {
+                stage: "layout",
+                message: e.to_string(),
+            }
+        })?;
+    let primal_seconds = t.elapsed().as_secs_f64();
     let mut report = field::report(
         surface,
         &run,
@@ -97,50 +115,153 @@ pub fn run_stages(
         max_abs_deviation_deg: max_dev,
     });
     report.arrangement = Some(arrangement_report(&separation));
+    report.layout = Some(layout_report(&layout));
     report.timings_s.covering = Some(covering_seconds);
     report.timings_s.loops = Some(loops_seconds);
+    // The arrangement is rebuilt inside `build_layout`, so its time is in `primal`.
+    report.timings_s.primal = Some(primal_seconds);
     report.timings_s.total = Some(start.elapsed().as_secs_f64());
     report.peak_memory_bytes = peak_memory_bytes();
     Ok(Stages {
         field: run.field,
         separation,
+        layout,
         report,
     })
 }
 
 fn pipeline(args: &LayoutArgs) -> Result<(), CliError> {
     let start = Instant::now();
+    let mut progress = Progress::stderr(args.quiet);
+    progress.stage("load");
     let surface = input::load(args.input.as_deref())?;
     surface.require_closed_connected()?;
     let feature_angle = match args.features {
         Features::Off => None,
         Features::Angle(deg) => Some(deg),
     };
-    let stages = run_stages(&surface, args.alpha, feature_angle, start)?;
-    let (field, separation) = (&stages.field, &stages.separation);
+    let stages = run_stages(&surface, args.alpha, feature_angle, start, &mut progress)?;
+    progress.stage("writing");
+    let files = files(&stages, &args.output)?;
     let out = OutputDir::create(&args.output)?;
-    field::write_outputs(&out, field, false)?;
-    out.write("loops.obj", &loops_obj(field, &separation.loops))?;
-    out.write("preview.png", &loops_preview(field, &separation.loops)?)?;
+    for (name, bytes) in &files {
+        out.write(name, bytes)?;
+    }
+    // Last, so that a report.json on disk means the other files are there too.
     out.write_report(&stages.report)?;
+    progress.finish();
     if args.json {
         print_json(&stages.report)?;
     }
-    let a = stages.report.arrangement.clone().unwrap_or_default();
-    Err(CliError::Partial {
-        what: "the primal layout stage of `dualloops layout`",
-        done: format!(
-            "{} dual loops separate {} singularities into {} regions (all discs: {}, \
-             unseparated pairs: {}); report.json, loops.obj, singularities.obj and \
-             preview.png written to {}",
-            separation.loops.len(),
-            field.singularities().len(),
-            a.regions,
-            a.all_regions_discs,
-            a.unseparated_singularity_pairs,
+    let checks = &stages.layout.checks;
+    if !checks.valid {
+        return Err(CliError::Stage {
+            stage: "layout",
+            message: format!(
+                "the layout is not valid: {}; all files were written to {}",
+                problems_summary(&checks.problems),
+                out.path().display()
+            ),
+        });
+    }
+    if let Some(what) = unbuilt_option(args) {
+        return Err(CliError::Partial {
+            what,
+            done: format!(
+                "the layout was built and written to {}",
+                out.path().display()
+            ),
+        });
+    }
+    if !args.quiet && !args.json {
+        let l = &stages.layout;
+        eprintln!(
+            "{}: {} quad patches, {} nodes ({} irregular), {} arcs from {} dual loops; wrote \
+             {} and report.json to {}",
+            surface.name,
+            l.patches.len(),
+            l.nodes.len(),
+            l.irregular_nodes(),
+            l.arcs.len(),
+            stages.separation.loops.len(),
+            files
+                .iter()
+                .map(|(name, _)| *name)
+                .collect::<Vec<_>>()
+                .join(", "),
             out.path().display()
+        );
+    }
+    Ok(())
+}
+
+/// The name and contents of every output file but `report.json`, all computed before
+/// any is written, so that a failure leaves the output folder as it was.
+fn files(stages: &Stages, output: &Path) -> Result<Vec<(&'static str, Vec<u8>)>, CliError> {
+    let (field, layout) = (&stages.field, &stages.layout);
+    let colours = layout_files::face_colours(layout);
+    let ply = layout_files::patches_ply(layout, &colours).map_err(|source| CliError::Output {
+        path: output.join("patches.ply"),
+        source,
+    })?;
+    Ok(vec![
+        ("singularities.obj", field::singularities_obj(field)),
+        ("loops.obj", loops_obj(field, &stages.separation.loops)),
+        ("layout.obj", layout_files::layout_obj(layout)),
+        ("patches.ply", ply),
+        (
+            "preview.png",
+            layout_files::layout_preview(layout, field, &colours)?,
         ),
-    })
+    ])
+}
+
+/// The first problems of an invalid layout and how many there are, on one line.
+fn problems_summary(problems: &[String]) -> String {
+    const SHOWN: usize = 2;
+    let one_line = |p: &String| p.split_whitespace().collect::<Vec<_>>().join(" ");
+    match problems.len() {
+        0 => "its checks failed without naming a problem".to_owned(),
+        n => {
+            let shown: Vec<String> = problems.iter().take(SHOWN).map(one_line).collect();
+            let more = if n > SHOWN {
+                format!(" (and {} more)", n - SHOWN)
+            } else {
+                String::new()
+            };
+            let noun = if n == 1 { "problem" } else { "problems" };
+            format!("{n} {noun}: {}{more}", shown.join("; "))
+        }
+    }
+}
+
+/// An option the user asked for whose stage is not built yet: the run must not look
+/// as if it had honoured it.
+fn unbuilt_option(args: &LayoutArgs) -> Option<&'static str> {
+    if args.quad_mesh {
+        Some("the quad mesh stage (--quad-mesh)")
+    } else if args.extra_loops {
+        Some("adding extra loops (--extra-loops)")
+    } else {
+        None
+    }
+}
+
+/// The `layout` section.
+fn layout_report(layout: &Layout) -> LayoutReport {
+    LayoutReport {
+        nodes: layout.nodes.len(),
+        irregular_nodes: layout.irregular_nodes(),
+        arcs: layout.arcs.len(),
+        patches: layout.patches.len(),
+        all_patches_quads: layout.checks.all_patches_quads,
+        euler_characteristic: layout.checks.euler_characteristic,
+        valid: layout.checks.valid,
+        arc_field_deviation_deg_mean: layout.arc_field_deviation_deg_mean,
+        corner_angle_deviation_deg_mean: layout.corner_angle_deviation_deg_mean,
+        // Feature curves are not traced yet, so there is no coverage to measure.
+        feature_coverage: None,
+    }
 }
 
 /// The `arrangement` section from the greedy's last flood fill.
@@ -176,46 +297,4 @@ fn loops_obj(field: &CrossField, loops: &[Loop]) -> Vec<u8> {
         obj.polyline(&ids);
     }
     obj.finish()
-}
-
-/// The surface with its loops (a colour per loop) and singularities.
-fn loops_preview(field: &CrossField, loops: &[Loop]) -> Result<Vec<u8>, CliError> {
-    let mesh = field.mesh();
-    let polylines = loops
-        .iter()
-        .enumerate()
-        .map(|(i, lp)| {
-            let mut points: Vec<_> = lp.vertices.iter().map(|&v| mesh.position(v)).collect();
-            if let Some(&first) = points.first() {
-                points.push(first);
-            }
-            (points, palette(i), 2.0)
-        })
-        .collect();
-    let points = field::singularity_points(field);
-    let scene = Scene {
-        mesh: Some(mesh),
-        polylines,
-        points,
-        ..Scene::default()
-    };
-    render_png(&scene, &PreviewOptions::default()).map_err(|e| CliError::Stage {
-        stage: "preview",
-        message: e.to_string(),
-    })
-}
-
-/// Distinct dark colours for lines.
-fn palette(i: usize) -> [u8; 3] {
-    const COLOURS: [[u8; 3]; 8] = [
-        [31, 119, 180],
-        [214, 39, 40],
-        [44, 160, 44],
-        [148, 103, 189],
-        [255, 127, 14],
-        [23, 190, 207],
-        [140, 86, 75],
-        [188, 189, 34],
-    ];
-    COLOURS[i % COLOURS.len()]
 }

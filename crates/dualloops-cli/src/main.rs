@@ -7,7 +7,9 @@ mod field;
 mod info;
 mod input;
 mod layout;
+mod layout_files;
 mod output;
+mod progress;
 
 use std::process::ExitCode;
 

@@ -161,52 +161,198 @@ fn bad_usage_exits_2() {
     assert_eq!(dualloops(&["--help"]).status.code(), Some(0));
 }
 
+/// The files of a layout run, besides `report.json`.
+const LAYOUT_FILES: [&str; 5] = [
+    "loops.obj",
+    "layout.obj",
+    "patches.ply",
+    "singularities.obj",
+    "preview.png",
+];
+
+/// The files in `dir` (none if it does not exist).
+fn files_in(dir: &Path) -> Vec<PathBuf> {
+    match std::fs::read_dir(dir) {
+        Ok(entries) => entries.map(|e| e.unwrap().path()).collect(),
+        Err(_) => Vec::new(),
+    }
+}
+
 #[test]
-fn layout_refuses_open_surfaces_and_says_what_is_not_built() {
+fn layout_refuses_bad_input_and_writes_nothing() {
     // An octahedron with one face missing has one boundary loop.
     let open: String = OCTAHEDRON
         .lines()
         .filter(|l| *l != "f 1 4 6")
         .map(|l| format!("{l}\n"))
         .collect();
-    let (_dir, path) = write_temp("open.obj", open.as_bytes());
-    let out = dualloops(&["layout", path.to_str().unwrap()]);
-    assert_eq!(out.status.code(), Some(2));
-    assert!(stderr(&out).contains("boundary loop"), "{}", stderr(&out));
+    let cases: Vec<(&str, Vec<u8>, &str)> = vec![
+        ("open.obj", open.into_bytes(), "boundary loop"),
+        (
+            "nan.obj",
+            b"v 0 0 0\nv 1 0 0\nv nan 1 0\nf 1 2 3\n".to_vec(),
+            "line 3",
+        ),
+        (
+            "junk.ply",
+            b"ply\nformat ascii 1.0\nelement".to_vec(),
+            "junk.ply",
+        ),
+    ];
+    for (name, bytes, needle) in cases {
+        let (dir, path) = write_temp(name, &bytes);
+        for existing in [false, true] {
+            let out_dir = dir.path().join(format!("out-{existing}"));
+            if existing {
+                std::fs::create_dir(&out_dir).unwrap();
+            }
+            let out = dualloops_in(
+                dir.path(),
+                &[
+                    "layout",
+                    path.to_str().unwrap(),
+                    "-o",
+                    out_dir.to_str().unwrap(),
+                ],
+            );
+            let err = stderr(&out);
+            assert_eq!(out.status.code(), Some(2), "{name}: {err}");
+            assert!(err.starts_with("error: "), "{name}: {err}");
+            assert!(err.contains(needle), "{name}: expected {needle:?} in {err}");
+            assert_eq!(err.trim_end().lines().count(), 1, "{name}: {err}");
+            assert!(out.stdout.is_empty(), "{name}");
+            assert!(files_in(&out_dir).is_empty(), "{name}: files were written");
+        }
+        // Nor in the default folder of the working directory.
+        assert!(!dir.path().join("dualloops-out").exists(), "{name}");
+    }
+}
 
-    let (dir, path) = write_temp("closed.obj", OCTAHEDRON.as_bytes());
-    let out = dualloops_in(
-        dir.path(),
-        &[path.to_str().unwrap(), "--features", "40", "--json"],
+/// The per-face `patch` ids of a `patches.ply` as the CLI writes it (binary little
+/// endian; the library's readers keep only the geometry).
+fn ply_face_patches(bytes: &[u8]) -> Vec<i32> {
+    let end = b"end_header\n";
+    let header_len = bytes
+        .windows(end.len())
+        .position(|w| w == end)
+        .expect("a PLY header")
+        + end.len();
+    let header = std::str::from_utf8(&bytes[..header_len]).unwrap();
+    assert!(
+        header.contains("format binary_little_endian 1.0\n"),
+        "{header}"
     );
-    assert_eq!(out.status.code(), Some(1));
-    let err = stderr(&out);
-    assert!(err.contains("not yet implemented"), "{err}");
-    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
-    // What is built ran: the report on stdout and in the default output folder.
-    let json: serde_json::Value = serde_json::from_slice(&out.stdout).expect("stdout is JSON");
-    assert_eq!(json["params"]["feature_angle_deg"], 40.0);
-    assert_eq!(json["params"]["alpha"], 30.0);
-    assert_eq!(json["field"]["index_sum"], 2.0);
-    // The loop stage ran; the primal stage is not built.
-    assert!(json["loops"]["count"].is_u64());
-    assert!(json["arrangement"]["regions"].is_u64());
-    assert!(json["layout"].is_null());
-    assert!(dir.path().join("dualloops-out/report.json").is_file());
+    let count = |element: &str| -> usize {
+        header
+            .lines()
+            .find_map(|l| l.strip_prefix(&format!("element {element} ")))
+            .unwrap_or_else(|| panic!("no {element} element in {header}"))
+            .parse()
+            .unwrap()
+    };
+    let properties = |element: &str| -> Vec<&str> {
+        header
+            .lines()
+            .skip_while(|l| !l.starts_with(&format!("element {element} ")))
+            .skip(1)
+            .take_while(|l| l.starts_with("property "))
+            .collect()
+    };
+    assert_eq!(
+        properties("vertex"),
+        [
+            "property double x",
+            "property double y",
+            "property double z"
+        ]
+    );
+    assert_eq!(
+        properties("face"),
+        [
+            "property list uchar int vertex_indices",
+            "property int patch",
+            "property uchar red",
+            "property uchar green",
+            "property uchar blue",
+        ]
+    );
+    let (vertices, faces) = (count("vertex"), count("face"));
+    // A face record: the list (count byte and three ints), the patch id, the colour.
+    const FACE: usize = 1 + 12 + 4 + 3;
+    let body = &bytes[header_len + 24 * vertices..];
+    assert_eq!(body.len(), FACE * faces, "PLY body size");
+    body.chunks_exact(FACE)
+        .map(|r| {
+            assert_eq!(r[0], 3, "a triangle");
+            i32::from_le_bytes(r[13..17].try_into().unwrap())
+        })
+        .collect()
+}
 
-    // No input: the demo surface, whose loops separate all its singularities.
+/// The faces of the demo surface's cross-field mesh (the field may split a few edges):
+/// `field.obj` has two segments per face.
+fn demo_field_faces(dir: &Path) -> usize {
+    let out_dir = dir.join("field-out");
+    let out = dualloops(&["field", "-o", out_dir.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let field = std::fs::read_to_string(out_dir.join("field.obj")).unwrap();
+    field.lines().filter(|l| l.starts_with("l ")).count() / 2
+}
+
+#[test]
+fn layout_on_the_demo_writes_every_file_and_a_valid_layout() {
+    // No input: the demo surface, written to ./dualloops-out/.
     let dir = tempfile::tempdir().unwrap();
     let out = dualloops_in(dir.path(), &["--json"]);
-    assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
-    assert!(stderr(&out).contains("not yet implemented"));
-    assert!(dir.path().join("dualloops-out/preview.png").is_file());
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
     let json: serde_json::Value = serde_json::from_slice(&out.stdout).expect("stdout is JSON");
-    let loops = json["loops"]["count"].as_u64().unwrap();
-    assert!(loops > 0);
+    let out_dir = dir.path().join("dualloops-out");
+    for name in LAYOUT_FILES.iter().chain(&["report.json"]) {
+        assert!(out_dir.join(name).is_file(), "{name} is missing");
+    }
+    let on_disk: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out_dir.join("report.json")).unwrap()).unwrap();
+    assert_eq!(json["layout"], on_disk["layout"]);
+    assert_eq!(json["loops"], on_disk["loops"]);
+
+    assert_eq!(json["params"]["alpha"], 30.0);
+    assert!(json["params"]["feature_angle_deg"].is_null());
     assert_eq!(json["arrangement"]["all_regions_discs"], true);
     assert_eq!(json["arrangement"]["unseparated_singularity_pairs"], 0);
+    let layout = &json["layout"];
+    assert_eq!(layout["valid"], true, "{layout}");
+    assert_eq!(layout["all_patches_quads"], true, "{layout}");
+    assert_eq!(
+        layout["euler_characteristic"],
+        json["input"]["euler_characteristic"]
+    );
+    assert!(layout["feature_coverage"].is_null());
+    let count = |key: &str| layout[key].as_u64().unwrap_or_else(|| panic!("{key}"));
+    let (nodes, arcs, patches) = (count("nodes"), count("arcs"), count("patches"));
+    assert!(patches > 0 && arcs > 0 && nodes > 0, "{layout}");
+    assert!(count("irregular_nodes") <= nodes);
+    // Every patch has four arcs and every arc two patches beside it.
+    assert_eq!(4 * patches, 2 * arcs, "{layout}");
+    // One node per region, one patch per intersection, one arc per segment.
+    assert_eq!(nodes, json["arrangement"]["regions"].as_u64().unwrap());
+    assert_eq!(
+        patches,
+        json["arrangement"]["intersections"].as_u64().unwrap()
+    );
+    assert_eq!(arcs, json["arrangement"]["segments"].as_u64().unwrap());
+    for key in [
+        "arc_field_deviation_deg_mean",
+        "corner_angle_deviation_deg_mean",
+    ] {
+        let deg = layout[key].as_f64().unwrap_or_else(|| panic!("{key}"));
+        assert!((0.0..180.0).contains(&deg), "{key} = {deg}");
+    }
+    assert!(json["timings_s"]["primal"].as_f64().unwrap() >= 0.0);
+
     // loops.obj holds one closed polyline per loop.
-    let obj = std::fs::read_to_string(dir.path().join("dualloops-out/loops.obj")).unwrap();
+    let loops = json["loops"]["count"].as_u64().unwrap();
+    assert!(loops > 0);
+    let obj = std::fs::read_to_string(out_dir.join("loops.obj")).unwrap();
     assert_eq!(
         obj.lines().filter(|l| l.starts_with("o loop_")).count() as u64,
         loops
@@ -222,11 +368,126 @@ fn layout_refuses_open_surfaces_and_says_what_is_not_built() {
             "closed: {line}"
         );
     }
+
+    // layout.obj: a group per patch, an `l` per arc, on the refined surface.
+    let layout_obj_path = out_dir.join("layout.obj");
+    let obj = std::fs::read_to_string(&layout_obj_path).unwrap();
+    let groups: Vec<&str> = obj.lines().filter(|l| l.starts_with("g ")).collect();
+    assert_eq!(groups.len() as u64, patches, "every face is in a patch");
+    for (i, g) in groups.iter().enumerate() {
+        assert_eq!(*g, format!("g patch_{i}"));
+    }
+    assert_eq!(obj.lines().filter(|l| *l == "o arcs").count(), 1);
+    let polylines: Vec<&str> = obj.lines().filter(|l| l.starts_with("l ")).collect();
+    assert_eq!(polylines.len() as u64, arcs);
+    let soup = dualloops::mesh::io::read_soup(&layout_obj_path).expect("layout.obj reads back");
+    for line in &polylines {
+        let ids: Vec<usize> = line
+            .split_whitespace()
+            .skip(1)
+            .map(|i| i.parse().unwrap())
+            .collect();
+        assert!(ids.len() >= 2, "{line}");
+        assert!(ids.iter().all(|&i| (1..=soup.positions.len()).contains(&i)));
+    }
+    // The refined surface is the field's surface with every triangle split in four.
+    let refined_faces = 4 * demo_field_faces(dir.path());
+    assert_eq!(soup.triangles.len(), refined_faces);
+    let refined = dualloops::mesh::io::load(&layout_obj_path).expect("a valid surface");
+    assert_eq!(
+        refined.mesh.euler_characteristic(),
+        json["input"]["euler_characteristic"].as_i64().unwrap()
+    );
+    assert_eq!(refined.mesh.n_faces(), refined_faces, "nothing to repair");
+
+    // patches.ply: the same surface, a patch id per face.
+    let ply_path = out_dir.join("patches.ply");
+    let ply = dualloops::mesh::io::read_soup(&ply_path).expect("patches.ply reads back");
+    assert_eq!(ply.triangles.len(), refined_faces);
+    assert_eq!(ply.positions.len(), soup.positions.len());
+    let ids = ply_face_patches(&std::fs::read(&ply_path).unwrap());
+    assert_eq!(ids.len(), refined_faces);
+    let mut seen = vec![false; patches as usize];
+    for &p in &ids {
+        assert!((0..patches as i32).contains(&p), "patch id {p}");
+        seen[p as usize] = true;
+    }
+    assert!(seen.iter().all(|&s| s), "every patch has faces");
+    // The faces of group patch_N in layout.obj are those with id N in patches.ply.
+    let mut group_of_face = Vec::new();
+    let mut group = -1;
+    for line in obj.lines() {
+        if let Some(name) = line.strip_prefix("g patch_") {
+            group = name.parse().unwrap();
+        } else if line.starts_with("f ") {
+            group_of_face.push(group);
+        }
+    }
+    let mut by_obj = group_of_face.clone();
+    let mut by_ply = ids.clone();
+    by_obj.sort_unstable();
+    by_ply.sort_unstable();
+    assert_eq!(by_obj, by_ply, "the same patch sizes in both files");
+
+    let png = std::fs::read(out_dir.join("preview.png")).unwrap();
+    assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+}
+
+#[test]
+fn layout_options_take_effect() {
+    let dir = tempfile::tempdir().unwrap();
+    // Other parameters may give a layout that is not valid: that is exit 1 after
+    // everything was written and printed, which is enough here.
+    let run = |args: &[&str]| -> serde_json::Value {
+        let out = dualloops_in(dir.path(), args);
+        let err = stderr(&out);
+        let invalid = out.status.code() == Some(1) && err.contains("layout is not valid");
+        assert!(out.status.success() || invalid, "{args:?}: {err}");
+        serde_json::from_slice(&out.stdout).expect("stdout is JSON")
+    };
+    let plain = run(&["--json", "-o", "plain", "--quiet"]);
     // --alpha takes effect: a different anisotropy gives different loops.
-    let out = dualloops_in(dir.path(), &["--json", "--alpha", "3", "-o", "alpha3"]);
-    let other: serde_json::Value = serde_json::from_slice(&out.stdout).expect("stdout is JSON");
-    assert_eq!(other["params"]["alpha"], 3.0);
-    assert_ne!(other["loops"]["total_cost"], json["loops"]["total_cost"]);
+    let alpha3 = run(&["--json", "--alpha", "3", "-o", "alpha3"]);
+    assert_eq!(alpha3["params"]["alpha"], 3.0);
+    assert_ne!(alpha3["loops"]["total_cost"], plain["loops"]["total_cost"]);
+    let features = run(&["layout", "--json", "--features", "40", "-o", "features"]);
+    assert_eq!(features["params"]["feature_angle_deg"], 40.0);
+    assert_eq!(features["params"]["alpha"], 30.0);
+    // Without --json nothing goes to stdout, and --quiet silences stderr.
+    let out = dualloops_in(dir.path(), &["-o", "quiet", "--quiet"]);
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    assert!(out.stdout.is_empty());
+    assert!(out.stderr.is_empty(), "{}", stderr(&out));
+    assert!(dir.path().join("quiet/layout.obj").is_file());
+    // A stage that is not built is refused plainly, after the layout is written.
+    let out = dualloops_in(dir.path(), &["-o", "quads", "--quad-mesh"]);
+    assert_eq!(out.status.code(), Some(1));
+    let err = stderr(&out);
+    assert!(err.contains("not yet implemented"), "{err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    assert!(dir.path().join("quads/layout.obj").is_file());
+}
+
+#[test]
+fn layout_on_a_tiny_surface_finishes_or_says_why() {
+    // The octahedron is coarse for a layout: it may fail, but only with exit 1 and one
+    // line naming the stage, never with a panic.
+    let (dir, path) = write_temp("closed.obj", OCTAHEDRON.as_bytes());
+    let out = dualloops_in(dir.path(), &[path.to_str().unwrap(), "--json"]);
+    let err = stderr(&out);
+    assert!(!err.contains("internal error"), "{err}");
+    match out.status.code() {
+        Some(0) => {
+            let json: serde_json::Value =
+                serde_json::from_slice(&out.stdout).expect("stdout is JSON");
+            assert_eq!(json["layout"]["valid"], true);
+        }
+        Some(1) => {
+            assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+            assert!(err.contains("stage failed"), "{err}");
+        }
+        code => panic!("exit {code:?}: {err}"),
+    }
 }
 
 /// `info --json` agrees with the independent Python checker on every shared mesh.
@@ -316,23 +577,72 @@ fn field_writes_its_files_and_report() {
 }
 
 #[test]
-fn bench_prints_a_row_per_mesh_and_says_what_is_missing() {
-    let (dir, path) = write_temp("octahedron.obj", OCTAHEDRON.as_bytes());
-    let p = path.to_str().unwrap();
-    let out = dualloops_in(dir.path(), &["bench", p, p, "--json"]);
-    assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
-    assert!(stderr(&out).contains("not yet implemented"));
+fn bench_prints_a_row_per_mesh_with_every_column() {
+    use dualloops::DVec3;
+    use dualloops::mesh::{io::write_obj, shapes};
+
+    let dir = tempfile::tempdir().unwrap();
+    let sphere = dir.path().join("sphere.obj");
+    let rounded = dir.path().join("rounded_box.obj");
+    write_obj(&sphere, &shapes::icosphere(1.0, 2)).unwrap();
+    write_obj(
+        &rounded,
+        &shapes::rounded_box(DVec3::new(2.0, 1.5, 1.0), 0.3, 8),
+    )
+    .unwrap();
+    let files = [sphere.to_str().unwrap(), rounded.to_str().unwrap()];
+
+    let out = dualloops_in(dir.path(), &["bench", files[0], files[1], "--json"]);
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
     let json: serde_json::Value = serde_json::from_slice(&out.stdout).expect("stdout is JSON");
-    let rows = json.as_array().expect("an array of reports");
-    assert_eq!(rows.len(), 2);
-    assert_eq!(rows[0]["input"]["faces"], 8);
-    assert_eq!(rows[0]["field"]["index_sum"], 2.0);
-    // The loop stage runs in bench too, and its loop count is the table's.
-    let loops = rows[0]["loops"]["count"].as_u64().expect("loops counted");
-    let out = dualloops_in(dir.path(), &["bench", p]);
+    let reports = json.as_array().expect("an array of reports");
+    assert_eq!(reports.len(), 2);
+    assert_eq!(reports[0]["input"]["faces"], 320);
+    assert_eq!(reports[0]["field"]["index_sum"], 2.0);
+    for r in reports {
+        assert!(r["layout"]["patches"].is_u64(), "{r}");
+        assert!(r["layout"]["valid"].is_boolean(), "{r}");
+    }
+
+    let out = dualloops_in(dir.path(), &["bench", files[0], files[1]]);
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
     let table = String::from_utf8(out.stdout).unwrap();
-    assert!(table.starts_with("name"), "{table}");
-    let row: Vec<&str> = table.lines().nth(1).unwrap().split_whitespace().collect();
-    assert_eq!(row[0], "octahedron.obj", "{table}");
-    assert_eq!(row[3], loops.to_string(), "{table}");
+    let lines: Vec<&str> = table.lines().collect();
+    assert_eq!(lines.len(), 3, "{table}");
+    let header: Vec<&str> = lines[0].split_whitespace().collect();
+    assert_eq!(
+        header,
+        [
+            "name",
+            "faces",
+            "singularities",
+            "loops",
+            "nodes",
+            "patches",
+            "valid",
+            "seconds"
+        ]
+    );
+    for (line, (name, report)) in lines[1..]
+        .iter()
+        .zip(["sphere.obj", "rounded_box.obj"].iter().zip(reports))
+    {
+        let row: Vec<&str> = line.split_whitespace().collect();
+        assert_eq!(row.len(), 8, "{line}");
+        assert_eq!(row[0], *name, "{table}");
+        let number = |i: usize| -> u64 {
+            row[i]
+                .parse()
+                .unwrap_or_else(|_| panic!("column {} is {:?}", header[i], row[i]))
+        };
+        assert_eq!(number(1), report["input"]["faces"].as_u64().unwrap());
+        assert_eq!(number(3), report["loops"]["count"].as_u64().unwrap());
+        assert_eq!(number(4), report["layout"]["nodes"].as_u64().unwrap());
+        assert_eq!(number(5), report["layout"]["patches"].as_u64().unwrap());
+        assert_eq!(
+            row[6],
+            report["layout"]["valid"].as_bool().unwrap().to_string()
+        );
+        assert!(row[7].parse::<f64>().is_ok(), "{line}");
+    }
 }

@@ -132,6 +132,14 @@ pub struct Arrangement {
     free_loops: usize,
     /// Per edge, its strands left to right of the canonical half-edge.
     strands: Vec<Vec<Strand>>,
+    /// Every intersection in full.
+    details: Vec<Intersection>,
+    /// Per half-edge h, the vertex cell holding the corner of face(h) at tail(h).
+    corner_cell: Vec<u32>,
+    /// The loop segments.
+    segment_list: Vec<Segment>,
+    /// Segments whose regions read at their two ends (or along an edge) differ.
+    inconsistent_segments: usize,
 }
 
 impl Arrangement {
@@ -203,6 +211,130 @@ impl Arrangement {
         2 * self.intersections + self.free_loops
     }
 
+    /// Every intersection in full, in the order of [`Arrangement::crossings`].
+    pub fn intersection_list(&self) -> &[Intersection] {
+        &self.details
+    }
+
+    /// Every loop segment, loop by loop in loop order.
+    pub fn segment_list(&self) -> &[Segment] {
+        &self.segment_list
+    }
+
+    /// Segments whose two ends (or whose edges) disagree about the regions beside them:
+    /// 0 for a consistent arrangement.
+    pub fn inconsistent_segments(&self) -> usize {
+        self.inconsistent_segments
+    }
+
+    /// Loops without intersections.
+    pub fn free_loops(&self) -> usize {
+        self.free_loops
+    }
+
+    /// The vertex cell (a piece id) that holds the corner of face(h) at tail(h): corners
+    /// of one vertex in the same cell are joined there, across the loops' chords.
+    pub fn corner_cell(&self, h: u32) -> u32 {
+        self.corner_cell[h as usize]
+    }
+
+    /// The region of a piece (a face, gap or vertex cell id).
+    pub fn piece_region(&self, piece: u32) -> u32 {
+        self.piece_region[piece as usize]
+    }
+
+    /// The regions left and right of loop `loop_id`'s step from vertex `seg` to
+    /// `seg + 1` of `path`, seen in the loop's direction.
+    fn strand_sides(
+        &self,
+        mesh: &TriMesh,
+        loop_id: u32,
+        path: &[u32],
+        seg: u32,
+    ) -> Option<(u32, u32)> {
+        let n = path.len();
+        let (a, b) = (path[seg as usize], path[(seg as usize + 1) % n]);
+        let e = mesh.edge(mesh.halfedge_between(a, b)?);
+        let j = self.strands[e as usize]
+            .iter()
+            .position(|s| s.loop_id == loop_id && s.seg == seg)?;
+        let along = mesh.tail(mesh.edge_halfedge(e)) == a;
+        let (l, r) = if along { (j, j + 1) } else { (j + 1, j) };
+        Some((self.gap_region(e, l), self.gap_region(e, r)))
+    }
+
+    /// Cuts every loop at its intersections into segments, with the regions beside
+    /// each, and counts the segments whose two ends (or first edge) disagree.
+    fn build_segments(&mut self, mesh: &TriMesh, loops: &[&[u32]], lengths: &[u32]) {
+        // Events along each loop: (position, along, intersection, pass).
+        let mut events: Vec<Vec<(u32, f64, u32, u8)>> = vec![Vec::new(); loops.len()];
+        for (x, it) in self.details.iter().enumerate() {
+            for (i, pass) in it.passes.iter().enumerate() {
+                events[pass.loop_id as usize].push((pass.position, it.along[i], x as u32, i as u8));
+            }
+        }
+        let mut segments = Vec::new();
+        let mut inconsistent = 0;
+        for (l, list) in events.iter_mut().enumerate() {
+            let n = lengths[l];
+            let path = loops[l];
+            list.sort_by(|a, b| a.0.cmp(&b.0).then(a.1.total_cmp(&b.1)));
+            if list.is_empty() {
+                let (left, right) = self
+                    .strand_sides(mesh, l as u32, path, 0)
+                    .unwrap_or((u32::MAX, u32::MAX));
+                segments.push(Segment {
+                    loop_id: l as u32,
+                    ends: None,
+                    first: 0,
+                    interior: n,
+                    left,
+                    right,
+                });
+                continue;
+            }
+            for k in 0..list.len() {
+                let (p1, _, x1, i1) = list[k];
+                let wrap = k + 1 == list.len();
+                let (p2, _, x2, i2) = list[(k + 1) % list.len()];
+                let interior = if wrap {
+                    p2 + n - p1 - 1
+                } else if p2 > p1 {
+                    p2 - p1 - 1
+                } else {
+                    0
+                };
+                let start = &self.details[x1 as usize];
+                let side = start.leaving_side(i1 as usize);
+                let left =
+                    start.corner_regions[Intersection::corner_index(i1 as usize, false, side)];
+                let right =
+                    start.corner_regions[Intersection::corner_index(i1 as usize, true, side)];
+                let end = &self.details[x2 as usize];
+                let side = !end.leaving_side(i2 as usize);
+                let end_left =
+                    end.corner_regions[Intersection::corner_index(i2 as usize, false, side)];
+                let end_right =
+                    end.corner_regions[Intersection::corner_index(i2 as usize, true, side)];
+                let mut ok = (left, right) == (end_left, end_right);
+                if interior > 0 || p2 != p1 {
+                    ok &= self.strand_sides(mesh, l as u32, path, p1) == Some((left, right));
+                }
+                inconsistent += usize::from(!ok);
+                segments.push(Segment {
+                    loop_id: l as u32,
+                    ends: Some([(x1, i1), (x2, i2)]),
+                    first: (p1 + 1) % n,
+                    interior,
+                    left,
+                    right,
+                });
+            }
+        }
+        self.segment_list = segments;
+        self.inconsistent_segments = inconsistent;
+    }
+
     /// The region of face `f`.
     pub fn face_region(&self, f: u32) -> u32 {
         self.piece_region[f as usize]
@@ -261,8 +393,119 @@ impl Arrangement {
 /// A vertex disc resolved into cells.
 struct DiscCells {
     cells: u32,
-    /// Pairs of crossing chords.
-    crossings: Vec<(usize, usize)>,
+    /// The crossings of its chords.
+    crossings: Vec<DiscCrossing>,
+}
+
+/// One pass of a loop through a vertex: a chord of the vertex disc between the rim
+/// points of its two strands.
+#[derive(Debug, Clone, Copy)]
+struct Chord {
+    /// The smaller rim point position.
+    lo: usize,
+    /// The larger one.
+    hi: usize,
+    /// Whether the loop enters at `lo` (and leaves at `hi`).
+    enters_lo: bool,
+    /// The pass: its loop and the vertex's position in the loop.
+    pass: Pass,
+}
+
+impl Chord {
+    fn entry(&self) -> usize {
+        if self.enters_lo { self.lo } else { self.hi }
+    }
+    fn exit(&self) -> usize {
+        if self.enters_lo { self.hi } else { self.lo }
+    }
+    /// Whether "inside" (the side holding the rim arc from `lo` counter-clockwise to
+    /// `hi`) is the right-hand side of the loop's direction.
+    fn inside_is_right(&self) -> bool {
+        self.enters_lo
+    }
+}
+
+/// A crossing of two chords `a` < `b` of a disc.
+#[derive(Debug, Clone, Copy)]
+struct DiscCrossing {
+    a: usize,
+    b: usize,
+    /// Its four corner cells, indexed by (right of a) | (right of b) << 1.
+    corner_cells: [u32; 4],
+    /// How far along a and b (from entry to exit, 0–1) they cross.
+    along: [f64; 2],
+    /// Whether a leaves on the right of b, and b on the right of a.
+    to_right: [bool; 2],
+}
+
+/// One pass of a loop through a vertex.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct Pass {
+    /// The loop.
+    pub loop_id: u32,
+    /// The position of the vertex in the loop's vertex list.
+    pub position: u32,
+}
+
+/// A transversal intersection of two loop passes at a vertex: a dual vertex, a patch of
+/// the primal layout.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Intersection {
+    /// The vertex it is at.
+    pub vertex: u32,
+    /// The two passes that cross.
+    pub passes: [Pass; 2],
+    /// How far along each pass's chord through the vertex disc they cross (0 at the
+    /// loop's entry into the disc, 1 at its exit): the order of several intersections
+    /// at one vertex along a loop.
+    pub along: [f64; 2],
+    /// Whether pass `i` goes from the left of pass `1 − i` to its right.
+    pub to_right: [bool; 2],
+    /// The regions of its four corners, indexed by (right of pass 0) | (right of
+    /// pass 1) << 1.
+    pub corner_regions: [u32; 4],
+    /// The vertex cells of its four corners (piece ids, as [`Arrangement::corner_cell`]),
+    /// indexed as `corner_regions`.
+    pub corner_cells: [u32; 4],
+}
+
+impl Intersection {
+    /// The side (`true` = right) of pass `1 − i` on which the segment of pass `i`
+    /// leaving the intersection lies.
+    pub fn leaving_side(&self, i: usize) -> bool {
+        self.to_right[i]
+    }
+
+    /// The corner index of the quadrant on side `right_i` of pass `i` and `right_j` of
+    /// the other pass.
+    pub fn corner_index(i: usize, right_i: bool, right_j: bool) -> usize {
+        if i == 0 {
+            usize::from(right_i) | usize::from(right_j) << 1
+        } else {
+            usize::from(right_j) | usize::from(right_i) << 1
+        }
+    }
+}
+
+/// A loop segment: a dual edge, the stretch of a loop between two consecutive
+/// intersections on it (a whole loop if it has none).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Segment {
+    /// The loop.
+    pub loop_id: u32,
+    /// The intersections at its start and end (indices into
+    /// [`Arrangement::intersection_list`]), and which pass of each is this loop's;
+    /// `None` for a loop without intersections.
+    pub ends: Option<[(u32, u8); 2]>,
+    /// The loop position of its first vertex strictly between the two ends.
+    pub first: u32,
+    /// Number of loop vertices strictly between its ends (0 when both ends are at one
+    /// vertex, or at neighbouring vertices).
+    pub interior: u32,
+    /// The region on its left.
+    pub left: u32,
+    /// The region on its right.
+    pub right: u32,
 }
 
 /// The angle of rim point `i` of `n`: evenly spaced, with a fixed jitter so that no three
@@ -279,11 +522,13 @@ fn rim_angle(i: usize, n: usize) -> f64 {
 /// is the set of points on one given side of every chord: a cell is its side vector.
 fn resolve_disc(
     rim: &[Rim],
-    chords: &[(usize, usize, u32)],
+    chords: &[Chord],
     base: u32,
     unions: &mut Vec<(u32, u32)>,
-    corners: &mut Vec<u32>,
+    rim_cells: &mut Vec<u32>,
 ) -> DiscCells {
+    rim_cells.clear();
+    rim_cells.resize(rim.len(), u32::MAX);
     let mut cells: HashMap<u64, u32> = HashMap::new();
     let cell_of = |sides: u64, cells: &mut HashMap<u64, u32>| {
         let n = cells.len() as u32;
@@ -291,9 +536,10 @@ fn resolve_disc(
     };
     let n_points = rim.iter().filter(|r| matches!(r, Rim::Point(_))).count();
     if n_points == 0 {
-        for r in rim {
+        for (i, r) in rim.iter().enumerate() {
             if let Rim::Piece(p) = r {
                 unions.push((*p, base));
+                rim_cells[i] = base;
             }
         }
         return DiscCells {
@@ -303,12 +549,9 @@ fn resolve_disc(
     }
     // Arc j runs from point j to point j + 1; it lies inside chord (p, q) iff p ≤ j < q.
     let sides_of_arc = |j: usize| {
-        chords
-            .iter()
-            .enumerate()
-            .fold(0u64, |acc, (c, &(p, q, _))| {
-                acc | (u64::from(p <= j && j < q) << c)
-            })
+        chords.iter().enumerate().fold(0u64, |acc, (c, ch)| {
+            acc | (u64::from(ch.lo <= j && j < ch.hi) << c)
+        })
     };
     // Start just after point 0 so that the wrap-around arc comes last.
     let first = rim
@@ -318,14 +561,18 @@ fn resolve_disc(
     let mut arc = 0usize;
     let mut cell = cell_of(sides_of_arc(0), &mut cells);
     for k in 1..=rim.len() {
-        match rim[(first + k) % rim.len()] {
+        let i = (first + k) % rim.len();
+        match rim[i] {
             Rim::Point(_) => {
                 arc += 1;
                 if arc < n_points {
                     cell = cell_of(sides_of_arc(arc), &mut cells);
                 }
             }
-            Rim::Piece(p) => unions.push((p, cell)),
+            Rim::Piece(p) => {
+                unions.push((p, cell));
+                rim_cells[i] = cell;
+            }
         }
     }
     // Crossings: chords whose ends interleave.
@@ -334,24 +581,44 @@ fn resolve_disc(
         (a.cos(), a.sin())
     };
     let mut crossings = Vec::new();
-    for (a, &(p1, q1, _)) in chords.iter().enumerate() {
-        for (b, &(p2, q2, _)) in chords.iter().enumerate().skip(a + 1) {
+    for (a, ca) in chords.iter().enumerate() {
+        for (b, cb) in chords.iter().enumerate().skip(a + 1) {
+            let (p1, q1, p2, q2) = (ca.lo, ca.hi, cb.lo, cb.hi);
             let interleaved = (p1 < p2 && p2 < q1 && q1 < q2) || (p2 < p1 && p1 < q2 && q2 < q1);
             if !interleaved {
                 continue;
             }
-            crossings.push((a, b));
             let x = intersect(point(p1), point(q1), point(p2), point(q2));
             let mut sides = 0u64;
-            for (c, &(p, q, _)) in chords.iter().enumerate() {
-                if c != a && c != b && inside(point(p), point(q), x) {
+            for (c, ch) in chords.iter().enumerate() {
+                if c != a && c != b && inside(point(ch.lo), point(ch.hi), x) {
                     sides |= 1 << c;
                 }
             }
-            for quadrant in 0..4u64 {
-                let s = sides | ((quadrant & 1) << a) | ((quadrant >> 1) << b);
-                corners.push(cell_of(s, &mut cells));
+            let mut corner_cells = [0u32; 4];
+            for (index, cell) in corner_cells.iter_mut().enumerate() {
+                let right_a = index & 1 == 1;
+                let right_b = index & 2 == 2;
+                let in_a = u64::from(right_a == ca.inside_is_right());
+                let in_b = u64::from(right_b == cb.inside_is_right());
+                *cell = cell_of(sides | (in_a << a) | (in_b << b), &mut cells);
             }
+            let along = |c: &Chord| {
+                let (e, f) = (point(c.entry()), point(c.exit()));
+                let len = ((f.0 - e.0).powi(2) + (f.1 - e.1).powi(2)).sqrt();
+                ((x.0 - e.0).powi(2) + (x.1 - e.1).powi(2)).sqrt() / len
+            };
+            // A chord's exit point is inside the other chord iff it leaves on that side.
+            let right_of = |c: &Chord, of: &Chord| {
+                inside(point(of.lo), point(of.hi), point(c.exit())) == of.inside_is_right()
+            };
+            crossings.push(DiscCrossing {
+                a,
+                b,
+                corner_cells,
+                along: [along(ca), along(cb)],
+                to_right: [right_of(ca, cb), right_of(cb, ca)],
+            });
         }
     }
     DiscCells {
@@ -538,7 +805,7 @@ impl<'a> Builder<'a> {
 
     /// The chords of the loop passes through `v`: pairs of rim point positions, with the
     /// pass's loop.
-    fn chords(&self, v: u32, rim: &[Rim], chords: &mut Vec<(usize, usize, u32)>) {
+    fn chords(&self, v: u32, rim: &[Rim], chords: &mut Vec<Chord>) {
         chords.clear();
         let points: Vec<Strand> = rim
             .iter()
@@ -557,8 +824,17 @@ impl<'a> Builder<'a> {
                 loop_id: s.loop_id,
                 seg: (s.seg + n - 1) % n,
             };
+            // The loop leaves by strand `s` (at p) and enters by `before` (at q).
             if let Some(q) = points.iter().position(|t| *t == before) {
-                chords.push((p.min(q), p.max(q), s.loop_id));
+                chords.push(Chord {
+                    lo: p.min(q),
+                    hi: p.max(q),
+                    enters_lo: q < p,
+                    pass: Pass {
+                        loop_id: s.loop_id,
+                        position: s.seg,
+                    },
+                });
             }
         }
     }
@@ -579,11 +855,13 @@ impl<'a> Builder<'a> {
         let mut cell_base = Vec::with_capacity(mesh.n_vertices() + 1);
         let mut unions: Vec<(u32, u32)> = Vec::new();
         let mut corners: Vec<u32> = Vec::new(); // one entry per corner: its cell
-        let mut intersections = 0;
         let mut rim: Vec<Rim> = Vec::new();
-        let mut chords: Vec<(usize, usize, u32)> = Vec::new();
+        let mut rim_cells: Vec<u32> = Vec::new();
+        let mut chords: Vec<Chord> = Vec::new();
         let mut loop_crossed = vec![false; self.loops.len()];
         let mut crossing_list = Vec::new();
+        let mut details: Vec<Intersection> = Vec::new();
+        let mut corner_cell = vec![u32::MAX; mesh.n_halfedges()];
         for v in 0..mesh.n_vertices() as u32 {
             cell_base.push(next);
             self.rim(v, &gap_base, &mut rim);
@@ -594,13 +872,31 @@ impl<'a> Builder<'a> {
                     passes: chords.len(),
                 });
             }
-            let disc = resolve_disc(&rim, &chords, next, &mut unions, &mut corners);
-            for &(a, b) in &disc.crossings {
-                loop_crossed[chords[a].2 as usize] = true;
-                loop_crossed[chords[b].2 as usize] = true;
-                crossing_list.push((v, chords[a].2, chords[b].2));
+            let disc = resolve_disc(&rim, &chords, next, &mut unions, &mut rim_cells);
+            // Face pieces come in the order of the outgoing half-edges.
+            let face_cells = rim
+                .iter()
+                .zip(&rim_cells)
+                .filter(|(r, _)| matches!(r, Rim::Piece(p) if *p < n_faces))
+                .map(|(_, &c)| c);
+            for (h, c) in mesh.outgoing(v).zip(face_cells) {
+                corner_cell[h as usize] = c;
             }
-            intersections += disc.crossings.len();
+            for x in &disc.crossings {
+                let (a, b) = (chords[x.a].pass, chords[x.b].pass);
+                loop_crossed[a.loop_id as usize] = true;
+                loop_crossed[b.loop_id as usize] = true;
+                crossing_list.push((v, a.loop_id, b.loop_id));
+                corners.extend_from_slice(&x.corner_cells);
+                details.push(Intersection {
+                    vertex: v,
+                    passes: [a, b],
+                    along: x.along,
+                    to_right: x.to_right,
+                    corner_regions: [0; 4],
+                    corner_cells: x.corner_cells,
+                });
+            }
             next += disc.cells;
         }
         cell_base.push(next);
@@ -641,16 +937,26 @@ impl<'a> Builder<'a> {
             region.index_quarters += s.index_quarters;
         }
         let free_loops = loop_crossed.iter().filter(|&&c| !c).count();
-        Ok(Arrangement {
+        for x in &mut details {
+            x.corner_regions = x.corner_cells.map(|c| piece_region[c as usize]);
+        }
+        let mut arrangement = Arrangement {
             regions,
             piece_region,
             gap_base,
             cell_base,
             singularity_region,
-            intersections,
+            intersections: details.len(),
             crossings: crossing_list,
             free_loops,
             strands: self.strands,
-        })
+            details,
+            corner_cell,
+            segment_list: Vec::new(),
+            inconsistent_segments: 0,
+        };
+        let loop_lengths: Vec<u32> = self.loops.iter().map(|l| l.len() as u32).collect();
+        arrangement.build_segments(mesh, self.loops, &loop_lengths);
+        Ok(arrangement)
     }
 }

@@ -16,6 +16,7 @@
 //! * [`separate`]: separation indicators and the greedy that picks the dual loops.
 //! * [`arrange`]: the loop arrangement: regions, their topology and valence.
 //! * [`crossing`]: an independent count of crossings between loops on M and M2.
+//! * [`primal`]: the quad layout: nodes, arcs and patches embedded on the surface.
 //! * [`preview`]: a software-rendered picture of a surface with lines and points.
 //! * [`report`]: the numbers of `report.json`.
 
@@ -27,7 +28,9 @@ pub mod crossing;
 pub mod curvature;
 pub mod field;
 pub mod mesh;
+mod ord_f64;
 pub mod preview;
+pub mod primal;
 pub mod propagate;
 pub mod report;
 pub mod separate;

@@ -57,6 +57,33 @@ fn check_invariants(name: &str, setup: &Setup, loops: &[Loop]) -> Arrangement {
         .map(|s| s.index_quarters)
         .sum();
     assert_eq!(index, field_index);
+    // Segments: one per intersection end, each seeing the same two regions at both its
+    // ends and along its edges; every region's corners are the segment sides it has.
+    assert_eq!(arr.segment_list().len(), arr.segments(), "{name}: segments");
+    assert_eq!(arr.inconsistent_segments(), 0, "{name}: segment sides");
+    let mut sides = vec![0u32; arr.regions().len()];
+    for s in arr.segment_list().iter().filter(|s| s.ends.is_some()) {
+        sides[s.left as usize] += 1;
+        sides[s.right as usize] += 1;
+    }
+    for (r, region) in arr.regions().iter().enumerate() {
+        assert_eq!(
+            sides[r], region.corners,
+            "{name}: region {r} sides = corners"
+        );
+    }
+    for x in arr.intersection_list() {
+        // Four distinct corner cells, each in its corner region.
+        let mut cells = x.corner_cells.to_vec();
+        cells.sort_unstable();
+        cells.dedup();
+        assert_eq!(cells.len(), 4, "{name}: corner cells");
+        for (c, r) in x.corner_cells.iter().zip(x.corner_regions) {
+            assert_eq!(arr.piece_region(*c), r);
+        }
+        // Crossing is antisymmetric: if a goes to b's right, b goes to a's left.
+        assert_ne!(x.to_right[0], x.to_right[1], "{name}: crossing orientation");
+    }
     arr
 }
 

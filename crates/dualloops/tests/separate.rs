@@ -9,6 +9,7 @@ use dualloops::crossing::{PathRef, count_crossings, count_self_crossings};
 use dualloops::field::CrossField;
 use dualloops::mesh::io;
 use dualloops::mesh::{TriMesh, shapes};
+use dualloops::primal::{LayoutOptions, build_layout};
 use dualloops::separate::{Separation, SeparationOptions, separate};
 
 fn run(mesh: &TriMesh) -> (CrossField, Separation) {
@@ -185,6 +186,26 @@ fn shared_meshes_separate_into_discs() {
                 check_arrangement(&name, &field, &sep, *theorem);
             }
             None => check(&name, &field, &sep),
+        }
+        // The primal layout's combinatorics hold on every mesh; its embedding is not yet
+        // valid on all of them (printed, see issue 6).
+        let layout = build_layout(&field, &sep.loops, &LayoutOptions::default()).unwrap();
+        let c = &layout.checks;
+        eprintln!("  layout: valid {}, problems {:?}", c.valid, c.problems);
+        assert_eq!(
+            layout.patches.len(),
+            sep.arrangement.intersections(),
+            "{name}"
+        );
+        if name != "cube" {
+            // (cube.obj's 12 triangles leave a loop without intersections: no patches.)
+            assert!(
+                c.dual_consistent,
+                "{name}: layout not dual to the arrangement"
+            );
+            assert!(c.all_patches_quads, "{name}: a patch without four arcs");
+            let chi = mesh.euler_characteristic();
+            assert_eq!(c.euler_characteristic, chi, "{name}: V − E + F");
         }
         checked += 1;
     }

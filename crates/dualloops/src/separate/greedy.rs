@@ -22,6 +22,7 @@ use crate::covering::Covering;
 use crate::crossing::{PathRef, count_crossings, count_self_crossings};
 use crate::field::CrossField;
 use crate::mesh::TriMesh;
+use crate::ord_f64::OrdF64;
 use crate::propagate::{Loop, LoopSearch, Obstacles, OddCrossing, PropagationGraph, SearchScratch};
 use crate::union_find::UnionFind;
 
@@ -534,21 +535,6 @@ fn dual_dijkstra(
         }
     }
     None
-}
-
-/// A totally ordered f64 for the heap.
-#[derive(Debug, Clone, Copy, PartialEq)]
-struct OrdF64(f64);
-impl Eq for OrdF64 {}
-impl PartialOrd for OrdF64 {
-    fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
-        Some(self.cmp(other))
-    }
-}
-impl Ord for OrdF64 {
-    fn cmp(&self, other: &Self) -> std::cmp::Ordering {
-        self.0.total_cmp(&other.0)
-    }
 }
 
 /// Closed dual cycles generating the first homology of region `r` relative to its

@@ -1,0 +1,247 @@
+//! The files that show a quad layout: `layout.obj`, `patches.ply` and `preview.png`,
+//! built in memory so that a run writes nothing until everything is computed.
+
+use dualloops::field::CrossField;
+use dualloops::mesh::io::{ObjWriter, PlyWriter};
+use dualloops::preview::{PreviewOptions, Scene, render_png};
+use dualloops::primal::{Layout, NO_PATCH};
+
+use crate::error::CliError;
+use crate::field;
+
+/// The colour of triangles in no patch: dark, so that gaps in the layout stand out.
+const UNASSIGNED_COLOUR: [u8; 3] = [90, 90, 90];
+
+/// Size of the patch palette; patches with this many differently coloured neighbours
+/// get a colour of their own off the palette.
+const PALETTE_SIZE: usize = 12;
+
+/// `layout.obj`: the refined surface's triangles grouped `g patch_N` (then
+/// `g unassigned` for triangles in no patch, if any), and the arcs as `l` polylines in
+/// `o arcs`, on the surface's own vertices.
+pub fn layout_obj(layout: &Layout) -> Vec<u8> {
+    let mesh = &layout.mesh;
+    let mut obj = ObjWriter::new();
+    obj.comment(&format!(
+        "quad layout: {} patches, {} arcs, {} nodes ({} irregular); valid: {}\n\
+         surface: {} vertices, {} triangles (every input triangle split in 4)",
+        layout.patches.len(),
+        layout.arcs.len(),
+        layout.nodes.len(),
+        layout.irregular_nodes(),
+        layout.checks.valid,
+        mesh.n_vertices(),
+        mesh.n_faces()
+    ));
+    let base = obj.vertices(mesh.positions());
+    let (patch_faces, unassigned) = faces_by_patch(layout);
+    for (p, faces) in patch_faces.iter().enumerate() {
+        // Every patch gets its group, even an empty one, so that group N is patch N.
+        obj.group(&format!("patch_{p}"));
+        for &f in faces {
+            obj.face(&mesh.triangle(f).map(|v| base + v));
+        }
+    }
+    if !unassigned.is_empty() {
+        obj.group("unassigned");
+        for &f in &unassigned {
+            obj.face(&mesh.triangle(f).map(|v| base + v));
+        }
+    }
+    obj.object("arcs");
+    for a in 0..layout.arcs.len() {
+        let ids: Vec<u32> = arc_vertices(layout, a).iter().map(|&v| base + v).collect();
+        obj.polyline(&ids);
+    }
+    obj.finish()
+}
+
+/// `patches.ply`: the refined surface with a per-face `patch` id (−1 for none) and the
+/// preview's per-face colour.
+pub fn patches_ply(layout: &Layout, face_colours: &[[u8; 3]]) -> std::io::Result<Vec<u8>> {
+    let ids: Vec<i32> = (0..layout.mesh.n_faces())
+        .map(|f| patch_of(layout, f).map_or(-1, |p| p as i32))
+        .collect();
+    PlyWriter::new(&layout.mesh)
+        .comment(&format!(
+            "dualloops quad layout: {} patches; face property patch is -1 outside every patch",
+            layout.patches.len()
+        ))
+        .face_property_i32("patch", &ids)
+        .face_colors(face_colours)
+        .to_bytes()
+}
+
+/// `preview.png`: the refined surface coloured by patch, the arcs in black, the
+/// singularities as dots.
+pub fn layout_preview(
+    layout: &Layout,
+    field: &CrossField,
+    face_colours: &[[u8; 3]],
+) -> Result<Vec<u8>, CliError> {
+    let polylines = (0..layout.arcs.len())
+        .map(|a| {
+            let points = arc_vertices(layout, a)
+                .iter()
+                .map(|&v| layout.mesh.position(v))
+                .collect();
+            (points, [0, 0, 0], 2.0)
+        })
+        .collect();
+    let scene = Scene {
+        mesh: Some(&layout.mesh),
+        face_colors: Some(face_colours),
+        polylines,
+        points: field::singularity_points(field),
+    };
+    render_png(&scene, &PreviewOptions::default()).map_err(|e| CliError::Stage {
+        stage: "preview",
+        message: e.to_string(),
+    })
+}
+
+/// A colour per refined triangle: its patch's colour (see [`patch_colours`]), or
+/// [`UNASSIGNED_COLOUR`].
+pub fn face_colours(layout: &Layout) -> Vec<[u8; 3]> {
+    let colours = patch_colours(layout);
+    (0..layout.mesh.n_faces())
+        .map(|f| patch_of(layout, f).map_or(UNASSIGNED_COLOUR, |p| colours[p]))
+        .collect()
+}
+
+/// A colour per patch, different from the colours of the patches it shares an edge
+/// with: a greedy colouring over patch adjacency with a palette of light, moderately
+/// saturated hues. Each patch starts its search at a different palette entry so that
+/// the palette is used evenly instead of a checkerboard of the first two colours.
+fn patch_colours(layout: &Layout) -> Vec<[u8; 3]> {
+    let n = layout.patches.len();
+    let neighbours = patch_adjacency(layout);
+    let palette: Vec<[u8; 3]> = (0..PALETTE_SIZE).map(golden_hue).collect();
+    let mut choice: Vec<Option<usize>> = vec![None; n];
+    let mut colours = Vec::with_capacity(n);
+    for p in 0..n {
+        let taken: Vec<usize> = neighbours[p].iter().filter_map(|&q| choice[q]).collect();
+        let free = (0..PALETTE_SIZE)
+            .map(|k| (p + k) % PALETTE_SIZE)
+            .find(|k| !taken.contains(k));
+        choice[p] = free;
+        // With every palette entry around it, a patch takes a hue of its own.
+        colours.push(free.map_or_else(|| golden_hue(PALETTE_SIZE + p), |k| palette[k]));
+    }
+    colours
+}
+
+/// For every patch, the patches it shares a surface edge with (sorted, no repeats).
+fn patch_adjacency(layout: &Layout) -> Vec<Vec<usize>> {
+    let mesh = &layout.mesh;
+    let mut neighbours = vec![Vec::new(); layout.patches.len()];
+    for h in 0..mesh.n_halfedges() as u32 {
+        let Some(t) = mesh.twin(h) else { continue };
+        let a = patch_of(layout, mesh.face(h) as usize);
+        let b = patch_of(layout, mesh.face(t) as usize);
+        if let (Some(a), Some(b)) = (a, b)
+            && a != b
+        {
+            neighbours[a].push(b);
+        }
+    }
+    for list in &mut neighbours {
+        list.sort_unstable();
+        list.dedup();
+    }
+    neighbours
+}
+
+/// The patch of refined triangle `f`, if it is in one (an id out of range counts as
+/// none, so that an inconsistent layout still gets its files).
+fn patch_of(layout: &Layout, f: usize) -> Option<usize> {
+    layout
+        .face_patch
+        .get(f)
+        .copied()
+        .filter(|&p| p != NO_PATCH)
+        .map(|p| p as usize)
+        .filter(|&p| p < layout.patches.len())
+}
+
+/// The refined triangles of each patch, and those in none.
+fn faces_by_patch(layout: &Layout) -> (Vec<Vec<u32>>, Vec<u32>) {
+    let mut patches = vec![Vec::new(); layout.patches.len()];
+    let mut unassigned = Vec::new();
+    for f in 0..layout.mesh.n_faces() {
+        match patch_of(layout, f) {
+            Some(p) => patches[p].push(f as u32),
+            None => unassigned.push(f as u32),
+        }
+    }
+    (patches, unassigned)
+}
+
+/// The surface vertices of arc `a` as a polyline of at least two vertices: its path, or
+/// the straight connection of its two nodes if the path is too short to draw (so that
+/// `layout.obj` has one `l` per arc whatever the layout).
+fn arc_vertices(layout: &Layout, a: usize) -> Vec<u32> {
+    let arc = &layout.arcs[a];
+    if arc.path.len() >= 2 {
+        return arc.path.clone();
+    }
+    let node = |i: usize| layout.nodes.get(arc.nodes[i] as usize).map(|n| n.vertex);
+    match (node(0), node(1), arc.path.first()) {
+        (Some(u), Some(v), _) => vec![u, v],
+        (_, _, Some(&v)) => vec![v, v],
+        _ => vec![0, 0],
+    }
+}
+
+/// The `i`-th colour of a golden-ratio walk around the hue circle: successive colours
+/// are far apart in hue, and all are light enough for black arcs to show on them.
+fn golden_hue(i: usize) -> [u8; 3] {
+    const GOLDEN: f64 = 0.618_033_988_749_895;
+    let hue = (0.12 + i as f64 * GOLDEN).fract();
+    hsv_to_rgb(hue, 0.42, 0.97)
+}
+
+/// HSV (all in 0..1) to 8-bit RGB.
+fn hsv_to_rgb(h: f64, s: f64, v: f64) -> [u8; 3] {
+    let sector = (h * 6.0).rem_euclid(6.0);
+    let c = v * s;
+    let x = c * (1.0 - (sector % 2.0 - 1.0).abs());
+    let (r, g, b) = match sector as u32 {
+        0 => (c, x, 0.0),
+        1 => (x, c, 0.0),
+        2 => (0.0, c, x),
+        3 => (0.0, x, c),
+        4 => (x, 0.0, c),
+        _ => (c, 0.0, x),
+    };
+    let m = v - c;
+    [r, g, b].map(|t| ((t + m) * 255.0).round().clamp(0.0, 255.0) as u8)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn hsv_primaries() {
+        assert_eq!(hsv_to_rgb(0.0, 1.0, 1.0), [255, 0, 0]);
+        assert_eq!(hsv_to_rgb(1.0 / 3.0, 1.0, 1.0), [0, 255, 0]);
+        assert_eq!(hsv_to_rgb(2.0 / 3.0, 1.0, 1.0), [0, 0, 255]);
+        assert_eq!(hsv_to_rgb(0.5, 0.0, 0.5), [128, 128, 128]);
+    }
+
+    #[test]
+    fn palette_colours_differ() {
+        let palette: Vec<_> = (0..PALETTE_SIZE).map(golden_hue).collect();
+        for (i, a) in palette.iter().enumerate() {
+            for b in &palette[i + 1..] {
+                let d: i32 = a
+                    .iter()
+                    .zip(b)
+                    .map(|(&x, &y)| (x as i32 - y as i32).abs())
+                    .sum();
+                assert!(d > 20, "{a:?} and {b:?} are too close");
+            }
+        }
+    }
+}

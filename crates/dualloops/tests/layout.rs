@@ -1,0 +1,177 @@
+//! The quad layout: known answers on the rounded cube and the torus, and the layout's
+//! own invariants (dual of the arrangement, every triangle in one patch, patches discs,
+//! arcs joining their nodes) on the generated shapes.
+
+mod common;
+
+use common::setup;
+use dualloops::DVec3;
+use dualloops::mesh::{TriMesh, shapes};
+use dualloops::primal::{Layout, LayoutOptions, NO_PATCH, build_layout};
+use dualloops::separate::{SeparationOptions, separate};
+
+fn layout_of(mesh: &TriMesh) -> Layout {
+    let s = setup(mesh);
+    let sep = separate(
+        &s.field,
+        &s.covering,
+        &s.graph,
+        &SeparationOptions::default(),
+    )
+    .unwrap();
+    build_layout(&s.field, &sep.loops, &LayoutOptions::default()).unwrap()
+}
+
+/// Checks every layout must pass, valid or not, and returns it for more.
+fn check_invariants(name: &str, surface: &TriMesh, layout: &Layout) {
+    let arr = &layout.arrangement;
+    assert_eq!(
+        layout.nodes.len(),
+        arr.regions().len(),
+        "{name}: a node per region"
+    );
+    assert_eq!(
+        layout.arcs.len(),
+        arr.segments(),
+        "{name}: an arc per segment"
+    );
+    assert_eq!(
+        layout.patches.len(),
+        arr.intersections(),
+        "{name}: a patch per intersection"
+    );
+    assert_eq!(
+        4 * layout.patches.len(),
+        2 * layout.arcs.len(),
+        "{name}: every arc borders two patch sides"
+    );
+    // Node valence = the arc ends at it.
+    let mut ends = vec![0u32; layout.nodes.len()];
+    for a in &layout.arcs {
+        for &n in &a.nodes {
+            ends[n as usize] += 1;
+        }
+    }
+    for (n, node) in layout.nodes.iter().enumerate() {
+        assert_eq!(node.valence, ends[n], "{name}: node {n} valence");
+    }
+    // The refined surface is the input split in four, and the patches partition it.
+    assert_eq!(
+        layout.mesh.n_faces(),
+        4 * surface.n_faces(),
+        "{name}: refined faces"
+    );
+    let assigned: f64 = layout.patches.iter().map(|p| p.area).sum();
+    let unassigned: f64 = (0..layout.mesh.n_faces() as u32)
+        .filter(|&f| layout.face_patch[f as usize] == NO_PATCH)
+        .map(|f| layout.mesh.face_area(f))
+        .sum();
+    let total = surface.area();
+    assert!(
+        ((assigned + unassigned) - total).abs() <= 1e-9 * total,
+        "{name}: patch areas {assigned} + {unassigned} vs surface {total}"
+    );
+}
+
+/// Checks of a layout that must be valid.
+fn check_valid(name: &str, surface: &TriMesh, layout: &Layout) {
+    check_invariants(name, surface, layout);
+    let c = &layout.checks;
+    assert!(c.valid, "{name}: not valid: {:?}", c.problems);
+    assert!(c.all_patches_quads && c.dual_consistent && c.patches_discs);
+    assert!(c.every_face_in_one_patch);
+    assert_eq!(c.euler_characteristic, surface.euler_characteristic());
+    assert!(layout.face_patch.iter().all(|&p| p != NO_PATCH));
+    let total = surface.area();
+    let assigned: f64 = layout.patches.iter().map(|p| p.area).sum();
+    assert!((assigned - total).abs() <= 1e-9 * total, "{name}: area");
+    assert!(
+        layout.patches.iter().all(|p| p.faces > 0),
+        "{name}: empty patch"
+    );
+    // Every arc is an edge path from its first node to its second.
+    for (i, arc) in layout.arcs.iter().enumerate() {
+        let [a, b] = arc.nodes.map(|n| layout.nodes[n as usize].vertex);
+        assert_eq!(
+            arc.path.first(),
+            Some(&a),
+            "{name}: arc {i} starts at its node"
+        );
+        assert_eq!(
+            arc.path.last(),
+            Some(&b),
+            "{name}: arc {i} ends at its node"
+        );
+        for w in arc.path.windows(2) {
+            assert!(
+                layout.mesh.halfedge_between(w[0], w[1]).is_some(),
+                "{name}: arc {i} is not an edge path"
+            );
+        }
+    }
+    // Irregular nodes sit on their singularities.
+    for node in layout.nodes.iter().filter(|n| n.valence != 4) {
+        assert!(
+            node.singularity.is_some(),
+            "{name}: irregular node without singularity"
+        );
+    }
+}
+
+#[test]
+fn rounded_cube_eight_nodes_twelve_arcs_six_patches() {
+    let mesh = shapes::rounded_box(DVec3::ONE, 0.25, 8);
+    let layout = layout_of(&mesh);
+    check_valid("rounded cube", &mesh, &layout);
+    assert_eq!(layout.nodes.len(), 8);
+    assert!(layout.nodes.iter().all(|n| n.valence == 3));
+    assert_eq!(layout.arcs.len(), 12);
+    assert_eq!(layout.patches.len(), 6);
+    // Each patch is one face of the cube: a sixth of the area, give or take.
+    let total = mesh.area();
+    let shares: Vec<f64> = layout.patches.iter().map(|p| p.area / total).collect();
+    eprintln!("patch shares {shares:?}");
+    for p in &layout.patches {
+        assert!(
+            (p.area / total - 1.0 / 6.0).abs() < 0.1,
+            "patch area {}",
+            p.area
+        );
+    }
+}
+
+#[test]
+fn singularity_free_torus_one_node_two_arcs_one_patch() {
+    let mesh = shapes::torus(1.0, 0.4, 48, 20);
+    let layout = layout_of(&mesh);
+    check_valid("torus", &mesh, &layout);
+    assert_eq!(layout.nodes.len(), 1);
+    assert_eq!(layout.nodes[0].valence, 4);
+    assert_eq!(layout.arcs.len(), 2);
+    assert_eq!(layout.patches.len(), 1);
+}
+
+#[test]
+fn demo_and_genus_two_give_valid_layouts() {
+    for (name, mesh) in [("demo", shapes::demo()), ("genus 2", shapes::genus2(2))] {
+        let layout = layout_of(&mesh);
+        eprintln!(
+            "{name}: {} nodes, {} arcs, {} patches, problems {:?}",
+            layout.nodes.len(),
+            layout.arcs.len(),
+            layout.patches.len(),
+            layout.checks.problems
+        );
+        check_valid(name, &mesh, &layout);
+    }
+}
+
+#[test]
+fn layout_does_not_depend_on_threads() {
+    let mesh = shapes::demo();
+    let in_pool = |threads: usize| common::with_threads(threads, || layout_of(&mesh));
+    let (a, b) = (in_pool(1), in_pool(3));
+    assert_eq!(a.face_patch, b.face_patch);
+    assert_eq!(a.arcs, b.arcs);
+    assert_eq!(a.nodes, b.nodes);
+}
