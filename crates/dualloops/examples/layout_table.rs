@@ -35,9 +35,9 @@ fn main() {
         inputs.push((name, mesh));
     }
     println!(
-        "| model | faces | sing. | loops | nodes | irregular | arcs | patches | χ | valid | arc dev ° | corner dev ° | loops s | layout s |"
+        "| model | faces | sing. | loops | unsep. pairs | nodes | irregular | arcs | patches | χ | valid | arc dev ° | corner dev ° | loops s | layout s |"
     );
-    println!("|---|---:|---:|---:|---:|---:|---:|---:|---:|---|---:|---:|---:|---:|");
+    println!("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|---:|---:|---:|---:|");
     for (name, mesh) in inputs {
         let mesh = match mesh {
             Ok(m) => m,
@@ -53,7 +53,12 @@ fn main() {
         let t = Instant::now();
         let covering = Covering::new(&field);
         let graph = PropagationGraph::new(&field, &covering, &PropagationOptions::default());
-        let sep = match separate(&field, &covering, &graph, &SeparationOptions::default()) {
+        // DUALLOOPS_APART=0 lets loops run along each other, as in the paper.
+        let options = SeparationOptions {
+            keep_loops_apart: std::env::var("DUALLOOPS_APART").map_or(true, |v| v != "0"),
+            ..SeparationOptions::default()
+        };
+        let sep = match separate(&field, &covering, &graph, &options) {
             Ok(s) => s,
             Err(e) => {
                 println!("| {name} | separation failed: {e} |");
@@ -72,10 +77,11 @@ fn main() {
         let layout_s = t.elapsed().as_secs_f64();
         let c = &layout.checks;
         println!(
-            "| {name} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.1} | {:.1} | {loops_s:.2} | {layout_s:.2} |",
+            "| {name} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.1} | {:.1} | {loops_s:.2} | {layout_s:.2} |",
             mesh.n_faces(),
             field.singularities().len(),
             sep.loops.len(),
+            sep.arrangement.unseparated_singularity_pairs(),
             layout.nodes.len(),
             layout.irregular_nodes(),
             layout.arcs.len(),
@@ -87,6 +93,9 @@ fn main() {
         );
         for p in &c.problems {
             eprintln!("{name}: {p}");
+        }
+        for w in &c.warnings {
+            eprintln!("{name} (warning): {w}");
         }
     }
 }

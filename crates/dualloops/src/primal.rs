@@ -38,6 +38,9 @@ pub struct LayoutOptions {
     /// level gives narrow regions more vertices to hold a node and disjoint arcs, at 4×
     /// the triangles. At least 1. Default: 1.
     pub refinements: u32,
+    /// When the layout is not valid at `refinements`, it is built again with one more
+    /// level, up to this many. Default: 2.
+    pub max_refinements: u32,
 }
 
 impl Default for LayoutOptions {
@@ -45,6 +48,7 @@ impl Default for LayoutOptions {
         LayoutOptions {
             field_weight: 4.0,
             refinements: 1,
+            max_refinements: 2,
         }
     }
 }
@@ -120,10 +124,15 @@ pub struct LayoutChecks {
     pub every_face_in_one_patch: bool,
     /// Every patch is a topological disc (connected, χ = 1, one boundary cycle).
     pub patches_discs: bool,
+    /// Every arc was traced inside its two regions, and every sector of a region holds
+    /// exactly one corner, that of its patch.
+    pub embedding_complete: bool,
     /// All of the above, and V − E + F equals the surface's Euler characteristic.
     pub valid: bool,
     /// What failed, one line each.
     pub problems: Vec<String>,
+    /// What is imperfect without making the layout invalid, one line each.
+    pub warnings: Vec<String>,
 }
 
 /// The quad layout on the refined surface.
@@ -234,13 +243,30 @@ pub fn build_layout(
     loops: &[Loop],
     options: &LayoutOptions,
 ) -> Result<Layout, LayoutError> {
+    let mut layout = layout_at(field, loops, options, options.refinements.max(1))?;
+    let mut level = options.refinements.max(1);
+    // A finer surface gives narrow regions room for their arcs.
+    while !layout.checks.valid && layout.checks.dual_consistent && level < options.max_refinements {
+        level += 1;
+        layout = layout_at(field, loops, options, level)?;
+    }
+    Ok(layout)
+}
+
+/// The layout on the surface refined `levels` times.
+fn layout_at(
+    field: &CrossField,
+    loops: &[Loop],
+    options: &LayoutOptions,
+    levels: u32,
+) -> Result<Layout, LayoutError> {
     let input = field.mesh();
     let mut refined = Refined::new(input)?;
     let mut paths: Vec<Vec<u32>> = loops
         .iter()
         .map(|l| refined.path(input, &l.vertices))
         .collect();
-    for _ in 1..options.refinements.max(1) {
+    for _ in 1..levels {
         let finer = Refined::new(&refined.mesh)?;
         paths = paths.iter().map(|p| finer.path(&refined.mesh, p)).collect();
         let face_parent = finer
@@ -256,7 +282,8 @@ pub fn build_layout(
     let refs: Vec<&[u32]> = paths.iter().map(Vec::as_slice).collect();
     let arrangement = Arrangement::from_paths(&refined.mesh, field.singularities(), &refs)?;
     let mut problems = Vec::new();
-    let combinatorics = Combinatorics::new(&arrangement, field, &mut problems);
+    let mut early_warnings = Vec::new();
+    let combinatorics = Combinatorics::new(&arrangement, field, &mut problems, &mut early_warnings);
     let mut builder = Embedder {
         field,
         mesh: &refined.mesh,
@@ -266,10 +293,17 @@ pub fn build_layout(
         options,
         edge_weight: Vec::new(),
         problems,
+        warnings: early_warnings,
+        complete: false,
     };
     builder.edge_weights();
     let embedding = builder.embed(&combinatorics);
-    let Embedder { mut problems, .. } = builder;
+    let Embedder {
+        mut problems,
+        warnings,
+        complete,
+        ..
+    } = builder;
     let Combinatorics {
         mut nodes,
         mut arcs,
@@ -321,13 +355,16 @@ pub fn build_layout(
         dual_consistent,
         every_face_in_one_patch: every_face,
         patches_discs: not_discs.is_empty(),
+        embedding_complete: complete,
         valid: all_patches_quads
             && dual_consistent
+            && complete
             && every_face
             && not_discs.is_empty()
             && euler == input.euler_characteristic()
             && !patches.is_empty(),
         problems,
+        warnings,
     };
     let mut layout = Layout {
         mesh: refined.mesh,
@@ -355,7 +392,12 @@ struct Combinatorics {
 }
 
 impl Combinatorics {
-    fn new(arr: &Arrangement, field: &CrossField, problems: &mut Vec<String>) -> Combinatorics {
+    fn new(
+        arr: &Arrangement,
+        field: &CrossField,
+        problems: &mut Vec<String>,
+        warnings: &mut Vec<String>,
+    ) -> Combinatorics {
         let mut nodes: Vec<Node> = arr
             .regions()
             .iter()
@@ -376,7 +418,7 @@ impl Combinatorics {
         }
         let crowded = arr.unseparated_singularity_pairs();
         if crowded > 0 {
-            problems.push(format!(
+            warnings.push(format!(
                 "{crowded} pairs of singularities share a region (each node stands for one)"
             ));
         }
@@ -533,6 +575,9 @@ struct Embedder<'a> {
     /// Per refined edge, its c: length × (1 + w · deviation / 45°).
     edge_weight: Vec<f64>,
     problems: Vec<String>,
+    warnings: Vec<String>,
+    /// Whether every arc half was traced and every sector found its one patch.
+    complete: bool,
 }
 
 /// Which side of a segment.
@@ -599,9 +644,11 @@ impl Embedder<'_> {
             Side::Left => self.wedge(out, inc),
             Side::Right => self.wedge(inc, out),
         };
-        if wedge
-            .iter()
-            .any(|&h| self.arr.strands_on_edge(self.mesh.edge(h)) > 0)
+        // An arc needs an edge into the crossing vertex from this side.
+        if wedge.is_empty()
+            || wedge
+                .iter()
+                .any(|&h| self.arr.strands_on_edge(self.mesh.edge(h)) > 0)
         {
             return false;
         }
@@ -741,6 +788,12 @@ impl Embedder<'_> {
                 spokes[*s as usize][*side as usize] = path;
             }
         }
+        if shared_regions > 0 {
+            self.warnings.push(format!(
+                "{shared_regions} nodes have arcs that share their first edges (no room for \
+                 disjoint arcs: those patches' corners are where the arcs part)"
+            ));
+        }
         for (count, what) in [
             (
                 no_node,
@@ -749,10 +802,6 @@ impl Embedder<'_> {
             (
                 not_cycles,
                 "regions' boundaries are not one cycle of segments",
-            ),
-            (
-                shared_regions,
-                "nodes have arcs that share their first edges (no room for disjoint arcs)",
             ),
             (missing, "arc halves found no path inside their region"),
             (
@@ -817,6 +866,12 @@ impl Embedder<'_> {
                 root_patch[root] = x as u32;
             }
         }
+        self.complete = no_node == 0
+            && not_cycles == 0
+            && missing == 0
+            && no_crossing == 0
+            && thin_corners == 0
+            && claimed_twice == 0;
         if thin_corners > 0 {
             self.problems.push(format!(
                 "{thin_corners} patch corners in regions with triangles hold none"

@@ -51,6 +51,7 @@ pub struct Obstacles {
     ring_rank: Vec<u8>,
     loops: u32,
     untracked: usize,
+    apart: bool,
 }
 
 impl Obstacles {
@@ -70,7 +71,42 @@ impl Obstacles {
             ring_rank,
             loops: 0,
             untracked: 0,
+            apart: false,
         }
+    }
+
+    /// Keeps new loops apart from the existing ones: they may not touch a loop of their
+    /// own M2 sheet at all (not even run along it), and may meet a transversal loop only
+    /// at a vertex no other loop passes. Then no two loops share an edge, at most two
+    /// pass any vertex, and every region of the arrangement is a set of triangles with
+    /// room between its loops: what the layout's embedding needs.
+    pub fn keep_apart(mut self, apart: bool) -> Obstacles {
+        self.apart = apart;
+        self
+    }
+
+    /// Turns [`Obstacles::keep_apart`] on or off from now on.
+    pub fn set_keep_apart(&mut self, apart: bool) {
+        self.apart = apart;
+    }
+
+    /// Whether loop positions at `v` on M4 sheet `s` are refused by
+    /// [`Obstacles::keep_apart`] (always `false` without it).
+    #[inline]
+    pub fn refuses(&self, v: u32, s: u8) -> bool {
+        let at = &self.passes[v as usize];
+        self.apart && (at.len() >= 2 || at.iter().any(|p| p.m2 == s % 2))
+    }
+
+    /// Whether `lp` keeps apart from the loops added so far (see
+    /// [`Obstacles::keep_apart`]; always `true` without it).
+    pub fn admits(&self, lp: &Loop) -> bool {
+        !self.apart
+            || lp
+                .vertices
+                .iter()
+                .zip(&lp.sheets)
+                .all(|(&v, &s)| !self.refuses(v, s))
     }
 
     /// Number of loops added.
@@ -153,6 +189,9 @@ impl Obstacles {
         let at_w = &self.passes[w as usize];
         if at_u.is_empty() && at_w.is_empty() {
             return Some(0);
+        }
+        if self.refuses(w, sw) {
+            return None;
         }
         // Leaving passes at u for the side of w: only onto the side we came from.
         for (j, p) in at_u.iter().enumerate() {

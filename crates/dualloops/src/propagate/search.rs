@@ -204,7 +204,10 @@ impl<'a> LoopSearch<'a> {
         }
         // A start on an existing loop of the same M2 sheet could leave it to one side
         // and come back from the other unnoticed: such starts are not searched.
-        if self.obstacles.is_some_and(|o| o.occupied(vertex, sheet)) {
+        if self
+            .obstacles
+            .is_some_and(|o| o.occupied(vertex, sheet) || o.refuses(vertex, sheet))
+        {
             return None;
         }
         scratch.prepare(nodes);

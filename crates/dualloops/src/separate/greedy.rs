@@ -37,6 +37,15 @@ pub struct SeparationOptions {
     /// (see the candidate search). `1` searches from every vertex, as the paper does.
     /// Default: `3`.
     pub start_stride: usize,
+    /// Keep loops apart ([`Obstacles::keep_apart`]): no two loops share an edge or touch,
+    /// and crossings are of two loops at a vertex. The paper lets loops run along each
+    /// other; apart, the arrangement's regions all hold triangles, which the layout's
+    /// embedding needs. Default: `true`.
+    pub keep_loops_apart: bool,
+    /// With `keep_loops_apart`: when loops kept apart cannot separate all
+    /// singularities, let the remaining loops run along and touch the others. Better
+    /// separation, worse embedding (thin regions). Default: `false`.
+    pub apart_fallback: bool,
 }
 
 impl Default for SeparationOptions {
@@ -45,6 +54,8 @@ impl Default for SeparationOptions {
             max_loops: 1000,
             max_rounds: 16,
             start_stride: 3,
+            keep_loops_apart: true,
+            apart_fallback: false,
         }
     }
 }
@@ -79,6 +90,11 @@ pub struct SeparationStats {
     pub hopeless: usize,
     /// Candidate searches that needed the odd-crossing constraint.
     pub odd_searches: usize,
+    /// With [`SeparationOptions::keep_loops_apart`]: how many loops were found apart
+    /// before the rest had to be let run along or touch others (`None`: all apart, or
+    /// not asked; `Some(0)`: the loops kept apart left a region that is no disc, and
+    /// the separation was redone without).
+    pub loops_apart: Option<usize>,
 }
 
 /// The greedy's result: the dual loops and their arrangement.
@@ -114,7 +130,30 @@ struct Greedy<'a> {
 }
 
 /// Runs the greedy on a field, its covering and propagation graph.
+///
+/// With [`SeparationOptions::keep_loops_apart`], a separation whose regions are not all
+/// discs (the loops kept apart could not cut the surface into discs) is redone with
+/// loops free to run along each other.
 pub fn separate(
+    field: &CrossField,
+    covering: &Covering,
+    graph: &PropagationGraph,
+    options: &SeparationOptions,
+) -> Result<Separation, SeparateError> {
+    let first = separate_once(field, covering, graph, options)?;
+    if !options.keep_loops_apart || first.arrangement.all_regions_discs() {
+        return Ok(first);
+    }
+    let along = SeparationOptions {
+        keep_loops_apart: false,
+        ..options.clone()
+    };
+    let mut second = separate_once(field, covering, graph, &along)?;
+    second.stats.loops_apart = Some(0);
+    Ok(second)
+}
+
+fn separate_once(
     field: &CrossField,
     covering: &Covering,
     graph: &PropagationGraph,
@@ -134,12 +173,13 @@ pub fn separate(
         sis,
         uncut: vec![true; n],
         hopeless: vec![false; n],
-        obstacles: Obstacles::new(mesh, graph.k_ring()),
+        obstacles: Obstacles::new(mesh, graph.k_ring()).keep_apart(options.keep_loops_apart),
         loops: Vec::new(),
         candidates: Vec::new(),
         start_stride: options.start_stride,
     };
     greedy.run(options);
+    let mut apart = options.keep_loops_apart;
     let mut arrangement = Arrangement::new(mesh, field.singularities(), &greedy.loops)?;
     for _ in 0..options.max_rounds {
         if greedy.loops.len() >= options.max_loops {
@@ -152,6 +192,15 @@ pub fn separate(
         greedy.stats.rounds += 1;
         let before = greedy.loops.len();
         greedy.run(options);
+        if greedy.loops.len() == before && apart && options.apart_fallback {
+            // Loops kept apart cannot separate what is left: let the last ones run
+            // along or touch the others (the layout embeds those less well).
+            apart = false;
+            greedy.stats.loops_apart = Some(before);
+            greedy.obstacles.set_keep_apart(false);
+            greedy.hopeless.fill(false);
+            greedy.run(options);
+        }
         if greedy.loops.len() == before {
             break;
         }
@@ -197,9 +246,10 @@ impl Greedy<'_> {
             // other sheet) are no longer admissible; the others keep only uncut SIs.
             let uncut = &self.uncut;
             let new = &c.lp;
+            let obstacles = &self.obstacles;
             let mut kept: Vec<Candidate> = std::mem::take(&mut self.candidates)
                 .into_par_iter()
-                .filter(|k| compatible(mesh, new, &k.lp))
+                .filter(|k| compatible(mesh, new, &k.lp) && obstacles.admits(&k.lp))
                 .collect();
             for k in &mut kept {
                 k.cuts.retain(|&j| uncut[j as usize]);
