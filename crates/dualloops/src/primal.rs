@@ -235,6 +235,71 @@ impl Refined {
     }
 }
 
+/// Where two loop passes touch at an input vertex without crossing, moves the second
+/// off it: around the vertex through its refined ring, on the side away from the first.
+/// The regions keep their topology, but the one between the passes is no longer pinched
+/// at the vertex, so its arcs can pass there.
+fn part_touching_passes(mesh: &TriMesh, n_old: u32, paths: &mut [Vec<u32>]) {
+    let mut passes: Vec<Vec<(usize, usize)>> = vec![Vec::new(); n_old as usize];
+    for (l, path) in paths.iter().enumerate() {
+        for (p, &v) in path.iter().enumerate() {
+            if v < n_old {
+                passes[v as usize].push((l, p));
+            }
+        }
+    }
+    let mut detours: Vec<(usize, usize, Vec<u32>)> = Vec::new();
+    // A detour may use no vertex a loop or another detour uses (the mid-point of an
+    // edge is on the rings of both its ends).
+    let mut used: std::collections::HashSet<u32> = paths.iter().flatten().copied().collect();
+    for (v, list) in passes.iter().enumerate() {
+        let &[first, second] = list.as_slice() else {
+            continue;
+        };
+        let v = v as u32;
+        let fan: Vec<u32> = mesh.outgoing(v).map(|h| mesh.head(h)).collect();
+        let d = fan.len();
+        let ring_pos = |l: usize, p: usize, step: isize| {
+            let path = &paths[l];
+            let n = path.len() as isize;
+            let w = path[(p as isize + step).rem_euclid(n) as usize];
+            fan.iter().position(|&x| x == w)
+        };
+        let (Some(a1), Some(b1), Some(a2), Some(b2)) = (
+            ring_pos(first.0, first.1, -1),
+            ring_pos(first.0, first.1, 1),
+            ring_pos(second.0, second.1, -1),
+            ring_pos(second.0, second.1, 1),
+        ) else {
+            continue;
+        };
+        // Counter-clockwise offsets from a2: the first pass lies on one side of the
+        // second iff its two ends do.
+        let off = |x: usize| (x + d - a2) % d;
+        let (o1, o2, ob) = (off(a1), off(b1), off(b2));
+        let inside = |o: usize| o > 0 && o < ob;
+        if o1 == 0 || o2 == 0 || o1 == ob || o2 == ob || inside(o1) != inside(o2) {
+            continue; // they share an edge here, or cross
+        }
+        // Walk from a2 to b2 on the side without the first pass.
+        let ring: Vec<u32> = if inside(o1) {
+            (1..d - ob).map(|k| fan[(a2 + d - k) % d]).collect()
+        } else {
+            (1..ob).map(|k| fan[(a2 + k) % d]).collect()
+        };
+        if ring.iter().any(|w| used.contains(w)) {
+            continue;
+        }
+        used.extend(ring.iter().copied());
+        detours.push((second.0, second.1, ring));
+    }
+    // Splice the detours in, last position first so earlier positions stay valid.
+    detours.sort_by(|a, b| (a.0, b.1).cmp(&(b.0, a.1)));
+    for (l, p, ring) in detours {
+        paths[l].splice(p..=p, ring);
+    }
+}
+
 /// Builds the layout dual to `loops` (closed, M2-simple, every region a disc) on the
 /// surface of `field`. Problems that leave a layout invalid are recorded in
 /// [`Layout::checks`]; errors are reserved for loops that form no arrangement.
@@ -266,6 +331,7 @@ fn layout_at(
         .iter()
         .map(|l| refined.path(input, &l.vertices))
         .collect();
+    part_touching_passes(&refined.mesh, refined.n_old, &mut paths);
     for _ in 1..levels {
         let finer = Refined::new(&refined.mesh)?;
         paths = paths.iter().map(|p| finer.path(&refined.mesh, p)).collect();
@@ -283,7 +349,23 @@ fn layout_at(
     let arrangement = Arrangement::from_paths(&refined.mesh, field.singularities(), &refs)?;
     let mut problems = Vec::new();
     let mut early_warnings = Vec::new();
-    let combinatorics = Combinatorics::new(&arrangement, field, &mut problems, &mut early_warnings);
+    // Refining (and parting touching passes) must not change the arrangement.
+    let original: Vec<&[u32]> = loops.iter().map(|l| l.vertices.as_slice()).collect();
+    let unrefined = Arrangement::from_paths(input, field.singularities(), &original)?;
+    let same = unrefined.regions().len() == arrangement.regions().len()
+        && unrefined.intersections() == arrangement.intersections();
+    if !same {
+        problems.push(format!(
+            "the refined arrangement has {} regions and {} intersections, the loops' own {} and {}",
+            arrangement.regions().len(),
+            arrangement.intersections(),
+            unrefined.regions().len(),
+            unrefined.intersections()
+        ));
+    }
+    let mut combinatorics =
+        Combinatorics::new(&arrangement, field, &mut problems, &mut early_warnings);
+    combinatorics.dual_consistent &= same;
     let mut builder = Embedder {
         field,
         mesh: &refined.mesh,

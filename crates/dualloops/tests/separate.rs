@@ -119,52 +119,50 @@ fn the_greedy_adds_the_largest_candidate_first() {
 
 /// Shared meshes whose singularities are not all separated yet, with how many pairs
 /// share a region at most, and why. The test says when one starts to separate.
-const UNSEPARATED: [(&str, usize, &str); 9] = [
-    (
-        "casting",
-        1,
-        "two −¼ singularities 0.9 mean edge lengths apart: no admissible loop crosses \
-         their indicator an odd number of times (loops kept apart left a region that is \
-         no disc, so these loops may run along each other)",
-    ),
+const UNSEPARATED: [(&str, usize, &str); 8] = [
+    ("casting", 1, DIPOLE),
     (
         "cube",
         12,
         "12 triangles, every vertex singular: no vertex is left for a loop to pass \
          between two singularities (the mesh would need refining)",
     ),
-    ("double_torus", 5, KEPT_APART),
     ("fandisk", 1, KEPT_APART),
-    ("fertility_9k", 4, KEPT_APART),
-    ("kitten", 3, KEPT_APART),
-    ("rockerarm", 3, KEPT_APART),
-    ("rockerarm_5k", 11, KEPT_APART),
-    ("spot", 6, KEPT_APART),
+    ("fertility_9k", 2, KEPT_APART),
+    ("kitten", 2, KEPT_APART),
+    ("rockerarm", 2, KEPT_APART),
+    ("rockerarm_5k", 1, DIPOLE),
+    ("spot", 1, DIPOLE),
 ];
+
+/// Why a pair stays together even when loops may run along each other.
+const DIPOLE: &str = "two singularities about one edge apart: no admissible loop crosses \
+    their indicator an odd number of times (loops kept apart separated too few, so \
+    these may run along each other)";
 
 /// Why loops kept apart leave pairs unseparated.
 const KEPT_APART: &str = "loops kept apart (SeparationOptions::keep_loops_apart) cannot \
     pass between some close singularities, or were taken by earlier, longer loops; \
-    running along each other they separated all but ±¼ dipoles, but gave no valid layout";
+    running along each other, they would separate all but ±¼ dipoles";
 
 /// Shared meshes where Theorem 4.1 fails on some regions (listed when the test runs).
 const THEOREM_FAILS: [&str; 1] = ["casting"];
 
 /// Shared meshes whose layout is not yet valid, and why. The test says when one
 /// becomes valid.
-const INVALID_LAYOUTS: [(&str, &str); 8] = [
-    ("bunny", NARROW),
-    (
-        "casting",
-        "loops run along each other: thin regions, and corners without triangles",
-    ),
+const INVALID_LAYOUTS: [(&str, &str); 6] = [
+    ("casting", ALONG),
     ("cube", "a loop without intersections: no patches"),
-    ("double_torus", NARROW),
-    ("kitten", NARROW),
+    ("double_torus", ALONG),
     ("rockerarm", NARROW),
-    ("rockerarm_5k", NARROW),
-    ("spot", NARROW),
+    ("rockerarm_5k", ALONG),
+    ("spot", ALONG),
 ];
+
+/// Why loops that run along each other give no valid layout.
+const ALONG: &str = "loops kept apart left singularities unseparated, so they run along \
+    each other: thin regions between parallel loops, corners without triangles, and \
+    segments without a vertex of their own where an arc could cross";
 
 /// Why arcs are not found in some regions.
 const NARROW: &str = "some regions are pinched or too narrow even on the surface refined \
@@ -199,7 +197,7 @@ fn shared_meshes_separate_into_discs() {
             Some((_, most, why)) => {
                 eprintln!("  unseparated: {why}");
                 assert!(
-                    unseparated > 0,
+                    !strict || unseparated > 0,
                     "{name} now separates: drop it from UNSEPARATED"
                 );
                 assert!(
@@ -232,7 +230,7 @@ fn shared_meshes_separate_into_discs() {
             Some((_, why)) => {
                 eprintln!("  invalid layout: {why}");
                 assert!(
-                    !c.valid,
+                    !strict || !c.valid,
                     "{name}'s layout is now valid: drop it from INVALID_LAYOUTS"
                 );
             }

@@ -98,15 +98,38 @@ impl Obstacles {
         self.apart && (at.len() >= 2 || at.iter().any(|p| p.m2 == s % 2))
     }
 
+    /// Whether a loop may not start at `v` on M4 sheet `s`: on a loop of its M2 sheet,
+    /// or, kept apart, on any loop (it could touch a transversal one there unnoticed).
+    #[inline]
+    pub fn refuses_start(&self, v: u32, s: u8) -> bool {
+        self.occupied(v, s) || (self.apart && self.any_at(v))
+    }
+
     /// Whether `lp` keeps apart from the loops added so far (see
-    /// [`Obstacles::keep_apart`]; always `true` without it).
-    pub fn admits(&self, lp: &Loop) -> bool {
-        !self.apart
-            || lp
-                .vertices
+    /// [`Obstacles::keep_apart`]; always `true` without it): no vertex it refuses, and
+    /// every transversal loop it meets crossed, not touched.
+    pub fn admits(&self, mesh: &TriMesh, lp: &Loop) -> bool {
+        if !self.apart {
+            return true;
+        }
+        let n = lp.vertices.len();
+        (0..n).all(|i| {
+            let (v, s) = (lp.vertices[i], lp.sheets[i]);
+            if self.refuses(v, s) {
+                return false;
+            }
+            let rank = |w: u32| {
+                mesh.halfedge_between(v, w)
+                    .map(|h| self.ring_rank[h as usize])
+            };
+            let (prev, next) = (lp.vertices[(i + n - 1) % n], lp.vertices[(i + 1) % n]);
+            self.passes[v as usize]
                 .iter()
-                .zip(&lp.sheets)
-                .all(|(&v, &s)| !self.refuses(v, s))
+                .all(|p| match (rank(prev), rank(next)) {
+                    (Some(a), Some(b)) => self.side(p, a) != self.side(p, b),
+                    _ => false,
+                })
+        })
     }
 
     /// Number of loops added.
@@ -203,6 +226,12 @@ impl Obstacles {
                 if along {
                     return None;
                 }
+                // Kept apart, it must be crossed: leaving to the side we came from
+                // would only touch it.
+                let flag = (flags >> (2 * j)) & 0b11;
+                if self.apart && flag != 0 && self.side(p, self.ring_rank[h as usize]) == flag {
+                    return None;
+                }
                 continue;
             }
             let flag = (flags >> (2 * j)) & 0b11;
@@ -223,6 +252,9 @@ impl Obstacles {
         };
         for (j, p) in at_w.iter().enumerate() {
             if p.m2 != sw % 2 {
+                if self.apart {
+                    out |= self.side(p, rank_u_at_w) << (2 * j);
+                }
                 continue;
             }
             let flag = if u == p.prev || u == p.next {

@@ -206,7 +206,7 @@ impl<'a> LoopSearch<'a> {
         // and come back from the other unnoticed: such starts are not searched.
         if self
             .obstacles
-            .is_some_and(|o| o.occupied(vertex, sheet) || o.refuses(vertex, sheet))
+            .is_some_and(|o| o.refuses_start(vertex, sheet))
         {
             return None;
         }

@@ -92,8 +92,8 @@ pub struct SeparationStats {
     pub odd_searches: usize,
     /// With [`SeparationOptions::keep_loops_apart`]: how many loops were found apart
     /// before the rest had to be let run along or touch others (`None`: all apart, or
-    /// not asked; `Some(0)`: the loops kept apart left a region that is no disc, and
-    /// the separation was redone without).
+    /// not asked; `Some(0)`: the loops kept apart left a region that is no disc or many
+    /// singularities unseparated, and the separation was redone without).
     pub loops_apart: Option<usize>,
 }
 
@@ -132,8 +132,9 @@ struct Greedy<'a> {
 /// Runs the greedy on a field, its covering and propagation graph.
 ///
 /// With [`SeparationOptions::keep_loops_apart`], a separation whose regions are not all
-/// discs (the loops kept apart could not cut the surface into discs) is redone with
-/// loops free to run along each other.
+/// discs, or that leaves more than a tenth of the singularities (at least 3 pairs)
+/// unseparated, is redone with loops free to run along each other, and the better of
+/// the two kept.
 pub fn separate(
     field: &CrossField,
     covering: &Covering,
@@ -141,7 +142,11 @@ pub fn separate(
     options: &SeparationOptions,
 ) -> Result<Separation, SeparateError> {
     let first = separate_once(field, covering, graph, options)?;
-    if !options.keep_loops_apart || first.arrangement.all_regions_discs() {
+    let crowded = first.arrangement.unseparated_singularity_pairs();
+    let discs = first.arrangement.all_regions_discs();
+    // Many singularities left together: loops kept apart could not get between them.
+    let many = crowded > (field.singularities().len() / 10).max(2);
+    if !options.keep_loops_apart || (discs && !many) {
         return Ok(first);
     }
     let along = SeparationOptions {
@@ -149,6 +154,9 @@ pub fn separate(
         ..options.clone()
     };
     let mut second = separate_once(field, covering, graph, &along)?;
+    if discs && second.arrangement.unseparated_singularity_pairs() >= crowded {
+        return Ok(first);
+    }
     second.stats.loops_apart = Some(0);
     Ok(second)
 }
@@ -249,7 +257,7 @@ impl Greedy<'_> {
             let obstacles = &self.obstacles;
             let mut kept: Vec<Candidate> = std::mem::take(&mut self.candidates)
                 .into_par_iter()
-                .filter(|k| compatible(mesh, new, &k.lp) && obstacles.admits(&k.lp))
+                .filter(|k| compatible(mesh, new, &k.lp) && obstacles.admits(mesh, &k.lp))
                 .collect();
             for k in &mut kept {
                 k.cuts.retain(|&j| uncut[j as usize]);
