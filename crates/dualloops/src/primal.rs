@@ -758,13 +758,6 @@ impl Embedder<'_> {
         let arr = self.arr;
         let n_regions = arr.regions().len();
         let segments = arr.segment_list();
-        // The crossing vertex of every segment: an interior vertex clean on its fat sides,
-        // nearest the middle of the segment.
-        let crossing: Vec<Option<u32>> = segments
-            .iter()
-            .enumerate()
-            .map(|(id, s)| self.crossing_position(id, s))
-            .collect();
         // Interior vertices (no loop passes) per region.
         let vertex_region: Vec<u32> = (0..mesh.n_vertices() as u32)
             .map(|v| arr.vertex_region(v).unwrap_or(NONE))
@@ -787,6 +780,25 @@ impl Embedder<'_> {
                 node_vertex[r as usize] = s.vertex;
             }
         }
+        // Field-weighted distances from every node through its region (every interior
+        // vertex lies in one region, so one array holds them all).
+        let mut node_dist = vec![f64::INFINITY; mesh.n_vertices()];
+        let mut scratch = Scratch::new(mesh.n_vertices());
+        for (r, &node) in node_vertex.iter().enumerate() {
+            if node == NONE || comb.nodes[r].thin {
+                continue;
+            }
+            self.shortest_paths(node, r as u32, &vertex_region, &mut scratch);
+            for &v in &scratch.touched {
+                node_dist[v as usize] = scratch.dist(v);
+            }
+        }
+        // The crossing vertex of every segment: an interior vertex clean on its sides
+        // with triangles, on the shortest way between the two nodes.
+        let crossing: Vec<Option<u32>> = segments
+            .iter()
+            .map(|s| self.crossing_position(s, &node_dist, &vertex_region))
+            .collect();
         // Sides of every region: (segment, side).
         let mut region_sides: Vec<Vec<(u32, Side)>> = vec![Vec::new(); n_regions];
         for (id, s) in segments.iter().enumerate() {
@@ -999,9 +1011,16 @@ impl Embedder<'_> {
             .find(|&p| path[p as usize] == m)
     }
 
-    /// The vertex where the arc of segment `id` crosses it.
-    fn crossing_position(&self, id: usize, s: &Segment) -> Option<u32> {
-        let _ = id;
+    /// The vertex where the arc of segment `s` crosses it: among the vertices inside it
+    /// that are clean on their sides with triangles, the one that makes the arc
+    /// cheapest (distances from the nodes in `node_dist`), else the middle one.
+    fn crossing_position(
+        &self,
+        s: &Segment,
+        node_dist: &[f64],
+        vertex_region: &[u32],
+    ) -> Option<u32> {
+        let mesh = self.mesh;
         let path = &self.paths[s.loop_id as usize];
         let n = path.len() as u32;
         let thin = |r: u32| self.arr.regions()[r as usize].faces == 0;
@@ -1012,12 +1031,32 @@ impl Embedder<'_> {
         let mut prev = path[((s.first + n - 1) % n) as usize];
         for &p in &positions {
             let v = path[p as usize];
-            total += (self.mesh.position(v) - self.mesh.position(prev)).length();
+            total += (mesh.position(v) - mesh.position(prev)).length();
             along.push(total);
             prev = v;
         }
         let last = path[((s.first + s.interior) % n) as usize];
-        total += (self.mesh.position(last) - self.mesh.position(prev)).length();
+        total += (mesh.position(last) - mesh.position(prev)).length();
+        // The cost of reaching the crossing vertex at `p` from the node on `side`.
+        let entry = |p: u32, side: Side, region: u32| -> f64 {
+            if thin(region) {
+                return 0.0;
+            }
+            let Some((_, out, inc)) = self.pass_halfedges(s.loop_id, p) else {
+                return f64::INFINITY;
+            };
+            let wedge = match side {
+                Side::Left => self.wedge(out, inc),
+                Side::Right => self.wedge(inc, out),
+            };
+            wedge
+                .iter()
+                .filter(|&&h| vertex_region[mesh.head(h) as usize] == region)
+                .map(|&h| {
+                    node_dist[mesh.head(h) as usize] + self.edge_weight[mesh.edge(h) as usize]
+                })
+                .fold(f64::INFINITY, f64::min)
+        };
         positions
             .iter()
             .zip(&along)
@@ -1025,12 +1064,23 @@ impl Embedder<'_> {
                 (thin(s.left) || self.clean_side(s.loop_id, p, Side::Left))
                     && (thin(s.right) || self.clean_side(s.loop_id, p, Side::Right))
             })
-            .min_by(|a, b| {
-                (a.1 - 0.5 * total)
-                    .abs()
-                    .total_cmp(&(b.1 - 0.5 * total).abs())
+            .map(|(&p, &a)| {
+                let cost = entry(p, Side::Left, s.left) + entry(p, Side::Right, s.right);
+                let off_middle = (a - 0.5 * total).abs();
+                // Unreachable crossings last, then the cheapest, then the most central.
+                (
+                    cost.is_infinite(),
+                    if cost.is_finite() { cost } else { 0.0 },
+                    off_middle,
+                    p,
+                )
             })
-            .map(|(&p, _)| path[p as usize])
+            .min_by(|a, b| {
+                a.0.cmp(&b.0)
+                    .then(a.1.total_cmp(&b.1))
+                    .then(a.2.total_cmp(&b.2))
+            })
+            .map(|(_, _, _, p)| path[p as usize])
     }
 
     /// Geodesic distance of every vertex to the nearest loop vertex.
