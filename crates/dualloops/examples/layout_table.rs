@@ -66,37 +66,6 @@ fn main() {
             }
         };
         let loops_s = t.elapsed().as_secs_f64();
-        if std::env::var_os("DUALLOOPS_DEBUG").is_some() {
-            // Loop meetings that are no crossing: vertices with two passes or more
-            // beyond the crossings there.
-            let m = field.mesh();
-            let arr = &sep.arrangement;
-            let mut crossings = vec![0usize; m.n_vertices()];
-            for &(v, _, _) in arr.crossings() {
-                crossings[v as usize] += 1;
-            }
-            let touching = (0..m.n_vertices() as u32)
-                .filter(|&v| {
-                    let strands: usize =
-                        m.outgoing(v).map(|h| arr.strands_on_edge(m.edge(h))).sum();
-                    strands / 2 >= 2 && crossings[v as usize] == 0
-                })
-                .count();
-            eprintln!(
-                "{name}: {touching} vertices where loops meet without crossing; apart: {:?}",
-                sep.stats.loops_apart
-            );
-            let repeats: usize = sep
-                .loops
-                .iter()
-                .map(|l| {
-                    let mut v = l.vertices.clone();
-                    v.sort_unstable();
-                    v.windows(2).filter(|w| w[0] == w[1]).count()
-                })
-                .sum();
-            eprintln!("{name}: {repeats} vertices a loop passes twice");
-        }
         let t = Instant::now();
         let layout = match build_layout(&field, &sep.loops, &LayoutOptions::default()) {
             Ok(l) => l,

@@ -363,8 +363,7 @@ fn layout_at(
             unrefined.intersections()
         ));
     }
-    let mut combinatorics =
-        Combinatorics::new(&arrangement, field, &mut problems, &mut early_warnings);
+    let mut combinatorics = Combinatorics::new(&arrangement, &mut problems, &mut early_warnings);
     combinatorics.dual_consistent &= same;
     let mut builder = Embedder {
         field,
@@ -476,11 +475,10 @@ struct Combinatorics {
 impl Combinatorics {
     fn new(
         arr: &Arrangement,
-        field: &CrossField,
         problems: &mut Vec<String>,
         warnings: &mut Vec<String>,
     ) -> Combinatorics {
-        let mut nodes: Vec<Node> = arr
+        let nodes: Vec<Node> = arr
             .regions()
             .iter()
             .enumerate()
@@ -546,11 +544,6 @@ impl Combinatorics {
             problems.push(format!(
                 "{wrong_valence} nodes have a valence other than their region's corners"
             ));
-        }
-        for n in &mut nodes {
-            if field.singularities().is_empty() {
-                n.singularity = None;
-            }
         }
         // The four segment ends at every intersection: leaving and arriving, per pass.
         let xs = arr.intersection_list();
@@ -676,16 +669,10 @@ impl Embedder<'_> {
             .map(|e| {
                 let h = mesh.edge_halfedge(e);
                 let d = mesh.halfedge_vector(h);
-                let dev = self.edge_deviation(h, d);
+                let dev = edge_deviation(mesh, self.field, self.face_parent, h, d);
                 d.length() * (1.0 + self.options.field_weight * dev / std::f64::consts::FRAC_PI_4)
             })
             .collect();
-    }
-
-    /// The mean deviation (radians) of direction `d` along half-edge `h` from the field
-    /// in the faces on its two sides.
-    fn edge_deviation(&self, h: u32, d: DVec3) -> f64 {
-        edge_deviation(self.mesh, self.field, self.face_parent, h, d)
     }
 
     /// The pass of segment `s` through its interior vertex at path position `pos`: the

@@ -4,22 +4,13 @@
 
 mod common;
 
-use common::setup;
 use dualloops::DVec3;
 use dualloops::mesh::{TriMesh, shapes};
 use dualloops::primal::{Layout, LayoutOptions, NO_PATCH, build_layout};
-use dualloops::separate::{SeparationOptions, separate};
 
 fn layout_of(mesh: &TriMesh) -> Layout {
-    let s = setup(mesh);
-    let sep = separate(
-        &s.field,
-        &s.covering,
-        &s.graph,
-        &SeparationOptions::default(),
-    )
-    .unwrap();
-    build_layout(&s.field, &sep.loops, &LayoutOptions::default()).unwrap()
+    let (field, sep) = common::separated(mesh);
+    build_layout(&field, &sep.loops, &LayoutOptions::default()).unwrap()
 }
 
 /// Checks every layout must pass, valid or not, and returns it for more.

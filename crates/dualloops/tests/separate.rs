@@ -13,15 +13,7 @@ use dualloops::primal::{LayoutOptions, build_layout};
 use dualloops::separate::{Separation, SeparationOptions, separate};
 
 fn run(mesh: &TriMesh) -> (CrossField, Separation) {
-    let s = setup(mesh);
-    let sep = separate(
-        &s.field,
-        &s.covering,
-        &s.graph,
-        &SeparationOptions::default(),
-    )
-    .unwrap();
-    (s.field, sep)
+    common::separated(mesh)
 }
 
 /// The checks every separation must pass: M2-simple (independent checker), exact

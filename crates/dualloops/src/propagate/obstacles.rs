@@ -85,11 +85,6 @@ impl Obstacles {
         self
     }
 
-    /// Turns [`Obstacles::keep_apart`] on or off from now on.
-    pub fn set_keep_apart(&mut self, apart: bool) {
-        self.apart = apart;
-    }
-
     /// Whether loop positions at `v` on M4 sheet `s` are refused by
     /// [`Obstacles::keep_apart`] (always `false` without it).
     #[inline]

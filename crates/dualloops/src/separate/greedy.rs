@@ -42,10 +42,6 @@ pub struct SeparationOptions {
     /// other; apart, the arrangement's regions all hold triangles, which the layout's
     /// embedding needs. Default: `true`.
     pub keep_loops_apart: bool,
-    /// With `keep_loops_apart`: when loops kept apart cannot separate all
-    /// singularities, let the remaining loops run along and touch the others. Better
-    /// separation, worse embedding (thin regions). Default: `false`.
-    pub apart_fallback: bool,
 }
 
 impl Default for SeparationOptions {
@@ -55,7 +51,6 @@ impl Default for SeparationOptions {
             max_rounds: 16,
             start_stride: 3,
             keep_loops_apart: true,
-            apart_fallback: false,
         }
     }
 }
@@ -90,11 +85,10 @@ pub struct SeparationStats {
     pub hopeless: usize,
     /// Candidate searches that needed the odd-crossing constraint.
     pub odd_searches: usize,
-    /// With [`SeparationOptions::keep_loops_apart`]: how many loops were found apart
-    /// before the rest had to be let run along or touch others (`None`: all apart, or
-    /// not asked; `Some(0)`: the loops kept apart left a region that is no disc or many
-    /// singularities unseparated, and the separation was redone without).
-    pub loops_apart: Option<usize>,
+    /// Whether loops kept apart ([`SeparationOptions::keep_loops_apart`]) left a
+    /// region that is no disc or many singularities unseparated, so that the
+    /// separation was redone with loops free to run along each other.
+    pub redone_along: bool,
 }
 
 /// The greedy's result: the dual loops and their arrangement.
@@ -157,7 +151,7 @@ pub fn separate(
     if discs && second.arrangement.unseparated_singularity_pairs() >= crowded {
         return Ok(first);
     }
-    second.stats.loops_apart = Some(0);
+    second.stats.redone_along = true;
     Ok(second)
 }
 
@@ -187,7 +181,6 @@ fn separate_once(
         start_stride: options.start_stride,
     };
     greedy.run(options);
-    let mut apart = options.keep_loops_apart;
     let mut arrangement = Arrangement::new(mesh, field.singularities(), &greedy.loops)?;
     for _ in 0..options.max_rounds {
         if greedy.loops.len() >= options.max_loops {
@@ -200,15 +193,6 @@ fn separate_once(
         greedy.stats.rounds += 1;
         let before = greedy.loops.len();
         greedy.run(options);
-        if greedy.loops.len() == before && apart && options.apart_fallback {
-            // Loops kept apart cannot separate what is left: let the last ones run
-            // along or touch the others (the layout embeds those less well).
-            apart = false;
-            greedy.stats.loops_apart = Some(before);
-            greedy.obstacles.set_keep_apart(false);
-            greedy.hopeless.fill(false);
-            greedy.run(options);
-        }
         if greedy.loops.len() == before {
             break;
         }

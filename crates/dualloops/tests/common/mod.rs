@@ -33,6 +33,15 @@ pub fn setup(mesh: &TriMesh) -> Setup {
     }
 }
 
+/// The field of `mesh` and its separation, all with default options.
+pub fn separated(mesh: &TriMesh) -> (CrossField, dualloops::separate::Separation) {
+    let s = setup(mesh);
+    let options = dualloops::separate::SeparationOptions::default();
+    let sep = dualloops::separate::separate(&s.field, &s.covering, &s.graph, &options)
+        .expect("a separation");
+    (s.field, sep)
+}
+
 /// The shared test meshes: `DUALLOOPS_MESHES` if set (and then it must exist: the test
 /// fails rather than skips), else the folder beside the checkout if there is one.
 pub fn meshes_dir() -> Option<PathBuf> {
