@@ -4,16 +4,16 @@
 use std::path::Path;
 use std::time::Instant;
 
-use dualloops::covering::Covering;
 use dualloops::field::{CrossField, FieldOptions};
 use dualloops::mesh::io::ObjWriter;
-use dualloops::primal::{Layout, LayoutOptions, build_layout};
-use dualloops::propagate::{Loop, PropagationGraph, PropagationOptions};
+use dualloops::pipeline::{LayoutRun, PipelineOptions, Stage, loops_and_layout};
+use dualloops::primal::Layout;
+use dualloops::propagate::{Loop, PropagationOptions};
 use dualloops::report::{
     ArrangementReport, INFO_SHARP_ANGLE_DEG, LayoutReport, LoopsReport, ParamsReport, Report,
     peak_memory_bytes,
 };
-use dualloops::separate::{Separation, SeparationOptions, loop_deviation, separate};
+use dualloops::separate::{Separation, loop_deviation};
 
 use crate::cli::{Features, LayoutArgs};
 use crate::error::CliError;
@@ -44,8 +44,11 @@ pub fn run(args: &LayoutArgs) -> Result<(), CliError> {
 /// The stages run on one surface: the field, the dual loops, the layout, and the
 /// report with every section they fill.
 pub struct Stages {
-    /// The cross field (on the possibly refined mesh).
+    /// The cross field the loops live on (on the field stage's mesh, subdivided
+    /// `subdivisions` times).
     pub field: CrossField,
+    /// How many times the surface was subdivided to give its loops room.
+    pub subdivisions: u32,
     /// The dual loops and their arrangement.
     pub separation: Separation,
     /// The quad layout (on the field's mesh refined once more).
@@ -68,32 +71,24 @@ pub fn run_stages(
     };
     progress.stage("field");
     let run = field::compute(surface, &options)?;
-    progress.stage("loops");
-    let t = Instant::now();
-    let covering = Covering::new(&run.field);
-    let covering_seconds = t.elapsed().as_secs_f64();
-    let t = Instant::now();
-    let propagation = PropagationOptions {
-        alpha,
-        k_ring: K_RING,
+    let options = PipelineOptions {
+        propagation: PropagationOptions {
+            alpha,
+            k_ring: K_RING,
+        },
+        ..PipelineOptions::default()
     };
-    let graph = PropagationGraph::new(&run.field, &covering, &propagation);
-    let separation = separate(&run.field, &covering, &graph, &SeparationOptions::default())
-        .map_err(|e| CliError::Stage {
-            stage: "loops",
-            message: e.to_string(),
-        })?;
-    let loops_seconds = t.elapsed().as_secs_f64();
-    progress.stage("layout");
-    let t = Instant::now();
-    let layout =
-        build_layout(&run.field, &separation.loops, &LayoutOptions::default()).map_err(|e| {
-            CliError::Stage {
-                stage: "layout",
-                message: e.to_string(),
-            }
-        })?;
-    let primal_seconds = t.elapsed().as_secs_f64();
+    let stages = loops_and_layout(run.field.clone(), &options, |stage| {
+        progress.stage(match stage {
+            Stage::Loops => "loops",
+            Stage::Layout => "layout",
+            Stage::Subdivide => "subdivide",
+        });
+    })
+    .map_err(|e| CliError::Stage {
+        stage: e.stage(),
+        message: e.to_string(),
+    })?;
     let mut report = field::report(
         surface,
         &run,
@@ -105,27 +100,30 @@ pub fn run_stages(
         k_ring: K_RING,
         feature_angle_deg: feature_angle,
     });
-    let (mean_dev, max_dev) = loop_deviation(&run.field, &covering, &separation.loops);
+    let LayoutRun { seconds, .. } = stages;
+    let (mean_dev, max_dev) =
+        loop_deviation(&stages.field, &stages.covering, &stages.separation.loops);
     report.loops = Some(LoopsReport {
-        count: separation.loops.len(),
-        total_cost: separation.loops.iter().map(|l| l.cost).sum(),
+        count: stages.separation.loops.len(),
+        total_cost: stages.separation.loops.iter().map(|l| l.cost).sum(),
         extra_added: 0,
         extra_removed: 0,
         mean_abs_deviation_deg: mean_dev,
         max_abs_deviation_deg: max_dev,
     });
-    report.arrangement = Some(arrangement_report(&separation));
-    report.layout = Some(layout_report(&layout));
-    report.timings_s.covering = Some(covering_seconds);
-    report.timings_s.loops = Some(loops_seconds);
+    report.arrangement = Some(arrangement_report(&stages.separation));
+    report.layout = Some(layout_report(&stages.layout));
+    report.timings_s.covering = Some(seconds.covering);
+    report.timings_s.loops = Some(seconds.loops);
     // The arrangement is rebuilt inside `build_layout`, so its time is in `primal`.
-    report.timings_s.primal = Some(primal_seconds);
+    report.timings_s.primal = Some(seconds.primal);
     report.timings_s.total = Some(start.elapsed().as_secs_f64());
     report.peak_memory_bytes = peak_memory_bytes();
     Ok(Stages {
-        field: run.field,
-        separation,
-        layout,
+        field: stages.field,
+        separation: stages.separation,
+        layout: stages.layout,
+        subdivisions: stages.subdivisions,
         report,
     })
 }
@@ -175,9 +173,14 @@ fn pipeline(args: &LayoutArgs) -> Result<(), CliError> {
     }
     if !args.quiet && !args.json {
         let l = &stages.layout;
+        let subdivided = match stages.subdivisions {
+            0 => String::new(),
+            1 => " (on the surface subdivided once, to give the loops room)".to_owned(),
+            n => format!(" (on the surface subdivided {n} times, to give the loops room)"),
+        };
         eprintln!(
-            "{}: {} quad patches, {} nodes ({} irregular), {} arcs from {} dual loops; wrote \
-             {} and report.json to {}",
+            "{}: {} quad patches, {} nodes ({} irregular), {} arcs from {} dual loops{subdivided}; \
+             wrote {} and report.json to {}",
             surface.name,
             l.patches.len(),
             l.nodes.len(),

@@ -3,16 +3,12 @@
 //!
 //! `cargo run --release --example layout_table -- FILE.obj...`
 
-use std::time::Instant;
-
 use dualloops::TriMesh;
-use dualloops::covering::Covering;
 use dualloops::field::{FieldOptions, cross_field};
 use dualloops::mesh::io::load;
 use dualloops::mesh::shapes;
-use dualloops::primal::{LayoutOptions, build_layout};
-use dualloops::propagate::{PropagationGraph, PropagationOptions};
-use dualloops::separate::{SeparationOptions, separate};
+use dualloops::pipeline::{PipelineOptions, loops_and_layout};
+use dualloops::separate::SeparationOptions;
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -35,9 +31,9 @@ fn main() {
         inputs.push((name, mesh));
     }
     println!(
-        "| model | faces | sing. | loops | unsep. pairs | nodes | irregular | arcs | patches | χ | valid | arc dev ° | corner dev ° | loops s | layout s |"
+        "| model | faces | sing. | loops | unsep. pairs | nodes | irregular | arcs | patches | χ | valid | arc dev ° | corner dev ° | subdivided | loops s | layout s |"
     );
-    println!("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|---:|---:|---:|---:|");
+    println!("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|---:|---:|---:|---:|---:|");
     for (name, mesh) in inputs {
         let mesh = match mesh {
             Ok(m) => m,
@@ -50,36 +46,28 @@ fn main() {
             println!("| {name} | field failed |");
             continue;
         };
-        let t = Instant::now();
-        let covering = Covering::new(&field);
-        let graph = PropagationGraph::new(&field, &covering, &PropagationOptions::default());
+        let n_singularities = field.singularities().len();
         // DUALLOOPS_APART=0 lets loops run along each other, as in the paper.
-        let options = SeparationOptions {
-            keep_loops_apart: std::env::var("DUALLOOPS_APART").map_or(true, |v| v != "0"),
-            ..SeparationOptions::default()
+        let options = PipelineOptions {
+            separation: SeparationOptions {
+                keep_loops_apart: std::env::var("DUALLOOPS_APART").map_or(true, |v| v != "0"),
+                ..SeparationOptions::default()
+            },
+            ..PipelineOptions::default()
         };
-        let sep = match separate(&field, &covering, &graph, &options) {
-            Ok(s) => s,
+        let run = match loops_and_layout(field, &options, |_| {}) {
+            Ok(r) => r,
             Err(e) => {
-                println!("| {name} | separation failed: {e} |");
+                println!("| {name} | {} failed: {e} |", e.stage());
                 continue;
             }
         };
-        let loops_s = t.elapsed().as_secs_f64();
-        let t = Instant::now();
-        let layout = match build_layout(&field, &sep.loops, &LayoutOptions::default()) {
-            Ok(l) => l,
-            Err(e) => {
-                println!("| {name} | layout failed: {e} |");
-                continue;
-            }
-        };
-        let layout_s = t.elapsed().as_secs_f64();
+        let (sep, layout) = (&run.separation, &run.layout);
         let c = &layout.checks;
         println!(
-            "| {name} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.1} | {:.1} | {loops_s:.2} | {layout_s:.2} |",
+            "| {name} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.1} | {:.1} | {} | {:.2} | {:.2} |",
             mesh.n_faces(),
-            field.singularities().len(),
+            n_singularities,
             sep.loops.len(),
             sep.arrangement.unseparated_singularity_pairs(),
             layout.nodes.len(),
@@ -90,7 +78,13 @@ fn main() {
             c.valid,
             layout.arc_field_deviation_deg_mean,
             layout.corner_angle_deviation_deg_mean,
+            run.subdivisions,
+            run.seconds.covering + run.seconds.loops,
+            run.seconds.primal,
         );
+        if sep.stats.redone_along {
+            eprintln!("{name}: loops kept apart left too much unseparated: redone along");
+        }
         for p in &c.problems {
             eprintln!("{name}: {p}");
         }

@@ -84,6 +84,9 @@ pub enum FieldError {
     /// degenerate mesh).
     #[error("the cross-field system could not be factorized: {0}")]
     Factorization(String),
+    /// Subdividing the surface failed (a bug: a valid mesh always splits).
+    #[error("subdividing the surface failed: {0}")]
+    Subdivide(String),
 }
 
 /// A singular vertex of the cross field.
@@ -170,6 +173,26 @@ impl CrossField {
     /// How many edges joining two singular vertices were split.
     pub fn edges_split(&self) -> usize {
         self.edges_split
+    }
+    /// The same field on the surface with every triangle split in four
+    /// ([`TriMesh::split_in_four`]): each child face keeps its parent's frame and angle,
+    /// being in its plane, so the singularities are the same vertices with the same
+    /// indices and the new (mid-edge) vertices are regular. Face `f`'s children are faces
+    /// `4f..4f + 4`. This gives loops more room where singularities are close together
+    /// in mesh edges.
+    pub fn subdivided(&self) -> Result<CrossField, FieldError> {
+        let mesh = self
+            .mesh
+            .split_in_four()
+            .map_err(|e| FieldError::Subdivide(e.to_string()))?;
+        if mesh.n_faces() != 4 * self.mesh.n_faces()
+            || mesh.n_vertices() != self.mesh.n_vertices() + self.mesh.n_edges()
+        {
+            return Err(FieldError::Subdivide("the elements were renumbered".into()));
+        }
+        let children = |v: &[f64]| v.iter().flat_map(|&x| [x; 4]).collect::<Vec<f64>>();
+        let frame = self.frame.iter().flat_map(|&x| [x; 4]).collect();
+        Ok(finish(mesh, frame, children(&self.angle), self.edges_split))
     }
     /// The smallest angle between `dir` (a tangent vector of face `f`) and any of the
     /// cross's four directions there, in radians, in [0, π/4].

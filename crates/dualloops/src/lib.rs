@@ -17,6 +17,8 @@
 //! * [`arrange`]: the loop arrangement: regions, their topology and valence.
 //! * [`crossing`]: an independent count of crossings between loops on M and M2.
 //! * [`primal`]: the quad layout: nodes, arcs and patches embedded on the surface.
+//! * [`pipeline`]: the loop and layout stages together, with the surface subdivided
+//!   when its loops give no valid layout.
 //! * [`preview`]: a software-rendered picture of a surface with lines and points.
 //! * [`report`]: the numbers of `report.json`.
 
@@ -29,6 +31,7 @@ pub mod curvature;
 pub mod field;
 pub mod mesh;
 mod ord_f64;
+pub mod pipeline;
 pub mod preview;
 pub mod primal;
 pub mod propagate;

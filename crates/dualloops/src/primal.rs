@@ -194,28 +194,15 @@ struct Refined {
 impl Refined {
     fn new(mesh: &TriMesh) -> Result<Refined, LayoutError> {
         let n_old = mesh.n_vertices() as u32;
-        let mut positions = mesh.positions().to_vec();
-        for e in 0..mesh.n_edges() as u32 {
-            let [a, b] = mesh.edge_vertices(e);
-            positions.push(0.5 * (mesh.position(a) + mesh.position(b)));
-        }
-        let mut triangles = Vec::with_capacity(4 * mesh.n_faces());
-        let mut face_parent = Vec::with_capacity(4 * mesh.n_faces());
-        for f in 0..mesh.n_faces() as u32 {
-            let [a, b, c] = mesh.triangle(f);
-            let mid = |i: u32| n_old + mesh.edge(3 * f + i);
-            let (ab, bc, ca) = (mid(0), mid(1), mid(2));
-            triangles.extend_from_slice(&[[a, ab, ca], [ab, b, bc], [ca, bc, c], [ab, bc, ca]]);
-            face_parent.extend_from_slice(&[f; 4]);
-        }
-        let (n_v, n_f) = (positions.len(), triangles.len());
-        let refined = TriMesh::new(positions, triangles)?;
-        if refined.n_vertices() != n_v || refined.n_faces() != n_f {
+        let refined = mesh.split_in_four()?;
+        if refined.n_vertices() != mesh.n_vertices() + mesh.n_edges()
+            || refined.n_faces() != 4 * mesh.n_faces()
+        {
             return Err(LayoutError::RefineRenumbered);
         }
         Ok(Refined {
+            face_parent: (0..refined.n_faces() as u32).map(|f| f / 4).collect(),
             mesh: refined,
-            face_parent,
             n_old,
         })
     }

@@ -347,3 +347,43 @@ fn indices_agree_with_planar_winding() {
     }
     assert!(singular >= 10, "only {singular} singular vertices checked");
 }
+
+/// Subdividing keeps the field: the same singular vertices with the same indices, every
+/// child face with its parent's cross, and no new singularity at the mid-edge vertices.
+#[test]
+fn subdivided_field_keeps_singularities_and_crosses() {
+    for (name, mesh) in [
+        ("demo", shapes::demo()),
+        ("rounded box", shapes::rounded_box(DVec3::ONE, 0.25, 6)),
+    ] {
+        let f = field(&mesh);
+        let s = f.subdivided().unwrap();
+        check_field(name, &s);
+        assert_eq!(s.singularities(), f.singularities(), "{name}");
+        let (m, n) = (f.mesh(), s.mesh());
+        assert_eq!(n.n_faces(), 4 * m.n_faces());
+        assert_eq!(n.n_vertices(), m.n_vertices() + m.n_edges());
+        for face in 0..n.n_faces() as u32 {
+            let parent = face / 4;
+            for k in 0..4 {
+                let (a, b) = (s.direction(face, k), f.direction(parent, k));
+                assert!(
+                    (a - b).length() < 1e-12,
+                    "{name}: face {face} direction {k}"
+                );
+            }
+            // The child lies in its parent: its centroid has barycentric coordinates
+            // in [0, 1] there.
+            let [p, q, r] = m.triangle_positions(parent);
+            let c = n.face_centroid(face);
+            let total = (q - p).cross(r - p).length();
+            let w = [(q, r), (r, p), (p, q)].map(|(x, y)| (x - c).cross(y - c).length() / total);
+            assert!(
+                (w.iter().sum::<f64>() - 1.0).abs() < 1e-9,
+                "{name}: face {face}"
+            );
+        }
+        let area = |t: &TriMesh| t.area();
+        assert!((area(n) - area(m)).abs() < 1e-12 * area(m));
+    }
+}

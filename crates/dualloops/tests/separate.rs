@@ -7,9 +7,10 @@ use common::setup;
 use dualloops::DVec3;
 use dualloops::crossing::{PathRef, count_crossings, count_self_crossings};
 use dualloops::field::CrossField;
+use dualloops::field::{FieldOptions, cross_field};
 use dualloops::mesh::io;
 use dualloops::mesh::{TriMesh, shapes};
-use dualloops::primal::{LayoutOptions, build_layout};
+use dualloops::pipeline::{PipelineOptions, loops_and_layout};
 use dualloops::separate::{Separation, SeparationOptions, separate};
 
 fn run(mesh: &TriMesh) -> (CrossField, Separation) {
@@ -17,9 +18,8 @@ fn run(mesh: &TriMesh) -> (CrossField, Separation) {
 }
 
 /// The checks every separation must pass: M2-simple (independent checker), exact
-/// intersections, every region a disc, Theorem 4.1 on every region (unless `theorem` is
-/// false: then the regions where it fails are listed).
-fn check_arrangement(name: &str, field: &CrossField, sep: &Separation, theorem: bool) {
+/// intersections, every region a disc, Theorem 4.1 on every region.
+fn check_arrangement(name: &str, field: &CrossField, sep: &Separation) {
     let mesh = field.mesh();
     let path = |i: usize| {
         let l = &sep.loops[i];
@@ -51,20 +51,16 @@ fn check_arrangement(name: &str, field: &CrossField, sep: &Separation, theorem: 
             "{name}: region {r} has χ = {}",
             region.euler
         );
-        if theorem {
-            assert!(
-                region.valence_matches_index(),
-                "{name}: region {r}: {region:?}"
-            );
-        } else if !region.valence_matches_index() {
-            eprintln!("  Theorem 4.1 fails on region {r}: {region:?}");
-        }
+        assert!(
+            region.valence_matches_index(),
+            "{name}: region {r}: {region:?}"
+        );
     }
 }
 
 /// [`check_arrangement`], and every singularity in its own region.
 fn check(name: &str, field: &CrossField, sep: &Separation) {
-    check_arrangement(name, field, sep, true);
+    check_arrangement(name, field, sep);
     let unseparated = sep.arrangement.unseparated_singularity_pairs();
     assert_eq!(unseparated, 0, "{name}: unseparated singularities");
 }
@@ -111,54 +107,31 @@ fn the_greedy_adds_the_largest_candidate_first() {
 
 /// Shared meshes whose singularities are not all separated yet, with how many pairs
 /// share a region at most, and why. The test says when one starts to separate.
-const UNSEPARATED: [(&str, usize, &str); 8] = [
-    ("casting", 1, DIPOLE),
-    (
-        "cube",
-        12,
-        "12 triangles, every vertex singular: no vertex is left for a loop to pass \
-         between two singularities (the mesh would need refining)",
-    ),
+const UNSEPARATED: [(&str, usize, &str); 5] = [
     ("fandisk", 1, KEPT_APART),
     ("fertility_9k", 2, KEPT_APART),
     ("kitten", 2, KEPT_APART),
-    ("rockerarm", 2, KEPT_APART),
     ("rockerarm_5k", 1, DIPOLE),
-    ("spot", 1, DIPOLE),
+    ("spot", 2, DIPOLE),
 ];
 
 /// Why a pair stays together even when loops may run along each other.
-const DIPOLE: &str = "two singularities about one edge apart: no admissible loop crosses \
-    their indicator an odd number of times (loops kept apart separated too few, so \
-    these may run along each other)";
+const DIPOLE: &str = "two singularities about one edge of the input apart: no admissible \
+    loop kept apart from the others crosses their indicator an odd number of times";
 
 /// Why loops kept apart leave pairs unseparated.
 const KEPT_APART: &str = "loops kept apart (SeparationOptions::keep_loops_apart) cannot \
     pass between some close singularities, or were taken by earlier, longer loops; \
     running along each other, they would separate all but ±¼ dipoles";
 
-/// Shared meshes where Theorem 4.1 fails on some regions (listed when the test runs).
-const THEOREM_FAILS: [&str; 1] = ["casting"];
-
 /// Shared meshes whose layout is not yet valid, and why. The test says when one
 /// becomes valid.
-const INVALID_LAYOUTS: [(&str, &str); 6] = [
-    ("casting", ALONG),
-    ("cube", "a loop without intersections: no patches"),
-    ("double_torus", ALONG),
-    ("rockerarm", NARROW),
-    ("rockerarm_5k", ALONG),
-    ("spot", ALONG),
-];
-
-/// Why loops that run along each other give no valid layout.
-const ALONG: &str = "loops kept apart left singularities unseparated, so they run along \
-    each other: thin regions between parallel loops, corners without triangles, and \
-    segments without a vertex of their own where an arc could cross";
-
-/// Why arcs are not found in some regions.
-const NARROW: &str = "some regions are pinched or too narrow even on the surface refined \
-    twice: an arc half finds no path from its node, or a segment no vertex to cross at";
+const INVALID_LAYOUTS: [(&str, &str); 1] = [(
+    "casting",
+    "loops kept apart leave singularities unseparated even on the subdivided surface, \
+     so they run along each other: thin regions between parallel loops, corners without \
+     triangles, and segments without a vertex of their own where an arc could cross",
+)];
 
 /// The shared meshes up to 25,000 faces (the larger ones are measured by the
 /// `separation_table` and `layout_table` examples: minutes of searches would not fit
@@ -176,15 +149,21 @@ fn shared_meshes_separate_into_discs() {
         if mesh.n_faces() > 25_000 || !mesh.is_closed() {
             continue;
         }
-        let (field, sep) = run(&mesh);
+        let field = cross_field(&mesh, &FieldOptions::default()).unwrap();
+        let n_singularities = field.singularities().len();
+        // The whole pipeline: loops and layout, on the surface subdivided if needed.
+        let run = loops_and_layout(field, &PipelineOptions::default(), |_| {}).unwrap();
+        let (field, sep, layout) = (&run.field, &run.separation, &run.layout);
+        assert_eq!(field.singularities().len(), n_singularities, "{name}");
         let unseparated = sep.arrangement.unseparated_singularity_pairs();
         eprintln!(
-            "{name}: {} singularities, {} loops, {} regions, {unseparated} unseparated pairs",
-            field.singularities().len(),
+            "{name}: {n_singularities} singularities, {} loops, {} regions, {unseparated} \
+             unseparated pairs, subdivided {} times",
             sep.loops.len(),
-            sep.arrangement.regions().len()
+            sep.arrangement.regions().len(),
+            run.subdivisions,
         );
-        check_arrangement(&name, &field, &sep, !THEOREM_FAILS.contains(&name.as_str()));
+        check_arrangement(&name, field, sep);
         match UNSEPARATED.iter().find(|(n, _, _)| *n == name) {
             Some((_, most, why)) => {
                 eprintln!("  unseparated: {why}");
@@ -200,7 +179,6 @@ fn shared_meshes_separate_into_discs() {
             None if strict => assert_eq!(unseparated, 0, "{name}: unseparated pairs"),
             None => {}
         }
-        let layout = build_layout(&field, &sep.loops, &LayoutOptions::default()).unwrap();
         let c = &layout.checks;
         eprintln!("  layout: valid {}, problems {:?}", c.valid, c.problems);
         assert_eq!(
@@ -208,15 +186,26 @@ fn shared_meshes_separate_into_discs() {
             sep.arrangement.intersections(),
             "{name}"
         );
-        if name != "cube" {
-            // (cube.obj's 12 triangles leave a loop without intersections: no patches.)
+        assert!(
+            c.dual_consistent,
+            "{name}: layout not dual to the arrangement"
+        );
+        assert!(c.all_patches_quads, "{name}: a patch without four arcs");
+        let chi = mesh.euler_characteristic();
+        assert_eq!(c.euler_characteristic, chi, "{name}: V − E + F");
+        if c.valid {
+            // Every triangle in one patch, and so the patches' areas add up to the
+            // surface's (the layout's triangles subdivide the input's).
+            let in_patches: f64 = layout.patches.iter().map(|p| p.area).sum();
+            let relative = (in_patches - mesh.area()).abs() / mesh.area();
+            assert!(relative < 1e-9, "{name}: patch areas off by {relative:e}");
             assert!(
-                c.dual_consistent,
-                "{name}: layout not dual to the arrangement"
+                layout
+                    .face_patch
+                    .iter()
+                    .all(|&p| (p as usize) < layout.patches.len()),
+                "{name}: a triangle in no patch"
             );
-            assert!(c.all_patches_quads, "{name}: a patch without four arcs");
-            let chi = mesh.euler_characteristic();
-            assert_eq!(c.euler_characteristic, chi, "{name}: V − E + F");
         }
         match INVALID_LAYOUTS.iter().find(|(n, _)| *n == name) {
             Some((_, why)) => {

@@ -434,6 +434,31 @@ impl TriMesh {
             .sum()
     }
 
+    /// The mesh with every triangle split in four at its edge midpoints (flat: the
+    /// surface is unchanged). Vertices `0..V` are this mesh's and the midpoint of edge
+    /// `e` is vertex `V + e`; the children of face `f` are faces `4f..4f + 4`: the
+    /// corners at its first, second and third vertex, then the middle one.
+    ///
+    /// Errors only if the builder refused or renumbered the result, which a valid mesh
+    /// never causes (callers check the counts if they rely on the numbering).
+    pub fn split_in_four(&self) -> Result<TriMesh, MeshError> {
+        let n_old = self.n_vertices() as u32;
+        let mut positions = self.positions.clone();
+        positions.reserve(self.n_edges());
+        for e in 0..self.n_edges() as u32 {
+            let [a, b] = self.edge_vertices(e);
+            positions.push(0.5 * (self.position(a) + self.position(b)));
+        }
+        let mut triangles = Vec::with_capacity(4 * self.n_faces());
+        for f in 0..self.n_faces() as u32 {
+            let [a, b, c] = self.triangle(f);
+            let mid = |i: u32| n_old + self.edge(3 * f + i);
+            let (ab, bc, ca) = (mid(0), mid(1), mid(2));
+            triangles.extend_from_slice(&[[a, ab, ca], [ab, b, bc], [ca, bc, c], [ab, bc, ca]]);
+        }
+        TriMesh::new(positions, triangles)
+    }
+
     /// Consumes the mesh, returning its positions and triangles.
     pub fn into_parts(self) -> (Vec<DVec3>, Vec<[u32; 3]>) {
         (self.positions, self.triangles)
