@@ -82,9 +82,15 @@ fn main() {
             run.seconds.covering + run.seconds.loops,
             run.seconds.primal,
         );
-        if sep.stats.redone_along {
-            eprintln!("{name}: loops kept apart left too much unseparated: redone along");
-        }
+        eprintln!(
+            "{name}: {} attempts{}",
+            run.attempts,
+            if run.loops_along {
+                ", loops run along each other"
+            } else {
+                ""
+            }
+        );
         for p in &c.problems {
             eprintln!("{name}: {p}");
         }

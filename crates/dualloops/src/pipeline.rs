@@ -1,21 +1,29 @@
-//! The loop and layout stages run together on a cross field, with the one decision that
-//! spans them: when the loops found on the surface give no valid layout, the surface is
-//! subdivided (each triangle in four, the field carried over unchanged) and both stages
-//! run again.
+//! The loop and layout stages run together on a cross field, with the decisions that
+//! span them. Loops are first kept apart ([`SeparationOptions::keep_loops_apart`]), so
+//! that every region holds triangles for its node and arcs. When that gives no valid
+//! layout, or one where many singularities share regions (more than a tenth of them,
+//! at least 3 pairs), the surface is subdivided (each triangle in four, the field
+//! carried over unchanged) and the loops are searched again, up to a budget. Only if
+//! loops kept apart leave a region that is no disc at every resolution are they let run
+//! along each other, on the finest surface, as in the paper. The first good attempt is
+//! returned, or else the best (valid first, then fewest singularities together).
 //!
-//! Why: loops live on mesh edges. Where singularities are only a few edges apart, or a
-//! part of the shape is only a few edges around, there is no room for loops that keep
-//! apart, for a node inside each region and for disjoint arcs. Splitting the triangles
-//! gives that room without changing the surface or the field: the singularities are the
-//! same vertices with the same indices (see [`CrossField::subdivided`]).
+//! Why subdivide: loops live on mesh edges. Where singularities are only a few edges
+//! apart, or a part of the shape is only a few edges around, there is no room for loops
+//! that keep apart, for a node inside each region and for disjoint arcs. Splitting the
+//! triangles gives that room without changing the surface or the field: the
+//! singularities are the same vertices with the same indices (see
+//! [`CrossField::subdivided`]).
 
+use std::cmp::Reverse;
 use std::time::Instant;
 
 use thiserror::Error;
 
 use crate::covering::Covering;
 use crate::field::{CrossField, FieldError};
-use crate::primal::{Layout, LayoutError, LayoutOptions, build_layout};
+use crate::ord_f64::OrdF64;
+use crate::primal::{Layout, LayoutError, LayoutOptions, NO_PATCH, build_layout};
 use crate::propagate::{PropagationGraph, PropagationOptions};
 use crate::separate::{SeparateError, Separation, SeparationOptions, separate};
 
@@ -94,7 +102,7 @@ pub struct StageSeconds {
     pub primal: f64,
 }
 
-/// The result of [`loops_and_layout`]: the last attempt's field, loops and layout.
+/// The result of [`loops_and_layout`]: the chosen attempt's field, loops and layout.
 #[derive(Debug, Clone)]
 pub struct LayoutRun {
     /// The field the loops live on: the input field, subdivided
@@ -106,14 +114,19 @@ pub struct LayoutRun {
     pub separation: Separation,
     /// The quad layout (on `field`'s surface refined once more, see [`Layout::mesh`]).
     pub layout: Layout,
-    /// How many times the surface was subdivided before this attempt.
+    /// How many times the surface was subdivided for this attempt.
     pub subdivisions: u32,
-    /// Time per stage.
+    /// Whether its loops were let run along each other (no attempt with loops kept
+    /// apart gave a valid layout).
+    pub loops_along: bool,
+    /// How many attempts (loops and layout) were made in all.
+    pub attempts: u32,
+    /// Time per stage, over all attempts.
     pub seconds: StageSeconds,
 }
 
-/// Runs the loop and layout stages on `field`; while the layout is not valid and the
-/// budget of [`PipelineOptions`] allows, subdivides the surface and runs them again.
+/// Runs the loop and layout stages on `field`, subdividing the surface or letting loops
+/// run along each other while the layout is not good (see the module documentation).
 /// `on_stage` is told each stage as it starts.
 pub fn loops_and_layout(
     field: CrossField,
@@ -121,37 +134,134 @@ pub fn loops_and_layout(
     mut on_stage: impl FnMut(Stage),
 ) -> Result<LayoutRun, PipelineError> {
     let mut seconds = StageSeconds::default();
-    let mut field = field;
-    let mut subdivisions = 0;
+    let apart = options.separation.keep_loops_apart;
+    let mut run = attempt(field, 0, apart, options, &mut on_stage, &mut seconds)?;
+    let mut attempts = 1;
+    let mut best: Option<LayoutRun> = None;
     loop {
-        on_stage(Stage::Loops);
-        let t = Instant::now();
-        let covering = Covering::new(&field);
-        seconds.covering += t.elapsed().as_secs_f64();
-        let t = Instant::now();
-        let graph = PropagationGraph::new(&field, &covering, &options.propagation);
-        let separation = separate(&field, &covering, &graph, &options.separation)?;
-        drop(graph);
-        seconds.loops += t.elapsed().as_secs_f64();
-        on_stage(Stage::Layout);
-        let t = Instant::now();
-        let layout = build_layout(&field, &separation.loops, &options.layout)?;
-        seconds.primal += t.elapsed().as_secs_f64();
-        let room = 4 * field.mesh().n_faces() <= options.max_subdivided_faces;
-        if layout.checks.valid || subdivisions >= options.max_subdivisions || !room {
+        if good(&run) {
             return Ok(LayoutRun {
-                field,
-                covering,
-                separation,
-                layout,
-                subdivisions,
+                attempts,
                 seconds,
+                ..run
             });
+        }
+        let room = 4 * run.field.mesh().n_faces() <= options.max_subdivided_faces;
+        if run.subdivisions >= options.max_subdivisions || !room {
+            break;
         }
         on_stage(Stage::Subdivide);
         let t = Instant::now();
-        field = field.subdivided()?;
-        subdivisions += 1;
+        let finer = run.field.subdivided()?;
         seconds.loops += t.elapsed().as_secs_f64();
+        let subdivisions = run.subdivisions + 1;
+        best = Some(better(best, run));
+        run = attempt(
+            finer,
+            subdivisions,
+            apart,
+            options,
+            &mut on_stage,
+            &mut seconds,
+        )?;
+        attempts += 1;
+    }
+    let whole = |r: &LayoutRun| rank(r).1;
+    if apart && !whole(&run) && !best.as_ref().is_some_and(whole) {
+        // Loops kept apart left a region that is no disc at every resolution: let them
+        // run along each other on the finest surface, as in the paper.
+        let field = run.field.clone();
+        let along = attempt(
+            field,
+            run.subdivisions,
+            false,
+            options,
+            &mut on_stage,
+            &mut seconds,
+        )?;
+        attempts += 1;
+        run = better(Some(run), along);
+    }
+    let chosen = better(best, run);
+    Ok(LayoutRun {
+        attempts,
+        seconds,
+        ..chosen
+    })
+}
+
+/// One run of the loop and layout stages.
+fn attempt(
+    field: CrossField,
+    subdivisions: u32,
+    apart: bool,
+    options: &PipelineOptions,
+    on_stage: &mut impl FnMut(Stage),
+    seconds: &mut StageSeconds,
+) -> Result<LayoutRun, PipelineError> {
+    on_stage(Stage::Loops);
+    let t = Instant::now();
+    let covering = Covering::new(&field);
+    seconds.covering += t.elapsed().as_secs_f64();
+    let t = Instant::now();
+    let graph = PropagationGraph::new(&field, &covering, &options.propagation);
+    let separation_options = SeparationOptions {
+        keep_loops_apart: apart,
+        ..options.separation.clone()
+    };
+    let separation = separate(&field, &covering, &graph, &separation_options)?;
+    drop(graph);
+    seconds.loops += t.elapsed().as_secs_f64();
+    on_stage(Stage::Layout);
+    let t = Instant::now();
+    let layout = build_layout(&field, &separation.loops, &options.layout)?;
+    seconds.primal += t.elapsed().as_secs_f64();
+    Ok(LayoutRun {
+        field,
+        covering,
+        separation,
+        layout,
+        subdivisions,
+        loops_along: !apart,
+        attempts: 1,
+        seconds: StageSeconds::default(),
+    })
+}
+
+/// Whether an attempt is taken as it is: a valid layout with few singularities left
+/// together (at most a tenth of them, or 2 pairs), else a finer surface may do better.
+fn good(run: &LayoutRun) -> bool {
+    let singularities = run.field.singularities().len();
+    let crowded = run.separation.arrangement.unseparated_singularity_pairs();
+    run.layout.checks.valid && crowded <= (singularities / 10).max(2)
+}
+
+/// How good an attempt is, best last: valid, then with a complete combinatorial layout
+/// (dual to the arrangement, all quads, the surface's χ), then with fewer singularity
+/// pairs in one region, then with a smaller share of triangles in no patch.
+fn rank(r: &LayoutRun) -> (bool, bool, Reverse<usize>, Reverse<OrdF64>) {
+    let c = &r.layout.checks;
+    let chi = r.field.mesh().euler_characteristic();
+    let whole = c.dual_consistent && c.all_patches_quads && c.euler_characteristic == chi;
+    let n = r.layout.face_patch.len().max(1);
+    let stray = r
+        .layout
+        .face_patch
+        .iter()
+        .filter(|&&p| p == NO_PATCH)
+        .count();
+    (
+        c.valid,
+        whole,
+        Reverse(r.separation.arrangement.unseparated_singularity_pairs()),
+        Reverse(OrdF64(stray as f64 / n as f64)),
+    )
+}
+
+/// The better of two attempts by [`rank`] (`best` the earlier, if any; kept on a tie).
+fn better(best: Option<LayoutRun>, run: LayoutRun) -> LayoutRun {
+    match best {
+        Some(best) if rank(&best) >= rank(&run) => best,
+        _ => run,
     }
 }

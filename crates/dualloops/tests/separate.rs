@@ -107,7 +107,8 @@ fn the_greedy_adds_the_largest_candidate_first() {
 
 /// Shared meshes whose singularities are not all separated yet, with how many pairs
 /// share a region at most, and why. The test says when one starts to separate.
-const UNSEPARATED: [(&str, usize, &str); 5] = [
+const UNSEPARATED: [(&str, usize, &str); 6] = [
+    ("casting", 19, KEPT_APART),
     ("fandisk", 1, KEPT_APART),
     ("fertility_9k", 2, KEPT_APART),
     ("kitten", 2, KEPT_APART),

@@ -85,10 +85,6 @@ pub struct SeparationStats {
     pub hopeless: usize,
     /// Candidate searches that needed the odd-crossing constraint.
     pub odd_searches: usize,
-    /// Whether loops kept apart ([`SeparationOptions::keep_loops_apart`]) left a
-    /// region that is no disc or many singularities unseparated, so that the
-    /// separation was redone with loops free to run along each other.
-    pub redone_along: bool,
 }
 
 /// The greedy's result: the dual loops and their arrangement.
@@ -125,37 +121,11 @@ struct Greedy<'a> {
 
 /// Runs the greedy on a field, its covering and propagation graph.
 ///
-/// With [`SeparationOptions::keep_loops_apart`], a separation whose regions are not all
-/// discs, or that leaves more than a tenth of the singularities (at least 3 pairs)
-/// unseparated, is redone with loops free to run along each other, and the better of
-/// the two kept.
+/// Loops kept apart ([`SeparationOptions::keep_loops_apart`]) may leave singularities
+/// unseparated or a region that is no disc where there is no room between them; what
+/// to do then (subdivide, or let loops run along each other) is decided by
+/// [`crate::pipeline`], which sees the layout.
 pub fn separate(
-    field: &CrossField,
-    covering: &Covering,
-    graph: &PropagationGraph,
-    options: &SeparationOptions,
-) -> Result<Separation, SeparateError> {
-    let first = separate_once(field, covering, graph, options)?;
-    let crowded = first.arrangement.unseparated_singularity_pairs();
-    let discs = first.arrangement.all_regions_discs();
-    // Many singularities left together: loops kept apart could not get between them.
-    let many = crowded > (field.singularities().len() / 10).max(2);
-    if !options.keep_loops_apart || (discs && !many) {
-        return Ok(first);
-    }
-    let along = SeparationOptions {
-        keep_loops_apart: false,
-        ..options.clone()
-    };
-    let mut second = separate_once(field, covering, graph, &along)?;
-    if discs && second.arrangement.unseparated_singularity_pairs() >= crowded {
-        return Ok(first);
-    }
-    second.stats.redone_along = true;
-    Ok(second)
-}
-
-fn separate_once(
     field: &CrossField,
     covering: &Covering,
     graph: &PropagationGraph,
