@@ -12,10 +12,12 @@ use crate::output::print_json;
 use crate::progress::Progress;
 
 /// Runs `dualloops bench` (default parameters) on every file. An invalid layout is a
-/// `false` in the valid column, not an error: the run fails only if a mesh cannot be
-/// read or a stage cannot finish on it.
+/// `false` in the valid column, not an error. A mesh that cannot be read, or on which
+/// a stage cannot finish, gets an `error` row and its message on stderr; the other
+/// meshes are still run, and the run then fails with the first such error.
 pub fn run(args: &BenchArgs) -> Result<(), CliError> {
     let mut reports: Vec<Report> = Vec::new();
+    let mut first_error: Option<CliError> = None;
     // Transient: kept stage lines would interleave with the table rows on a terminal.
     let mut progress = Progress::stderr(false).transient();
     if !args.json {
@@ -32,10 +34,24 @@ pub fn run(args: &BenchArgs) -> Result<(), CliError> {
         );
         progress.set_prefix(&format!("{name}: "));
         progress.stage("load");
-        let surface = input::load(Some(path))?;
-        surface.require_closed_connected()?;
-        let report = run_stages(&surface, DEFAULT_ALPHA, None, start, &mut progress)?.report;
+        let outcome = input::load(Some(path)).and_then(|surface| {
+            surface.require_closed_connected()?;
+            let report = run_stages(&surface, DEFAULT_ALPHA, None, start, &mut progress)?.report;
+            Ok((surface, report))
+        });
         progress.finish();
+        let (surface, report) = match outcome {
+            Ok(done) => done,
+            Err(e) => {
+                // The other meshes still get their rows; the run fails at the end.
+                eprintln!("error: {e}");
+                if !args.json {
+                    println!("{name:<24} {:>8}", "error");
+                }
+                first_error.get_or_insert(e);
+                continue;
+            }
+        };
         if !args.json {
             let layout = report.layout.as_ref();
             println!(
@@ -55,5 +71,5 @@ pub fn run(args: &BenchArgs) -> Result<(), CliError> {
     if args.json {
         print_json(&reports)?;
     }
-    Ok(())
+    first_error.map_or(Ok(()), Err)
 }

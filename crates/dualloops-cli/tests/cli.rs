@@ -646,3 +646,37 @@ fn bench_prints_a_row_per_mesh_with_every_column() {
         assert!(row[7].parse::<f64>().is_ok(), "{line}");
     }
 }
+
+/// A mesh that cannot be laid out gets an `error` row; the meshes after it still get
+/// theirs, and the run then exits with that mesh's error (2: bad input).
+#[test]
+fn bench_goes_on_past_a_bad_mesh() {
+    use dualloops::mesh::{io::write_obj, shapes};
+
+    let dir = tempfile::tempdir().unwrap();
+    let open = dir.path().join("open.obj");
+    let open_octahedron: String = OCTAHEDRON
+        .lines()
+        .filter(|l| *l != "f 1 4 6")
+        .map(|l| format!("{l}\n"))
+        .collect();
+    std::fs::write(&open, open_octahedron).unwrap();
+    let sphere = dir.path().join("sphere.obj");
+    write_obj(&sphere, &shapes::icosphere(1.0, 2)).unwrap();
+    let out = dualloops_in(
+        dir.path(),
+        &["bench", open.to_str().unwrap(), sphere.to_str().unwrap()],
+    );
+    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+    let table = String::from_utf8(out.stdout.clone()).unwrap();
+    let rows: Vec<Vec<&str>> = table
+        .lines()
+        .skip(1)
+        .map(|l| l.split_whitespace().collect())
+        .collect();
+    assert_eq!(rows.len(), 2, "{table}");
+    assert_eq!(rows[0], ["open.obj", "error"], "{table}");
+    assert_eq!(rows[1][0], "sphere.obj", "{table}");
+    assert_eq!(rows[1].len(), 8, "{table}");
+    assert!(stderr(&out).contains("boundary"), "{}", stderr(&out));
+}

@@ -321,3 +321,54 @@ fn found_loops_have_no_self_crossings_on_m2() {
         }
     }
 }
+
+/// Searches skipping the nodes outside the start's return class
+/// ([`LoopSearch::within`]) find exactly the loops of the full searches, with obstacles
+/// kept apart or not, unbounded and bounded.
+#[test]
+fn return_classes_leave_searches_unchanged() {
+    use dualloops::propagate::ReturnClasses;
+    let meshes = [("demo", shapes::demo()), ("genus 2", shapes::genus2(2))];
+    for (name, mesh) in &meshes {
+        let setup = setup(mesh);
+        let mesh = setup.field.mesh();
+        for apart in [true, false] {
+            let mut obstacles = Obstacles::new(mesh, setup.graph.k_ring()).keep_apart(apart);
+            let mut scratch = SearchScratch::default();
+            let mut pruned = 0;
+            // Loops added greedily from a fixed sweep of starts, checking the starts at
+            // every fifth vertex against each new set of obstacles.
+            for round in 0..3 {
+                let search =
+                    LoopSearch::new(mesh, &setup.covering, &setup.graph).avoiding(&obstacles);
+                let classes: ReturnClasses = search.return_classes();
+                let within = search.within(&classes);
+                let mut next = None;
+                for v in (round..mesh.n_vertices() as u32).step_by(5) {
+                    for s in 0..4 {
+                        let full = search.minimal_loop(v, s, f64::INFINITY, &mut scratch);
+                        let fast = within.minimal_loop(v, s, f64::INFINITY, &mut scratch);
+                        assert_eq!(full, fast, "{name} apart={apart} round {round} ({v}, {s})");
+                        if classes.component(4 * v + u32::from(s)).is_none() {
+                            pruned += 1;
+                            assert!(full.is_none());
+                        }
+                        if let Some(lp) = &full {
+                            let bound = lp.cost * 1.01;
+                            assert_eq!(
+                                search.minimal_loop(v, s, bound, &mut scratch),
+                                within.minimal_loop(v, s, bound, &mut scratch),
+                            );
+                            if next.is_none() && obstacles.admits(mesh, lp) {
+                                next = Some(lp.clone());
+                            }
+                        }
+                    }
+                }
+                let Some(lp) = next else { break };
+                obstacles.add_loop(mesh, &lp);
+            }
+            eprintln!("{name} apart={apart}: {pruned} starts on no cycle");
+        }
+    }
+}

@@ -12,4 +12,4 @@ pub use graph::{
     exponential_map,
 };
 pub use obstacles::{Obstacles, PassFlags};
-pub use search::{Loop, LoopSearch, OddCrossing, SearchScratch};
+pub use search::{Loop, LoopSearch, OddCrossing, ReturnClasses, SearchScratch};

@@ -271,6 +271,25 @@ impl Obstacles {
         Some(out)
     }
 
+    /// Whether [`Obstacles::step`] along `h` from sheet `su` to `sw` succeeds for some
+    /// flags: `false` only for the refusals that hold whatever the flags (a refused
+    /// vertex, running along a transversal loop).
+    #[inline]
+    pub fn may_step(&self, mesh: &TriMesh, h: u32, su: u8, sw: u8) -> bool {
+        let u = mesh.tail(h);
+        let w = mesh.head(h);
+        let at_u = &self.passes[u as usize];
+        if at_u.is_empty() && self.passes[w as usize].is_empty() {
+            return true;
+        }
+        if self.refuses(w, sw) {
+            return false;
+        }
+        !at_u
+            .iter()
+            .any(|p| p.m2 != su % 2 && (w == p.prev || w == p.next))
+    }
+
     /// Marks the vertices within `radius` edges of `vertices` as near a loop.
     fn mark_near(&mut self, mesh: &TriMesh, vertices: &[u32]) {
         let mut frontier: Vec<u32> = vertices.to_vec();

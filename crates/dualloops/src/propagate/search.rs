@@ -72,30 +72,47 @@ impl Loop {
 /// Reusable per-thread state of a search, so that a search allocates nothing once warm.
 #[derive(Debug, Default)]
 pub struct SearchScratch {
-    dist: Vec<f32>,
-    parent_edge: Vec<u32>,
-    parent_node: Vec<u32>,
-    flags: Vec<PassFlags>,
-    stamp: Vec<u32>,
+    /// Per lifted node, its label: one record, so that a relaxation touches one cache
+    /// line (the node arrays are far larger than the caches).
+    labels: Vec<Label>,
     epoch: u32,
     heap: RadixHeapMap<Reverse<u32>, u32>,
     support: Vec<u32>,
+}
+
+/// A node's label in a search.
+#[derive(Debug, Clone, Copy)]
+struct Label {
+    flags: PassFlags,
+    dist: f32,
+    /// The search the label is of: valid only if equal to the current epoch.
+    stamp: u32,
+    parent_edge: u32,
+    parent_node: u32,
+}
+
+impl Default for Label {
+    fn default() -> Self {
+        Label {
+            flags: 0,
+            dist: 0.0,
+            stamp: 0,
+            parent_edge: NONE,
+            parent_node: NONE,
+        }
+    }
 }
 
 impl SearchScratch {
     fn prepare(&mut self, nodes: usize) {
         // Grow only: a plain search after a parity search (twice the nodes) keeps the
         // arrays. Entries are valid only when stamped with the current epoch.
-        if self.dist.len() < nodes {
-            self.dist.resize(nodes, 0.0);
-            self.parent_edge.resize(nodes, NONE);
-            self.parent_node.resize(nodes, NONE);
-            self.flags.resize(nodes, 0);
-            self.stamp.resize(nodes, 0);
+        if self.labels.len() < nodes {
+            self.labels.resize(nodes, Label::default());
         }
         self.epoch = self.epoch.wrapping_add(1);
         if self.epoch == 0 {
-            self.stamp.fill(0);
+            self.labels.iter_mut().for_each(|l| l.stamp = 0);
             self.epoch = 1;
         }
         self.heap.clear();
@@ -146,6 +163,28 @@ impl OddCrossing {
     }
 }
 
+/// The strongly connected components of the lifted graph with the moves the obstacles
+/// allow for some front flags ([`Obstacles::may_step`]): a superset of the moves of any
+/// search avoiding them. A node outside the start's component cannot lead back to the
+/// start, so a search may skip it without changing its result (no path to a node of the
+/// component runs through it, so no label of one depends on it), and a start on no
+/// cycle has no loop at all. Valid for the obstacles as they were when computed.
+#[derive(Debug, Clone, Default)]
+pub struct ReturnClasses {
+    /// The component of every lifted node 4 v + s; [`u32::MAX`] for a node on no cycle.
+    component: Vec<u32>,
+}
+
+impl ReturnClasses {
+    /// The component of lifted node `node` (4 v + s), `None` if it is on no cycle.
+    pub fn component(&self, node: u32) -> Option<u32> {
+        self.component
+            .get(node as usize)
+            .copied()
+            .filter(|&c| c != NONE)
+    }
+}
+
 /// Searches minimal loops on a propagation graph.
 #[derive(Debug, Clone, Copy)]
 pub struct LoopSearch<'a> {
@@ -154,6 +193,7 @@ pub struct LoopSearch<'a> {
     graph: &'a PropagationGraph,
     obstacles: Option<&'a Obstacles>,
     odd: Option<&'a OddCrossing>,
+    classes: Option<&'a ReturnClasses>,
 }
 
 impl<'a> LoopSearch<'a> {
@@ -165,6 +205,7 @@ impl<'a> LoopSearch<'a> {
             graph,
             obstacles: None,
             odd: None,
+            classes: None,
         }
     }
 
@@ -174,6 +215,110 @@ impl<'a> LoopSearch<'a> {
             obstacles: Some(obstacles),
             ..self
         }
+    }
+
+    /// The same search, skipping the nodes that cannot lead back to the start: `classes`
+    /// must be [`LoopSearch::return_classes`] of this search's graph and obstacles as
+    /// they are. The result is unchanged; it only saves work (searches that find no loop
+    /// otherwise settle every node they reach). Not used by parity searches
+    /// ([`LoopSearch::crossing_odd`]), whose lifted graph is another.
+    pub fn within(self, classes: &'a ReturnClasses) -> Self {
+        LoopSearch {
+            classes: Some(classes),
+            ..self
+        }
+    }
+
+    /// The return classes ([`ReturnClasses`]) of the lifted graph with this search's
+    /// obstacles (iterative Tarjan over the 4 V lifted nodes).
+    pub fn return_classes(&self) -> ReturnClasses {
+        let n = 4 * self.graph.n_vertices();
+        let mut index = vec![NONE; n];
+        let mut low = vec![0u32; n];
+        let mut on_stack = vec![false; n];
+        let mut component = vec![NONE; n];
+        let mut stack: Vec<u32> = Vec::new();
+        // (node, next edge, end of its edges)
+        let mut calls: Vec<(u32, u32, u32)> = Vec::new();
+        let mut support = Vec::new();
+        let (mut counter, mut components) = (0u32, 0u32);
+        let edges_of = |node: u32| self.graph.edges(node / 4, (node % 4) as u8);
+        // Numbers a node on first reaching it and starts walking its edges.
+        macro_rules! discover {
+            ($m:expr) => {{
+                let m: u32 = $m;
+                index[m as usize] = counter;
+                low[m as usize] = counter;
+                counter += 1;
+                stack.push(m);
+                on_stack[m as usize] = true;
+                let r = edges_of(m);
+                calls.push((m, r.start, r.end));
+            }};
+        }
+        for root in 0..n as u32 {
+            if index[root as usize] != NONE {
+                continue;
+            }
+            discover!(root);
+            while let Some(top) = calls.last_mut() {
+                let (node, next, end) = *top;
+                if next < end {
+                    top.1 += 1;
+                    let e = next;
+                    let (v, s) = (node / 4, (node % 4) as u8);
+                    if !self.may_take(v, s, e, &mut support) {
+                        continue;
+                    }
+                    let ts = (s + self.graph.transition(e)) % 4;
+                    let m = 4 * self.graph.target(e) + u32::from(ts);
+                    if index[m as usize] == NONE {
+                        discover!(m);
+                    } else if on_stack[m as usize] {
+                        low[node as usize] = low[node as usize].min(index[m as usize]);
+                    }
+                    continue;
+                }
+                calls.pop();
+                if let Some(&(parent, _, _)) = calls.last() {
+                    low[parent as usize] = low[parent as usize].min(low[node as usize]);
+                }
+                if low[node as usize] == index[node as usize] {
+                    // A single node is on no cycle (no graph edge leads to its own tail).
+                    let single = stack.last() == Some(&node);
+                    while let Some(m) = stack.pop() {
+                        on_stack[m as usize] = false;
+                        if !single {
+                            component[m as usize] = components;
+                        }
+                        if m == node {
+                            break;
+                        }
+                    }
+                    components += u32::from(!single);
+                }
+            }
+        }
+        ReturnClasses { component }
+    }
+
+    /// Whether graph edge `e` out of (`v`, `s`) is a move the obstacles allow for some
+    /// front flags (every edge without obstacles).
+    fn may_take(&self, v: u32, s: u8, e: u32, support: &mut Vec<u32>) -> bool {
+        let Some(o) = self.obstacles.filter(|o| o.near(v)) else {
+            return true;
+        };
+        support.clear();
+        self.graph.support(e, support);
+        let mut sheet = s;
+        for &h in support.iter() {
+            let next = self.covering.step(h, sheet);
+            if !o.may_step(self.mesh, h, sheet, next) {
+                return false;
+            }
+            sheet = next;
+        }
+        true
     }
 
     /// The same search, for loops that cross the edges of `odd` an odd number of times
@@ -210,8 +355,17 @@ impl<'a> LoopSearch<'a> {
         {
             return None;
         }
-        scratch.prepare(nodes);
         let start = 4 * vertex + u32::from(sheet);
+        // Only nodes of the start's return class can lead back to it (parity searches
+        // run on another lifted graph and are not pruned).
+        let class = match self.classes.filter(|_| self.odd.is_none()) {
+            Some(c) => match c.component(start) {
+                Some(k) => Some((c, k)),
+                None => return None, // the start is on no cycle
+            },
+            None => None,
+        };
+        scratch.prepare(nodes);
         // Without the parity constraint every node has parity 0.
         let goal = if self.odd.is_some() {
             start + layer
@@ -219,9 +373,10 @@ impl<'a> LoopSearch<'a> {
             start
         };
         let epoch = scratch.epoch;
-        scratch.dist[start as usize] = 0.0;
-        scratch.flags[start as usize] = 0;
-        scratch.stamp[start as usize] = epoch;
+        let first = &mut scratch.labels[start as usize];
+        first.dist = 0.0;
+        first.flags = 0;
+        first.stamp = epoch;
         scratch.heap.push(Reverse(0.0f32.to_bits()), start);
         let mut best = if bound.is_finite() {
             bound as f32
@@ -235,7 +390,8 @@ impl<'a> LoopSearch<'a> {
             if d >= best {
                 break;
             }
-            if bits != scratch.dist[n as usize].to_bits() {
+            let label = scratch.labels[n as usize];
+            if bits != label.dist.to_bits() {
                 continue; // a stale entry
             }
             let parity = u32::from(n >= layer);
@@ -243,10 +399,15 @@ impl<'a> LoopSearch<'a> {
             let (v, s) = (lifted / 4, (lifted % 4) as u8);
             let constrained = self.obstacles.filter(|o| o.near(v));
             let odd = self.odd.filter(|o| o.near[v as usize]);
-            let flags = scratch.flags[n as usize];
+            let flags = label.flags;
             for e in self.graph.edges(v, s) {
                 let t = self.graph.target(e);
                 let ts = (s + self.graph.transition(e)) % 4;
+                if let Some((c, k)) = class
+                    && c.component.get((4 * t + u32::from(ts)) as usize) != Some(&k)
+                {
+                    continue; // cannot lead back to the start
+                }
                 let nd = d + self.graph.weight(e);
                 let (new_flags, flip) = if constrained.is_none() && odd.is_none() {
                     (0, 0)
@@ -267,12 +428,15 @@ impl<'a> LoopSearch<'a> {
                     continue;
                 }
                 let mi = m as usize;
-                if scratch.stamp[mi] != epoch || nd < scratch.dist[mi] {
-                    scratch.stamp[mi] = epoch;
-                    scratch.dist[mi] = nd;
-                    scratch.parent_edge[mi] = e;
-                    scratch.parent_node[mi] = n;
-                    scratch.flags[mi] = new_flags;
+                let l = &mut scratch.labels[mi];
+                if l.stamp != epoch || nd < l.dist {
+                    *l = Label {
+                        flags: new_flags,
+                        dist: nd,
+                        stamp: epoch,
+                        parent_edge: e,
+                        parent_node: n,
+                    };
                     scratch.heap.push(Reverse(nd.to_bits()), m);
                 }
             }
@@ -283,8 +447,9 @@ impl<'a> LoopSearch<'a> {
         let mut graph_edges = vec![best_edge];
         let mut n = best_from;
         while n != start {
-            graph_edges.push(scratch.parent_edge[n as usize]);
-            n = scratch.parent_node[n as usize];
+            let l = scratch.labels[n as usize];
+            graph_edges.push(l.parent_edge);
+            n = l.parent_node;
         }
         graph_edges.reverse();
         Some(self.embed(vertex, sheet, graph_edges, &mut scratch.support))

@@ -23,7 +23,9 @@ use crate::crossing::{PathRef, count_crossings, count_self_crossings};
 use crate::field::CrossField;
 use crate::mesh::TriMesh;
 use crate::ord_f64::OrdF64;
-use crate::propagate::{Loop, LoopSearch, Obstacles, OddCrossing, PropagationGraph, SearchScratch};
+use crate::propagate::{
+    Loop, LoopSearch, Obstacles, OddCrossing, PropagationGraph, ReturnClasses, SearchScratch,
+};
 use crate::union_find::UnionFind;
 
 /// Options of the greedy.
@@ -117,6 +119,9 @@ struct Greedy<'a> {
     candidates: Vec<Candidate>,
     stats: SeparationStats,
     start_stride: usize,
+    /// The return classes of the lifted graph with the obstacles, and the loop count
+    /// they are for: they let searches skip what cannot close a loop.
+    classes: Option<(usize, ReturnClasses)>,
 }
 
 /// Runs the greedy on a field, its covering and propagation graph.
@@ -149,6 +154,7 @@ pub fn separate(
         loops: Vec::new(),
         candidates: Vec::new(),
         start_stride: options.start_stride,
+        classes: None,
     };
     greedy.run(options);
     let mut arrangement = Arrangement::new(mesh, field.singularities(), &greedy.loops)?;
@@ -294,6 +300,15 @@ impl Greedy<'_> {
             }
         }
         let search = LoopSearch::new(mesh, self.covering, self.graph).avoiding(&self.obstacles);
+        // The classes change with the obstacles only: once per loop added.
+        let loops = self.obstacles.n_loops();
+        if self.classes.as_ref().is_none_or(|(n, _)| *n != loops) {
+            self.classes = Some((loops, search.return_classes()));
+        }
+        let search = match &self.classes {
+            Some((_, classes)) => search.within(classes),
+            None => search,
+        };
         let (found, searches) = self.cheapest_cut(search, &path, &starts, self.start_stride);
         self.stats.searches += searches;
         if found.is_some() || i < self.stats.indicators {

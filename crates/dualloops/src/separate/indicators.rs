@@ -169,6 +169,9 @@ struct Tree {
     generators: Vec<u32>,
     /// Their edges, in the same order.
     generator_edges: Vec<u32>,
+    /// Whether `up` is a forest of twins ([`forest_of_twins`]), as the construction
+    /// builds it; SIs on a tree that is not fall back to their materialised paths.
+    forest: bool,
 }
 
 /// One indicator of the construction, in O(1) space.
@@ -383,11 +386,13 @@ impl SeparationIndicators {
                 let (up, dist) = geometry.tree(s.vertex);
                 let generators = geometry.generators(s.vertex, &up, &dist);
                 let generator_edges = generators.iter().map(|&h| mesh.edge(h)).collect();
+                let forest = forest_of_twins(&up, mesh.twins());
                 Tree {
                     up,
                     dist,
                     generators,
                     generator_edges,
+                    forest,
                 }
             })
             .collect();
@@ -696,29 +701,33 @@ impl SeparationIndicators {
                 if firsts.is_empty() && seconds.is_empty() {
                     return (Vec::new(), Vec::new());
                 }
-                if !tc.fill(&self.trees[t].up, &self.twin, &self.matching, cut) {
+                let tree = &self.trees[t];
+                if !tree.forest {
                     return (Vec::new(), Vec::new()); // left out: those SIs fall back
                 }
-                let at = |f: u32| (f as usize) < tc.faces.len();
+                let up = &tree.up;
+                let at = |f: u32| (f as usize) < up.len();
+                tc.reset(up.len());
+                let mut count = |f: u32| tc.counts(f, up, &self.twin, &self.matching, cut);
                 let mut a_parts = Vec::with_capacity(firsts.len());
                 for &k in firsts {
                     let r = record(k as usize);
                     let part = match r.junction {
-                        _ if r.class == 0 => {
-                            at(r.link).then(|| (tc.faces[r.link as usize].down, 0))
-                        }
+                        _ if r.class == 0 => at(r.link).then(|| (count(r.link).down, 0)),
                         Junction::Across => {
                             let f1 = r.link / 3;
                             at(f1).then(|| {
-                                let d = tc.faces[f1 as usize].dir;
+                                let fc = count(f1);
+                                let d = fc.dir;
                                 let m = self.matching.get(r.link as usize).copied().unwrap_or(0);
                                 let step = rotated(cut.pass_counts(r.link), d);
-                                (added(tc.faces[f1 as usize].down, step), (d + m) % 4)
+                                (added(fc.down, step), (d + m) % 4)
                             })
                         }
-                        Junction::At(c) => {
-                            at(c).then(|| (tc.faces[c as usize].down, tc.faces[c as usize].dir))
-                        }
+                        Junction::At(c) => at(c).then(|| {
+                            let fc = count(c);
+                            (fc.down, fc.dir)
+                        }),
                         Junction::Broken => None,
                     };
                     if let Some((lifts, d)) = part {
@@ -734,7 +743,7 @@ impl SeparationIndicators {
                         Junction::Broken => None,
                     };
                     if let Some(f) = face.filter(|&f| at(f)) {
-                        b_parts.push((k, tc.faces[f as usize].up));
+                        b_parts.push((k, count(f).up));
                     }
                 }
                 (a_parts, b_parts)
@@ -1026,63 +1035,114 @@ struct FaceCounts {
     up: Lifts,
     /// Direction index in f of the root → f path's lift 0 (its last `dirs` entry).
     dir: u8,
-    done: bool,
 }
 
-/// The crossing counts of the tree paths of one forest against one loop, for every face
-/// (scratch of [`SeparationIndicators::cut_by`], reused between forests; one record per
-/// face so that a parent's look-up is one cache line).
+/// The crossing counts of the tree paths of one forest against one loop, computed for the
+/// faces asked and their ancestors only (scratch of [`SeparationIndicators::cut_by`],
+/// reused between forests; one record per face so that a parent's look-up is one cache
+/// line; `stamp` says which records are of the current forest).
 #[derive(Debug, Default)]
 struct TreeCounts {
     faces: Vec<FaceCounts>,
+    stamp: Vec<u32>,
+    epoch: u32,
     chain: Vec<u32>,
 }
 
 impl TreeCounts {
-    /// Fills the counts of `up` (a forest's parent half-edges) against `cut`; false if it
-    /// is not a forest of twins (never for one the construction built).
-    fn fill(&mut self, up: &[u32], twin: &[u32], matching: &[u8], cut: &LoopCut) -> bool {
-        let nf = up.len();
-        self.faces.clear();
-        self.faces.resize(nf, FaceCounts::default());
-        let m = |h: u32| matching.get(h as usize).copied().unwrap_or(0);
-        for f in 0..nf as u32 {
-            // Climb to a finished face or a root, then finish the chain top-down: parents
-            // before children without storing an order.
-            self.chain.clear();
-            let mut cur = f;
-            while !self.faces[cur as usize].done {
-                self.chain.push(cur);
-                let u = up[cur as usize];
-                if u == NONE {
-                    break;
-                }
-                let Some(&x) = twin.get(u as usize) else {
-                    return false;
-                };
-                if x as usize / 3 >= nf || self.chain.len() > nf {
-                    return false; // dangling, or a cycle
-                }
-                cur = x / 3;
-            }
-            while let Some(c) = self.chain.pop() {
-                let c = c as usize;
-                let u = up[c];
-                let mut fc = FaceCounts {
-                    done: true,
-                    ..FaceCounts::default()
-                };
-                if u != NONE {
-                    // Parent p, entered from p across x = twin(u); left upwards across u.
-                    let x = twin[u as usize];
-                    let p = self.faces[(x / 3) as usize];
-                    fc.down = added(p.down, rotated(cut.pass_counts(x), p.dir));
-                    fc.dir = (p.dir + m(x)) % 4;
-                    fc.up = added(cut.pass_counts(u), rotated(p.up, m(u)));
-                }
-                self.faces[c] = fc;
-            }
+    /// Forgets the counts, for a forest of `nf` faces.
+    fn reset(&mut self, nf: usize) {
+        if self.faces.len() < nf {
+            self.faces.resize(nf, FaceCounts::default());
+            self.stamp.resize(nf, 0);
         }
-        true
+        self.epoch = self.epoch.wrapping_add(1);
+        if self.epoch == 0 {
+            self.stamp.fill(0);
+            self.epoch = 1;
+        }
     }
+
+    /// The counts of face `f` of `up` (a forest of twins, see [`forest_of_twins`];
+    /// `f < up.len()`) against `cut`: climbs to a finished face or a root, then finishes
+    /// the chain top-down, parents before children.
+    fn counts(
+        &mut self,
+        f: u32,
+        up: &[u32],
+        twin: &[u32],
+        matching: &[u8],
+        cut: &LoopCut,
+    ) -> FaceCounts {
+        let nf = up.len();
+        let m = |h: u32| matching.get(h as usize).copied().unwrap_or(0);
+        // The half-edge across from `u` into the parent, if any.
+        let parent = |u: u32| {
+            if u == NONE {
+                return None;
+            }
+            twin.get(u as usize)
+                .copied()
+                .filter(|&x| ((x / 3) as usize) < nf)
+        };
+        self.chain.clear();
+        let mut cur = f;
+        while (cur as usize) < nf && self.stamp[cur as usize] != self.epoch {
+            self.chain.push(cur);
+            let u = up[cur as usize];
+            // A forest of twins has no dangling parent or cycle; be safe all the same.
+            let Some(x) = parent(u) else {
+                break;
+            };
+            if self.chain.len() > nf {
+                break;
+            }
+            cur = x / 3;
+        }
+        while let Some(c) = self.chain.pop() {
+            let c = c as usize;
+            let u = up[c];
+            let mut fc = FaceCounts::default();
+            if let Some(x) = parent(u) {
+                // Parent p, entered from p across x = twin(u); left upwards across u.
+                let p = self.faces[(x / 3) as usize];
+                fc.down = added(p.down, rotated(cut.pass_counts(x), p.dir));
+                fc.dir = (p.dir + m(x)) % 4;
+                fc.up = added(cut.pass_counts(u), rotated(p.up, m(u)));
+            }
+            self.faces[c] = fc;
+            self.stamp[c] = self.epoch;
+        }
+        self.faces.get(f as usize).copied().unwrap_or_default()
+    }
+}
+
+/// Whether `up` (per face, the half-edge whose twin lies in the parent, or [`NONE`]) is a
+/// forest of twins: every parent half-edge has a twin in range and no climb cycles.
+fn forest_of_twins(up: &[u32], twin: &[u32]) -> bool {
+    let nf = up.len();
+    let mut done = vec![false; nf];
+    let mut chain = Vec::new();
+    for f in 0..nf as u32 {
+        chain.clear();
+        let mut cur = f;
+        while !done[cur as usize] {
+            chain.push(cur);
+            let u = up[cur as usize];
+            if u == NONE {
+                break;
+            }
+            let Some(&x) = twin.get(u as usize) else {
+                return false;
+            };
+            if x as usize / 3 >= nf || chain.len() > nf {
+                return false; // dangling, or a cycle
+            }
+            cur = x / 3;
+        }
+        for &c in &chain {
+            done[c as usize] = true;
+        }
+    }
+    true
 }
