@@ -46,12 +46,16 @@ fn check_invariants(name: &str, surface: &TriMesh, layout: &Layout) {
     for (n, node) in layout.nodes.iter().enumerate() {
         assert_eq!(node.valence, ends[n], "{name}: node {n} valence");
     }
-    // The refined surface is the input split in four, and the patches partition it.
-    assert_eq!(
+    // The refined surface is the input split in four (once or more: the pipeline may
+    // subdivide, the layout refine twice), and the patches partition it.
+    let ratio = layout.mesh.n_faces() / surface.n_faces();
+    assert!(
+        ratio >= 4 && ratio.is_power_of_two() && ratio.trailing_zeros() % 2 == 0,
+        "{name}: {} refined faces from {}",
         layout.mesh.n_faces(),
-        4 * surface.n_faces(),
-        "{name}: refined faces"
+        surface.n_faces()
     );
+    assert_eq!(layout.mesh.n_faces(), ratio * surface.n_faces());
     let assigned: f64 = layout.patches.iter().map(|p| p.area).sum();
     let unassigned: f64 = (0..layout.mesh.n_faces() as u32)
         .filter(|&f| layout.face_patch[f as usize] == NO_PATCH)
@@ -165,4 +169,59 @@ fn layout_does_not_depend_on_threads() {
     assert_eq!(a.face_patch, b.face_patch);
     assert_eq!(a.arcs, b.arcs);
     assert_eq!(a.nodes, b.nodes);
+}
+
+/// The pipeline subdivides a surface too coarse for its loops: a cube of 12 triangles
+/// (every vertex singular, no vertex between two singularities) gives no valid layout
+/// as it is, and the cube's 8 nodes, 12 arcs and 6 patches once subdivided. A surface
+/// fine enough is laid out in one attempt, as it is.
+#[test]
+fn the_pipeline_subdivides_a_surface_too_coarse_for_its_loops() {
+    use dualloops::field::{FieldOptions, cross_field};
+    use dualloops::pipeline::{PipelineOptions, loops_and_layout};
+
+    let corners: Vec<DVec3> = (0..8)
+        .map(|i| DVec3::new(f64::from(i & 1), f64::from((i >> 1) & 1), f64::from(i >> 2)))
+        .collect();
+    // Two triangles per side, counter-clockwise seen from outside.
+    let quads = [
+        [0, 2, 3, 1],
+        [4, 5, 7, 6],
+        [0, 1, 5, 4],
+        [2, 6, 7, 3],
+        [0, 4, 6, 2],
+        [1, 3, 7, 5],
+    ];
+    let triangles: Vec<[u32; 3]> = quads
+        .iter()
+        .flat_map(|&[a, b, c, d]| [[a, b, c], [a, c, d]])
+        .collect();
+    let cube = TriMesh::new(corners, triangles).unwrap();
+    assert!(cube.signed_volume() > 0.0, "outward normals");
+    let field = cross_field(&cube, &FieldOptions::default()).unwrap();
+    assert_eq!(field.singularities().len(), 8);
+    let run = loops_and_layout(field, &PipelineOptions::default(), |_| {}).unwrap();
+    assert_eq!(run.subdivisions, 1);
+    assert!(!run.loops_along);
+    check_valid("cube", &cube, &run.layout);
+    assert_eq!(run.field.singularities().len(), 8);
+    assert_eq!(run.layout.nodes.len(), 8);
+    assert!(run.layout.nodes.iter().all(|n| n.valence == 3));
+    assert_eq!(run.layout.arcs.len(), 12);
+    assert_eq!(run.layout.patches.len(), 6);
+
+    let demo = shapes::demo();
+    let field = cross_field(&demo, &FieldOptions::default()).unwrap();
+    let run = loops_and_layout(field, &PipelineOptions::default(), |_| {}).unwrap();
+    assert_eq!((run.subdivisions, run.attempts), (0, 1));
+    check_valid("demo", &demo, &run.layout);
+    // Without subdividing, the cube stays invalid (the budget is respected).
+    let field = cross_field(&cube, &FieldOptions::default()).unwrap();
+    let none = PipelineOptions {
+        max_subdivisions: 0,
+        ..PipelineOptions::default()
+    };
+    let run = loops_and_layout(field, &none, |_| {}).unwrap();
+    assert_eq!(run.subdivisions, 0);
+    assert!(!run.layout.checks.valid);
 }
