@@ -50,7 +50,7 @@ fn check_invariants(name: &str, surface: &TriMesh, layout: &Layout) {
     // subdivide, the layout refine twice), and the patches partition it.
     let ratio = layout.mesh.n_faces() / surface.n_faces();
     assert!(
-        ratio >= 4 && ratio.is_power_of_two() && ratio.trailing_zeros() % 2 == 0,
+        ratio >= 4 && ratio.is_power_of_two() && ratio.trailing_zeros().is_multiple_of(2),
         "{name}: {} refined faces from {}",
         layout.mesh.n_faces(),
         surface.n_faces()
