@@ -41,18 +41,12 @@ pub fn run(args: &LayoutArgs) -> Result<(), CliError> {
     pool.install(|| pipeline(args))
 }
 
-/// The stages run on one surface: the field, the dual loops, the layout, and the
-/// report with every section they fill.
+/// The stages run on one surface: the field, the dual loops and the layout (on the
+/// field's surface, subdivided if the loops needed room), and the report with every
+/// section they fill.
 pub struct Stages {
-    /// The cross field the loops live on (on the field stage's mesh, subdivided
-    /// `subdivisions` times).
-    pub field: CrossField,
-    /// How many times the surface was subdivided to give its loops room.
-    pub subdivisions: u32,
-    /// The dual loops and their arrangement.
-    pub separation: Separation,
-    /// The quad layout (on the field's mesh refined once more).
-    pub layout: Layout,
+    /// The loops, their field and the layout.
+    pub run: LayoutRun,
     /// The report.
     pub report: Report,
 }
@@ -70,7 +64,7 @@ pub fn run_stages(
         ..FieldOptions::default()
     };
     progress.stage("field");
-    let run = field::compute(surface, &options)?;
+    let field_run = field::compute(surface, &options)?;
     let options = PipelineOptions {
         propagation: PropagationOptions {
             alpha,
@@ -78,7 +72,19 @@ pub fn run_stages(
         },
         ..PipelineOptions::default()
     };
-    let stages = loops_and_layout(run.field.clone(), &options, |stage| {
+    // The field section first, so that the field itself can move on to the loops.
+    let mut report = field::report(
+        surface,
+        &field_run,
+        feature_angle.unwrap_or(INFO_SHARP_ANGLE_DEG),
+        start,
+    );
+    report.params = Some(ParamsReport {
+        alpha,
+        k_ring: K_RING,
+        feature_angle_deg: feature_angle,
+    });
+    let run = loops_and_layout(field_run.field, &options, |stage| {
         progress.stage(match stage {
             Stage::Loops => "loops",
             Stage::Layout => "layout",
@@ -89,43 +95,25 @@ pub fn run_stages(
         stage: e.stage(),
         message: e.to_string(),
     })?;
-    let mut report = field::report(
-        surface,
-        &run,
-        feature_angle.unwrap_or(INFO_SHARP_ANGLE_DEG),
-        start,
-    );
-    report.params = Some(ParamsReport {
-        alpha,
-        k_ring: K_RING,
-        feature_angle_deg: feature_angle,
-    });
-    let LayoutRun { seconds, .. } = stages;
-    let (mean_dev, max_dev) =
-        loop_deviation(&stages.field, &stages.covering, &stages.separation.loops);
+    let loops = &run.separation.loops;
+    let (mean_dev, max_dev) = loop_deviation(&run.field, &run.covering, loops);
     report.loops = Some(LoopsReport {
-        count: stages.separation.loops.len(),
-        total_cost: stages.separation.loops.iter().map(|l| l.cost).sum(),
+        count: loops.len(),
+        total_cost: loops.iter().map(|l| l.cost).sum(),
         extra_added: 0,
         extra_removed: 0,
         mean_abs_deviation_deg: mean_dev,
         max_abs_deviation_deg: max_dev,
     });
-    report.arrangement = Some(arrangement_report(&stages.separation));
-    report.layout = Some(layout_report(&stages.layout));
-    report.timings_s.covering = Some(seconds.covering);
-    report.timings_s.loops = Some(seconds.loops);
+    report.arrangement = Some(arrangement_report(&run.separation));
+    report.layout = Some(layout_report(&run.layout));
+    report.timings_s.covering = Some(run.seconds.covering);
+    report.timings_s.loops = Some(run.seconds.loops);
     // The arrangement is rebuilt inside `build_layout`, so its time is in `primal`.
-    report.timings_s.primal = Some(seconds.primal);
+    report.timings_s.primal = Some(run.seconds.primal);
     report.timings_s.total = Some(start.elapsed().as_secs_f64());
     report.peak_memory_bytes = peak_memory_bytes();
-    Ok(Stages {
-        field: stages.field,
-        separation: stages.separation,
-        layout: stages.layout,
-        subdivisions: stages.subdivisions,
-        report,
-    })
+    Ok(Stages { run, report })
 }
 
 fn pipeline(args: &LayoutArgs) -> Result<(), CliError> {
@@ -151,7 +139,7 @@ fn pipeline(args: &LayoutArgs) -> Result<(), CliError> {
     if args.json {
         print_json(&stages.report)?;
     }
-    let checks = &stages.layout.checks;
+    let checks = &stages.run.layout.checks;
     if !checks.valid {
         return Err(CliError::Stage {
             stage: "layout",
@@ -172,8 +160,8 @@ fn pipeline(args: &LayoutArgs) -> Result<(), CliError> {
         });
     }
     if !args.quiet && !args.json {
-        let l = &stages.layout;
-        let subdivided = match stages.subdivisions {
+        let l = &stages.run.layout;
+        let subdivided = match stages.run.subdivisions {
             0 => String::new(),
             1 => " (on the surface subdivided once, to give the loops room)".to_owned(),
             n => format!(" (on the surface subdivided {n} times, to give the loops room)"),
@@ -186,7 +174,7 @@ fn pipeline(args: &LayoutArgs) -> Result<(), CliError> {
             l.nodes.len(),
             l.irregular_nodes(),
             l.arcs.len(),
-            stages.separation.loops.len(),
+            stages.run.separation.loops.len(),
             files
                 .iter()
                 .map(|(name, _)| *name)
@@ -201,7 +189,7 @@ fn pipeline(args: &LayoutArgs) -> Result<(), CliError> {
 /// The name and contents of every output file but `report.json`, all computed before
 /// any is written, so that a failure leaves the output folder as it was.
 fn files(stages: &Stages, output: &Path) -> Result<Vec<(&'static str, Vec<u8>)>, CliError> {
-    let (field, layout) = (&stages.field, &stages.layout);
+    let (field, layout) = (&stages.run.field, &stages.run.layout);
     let colours = layout_files::face_colours(layout);
     let ply = layout_files::patches_ply(layout, &colours).map_err(|source| CliError::Output {
         path: output.join("patches.ply"),
@@ -209,7 +197,7 @@ fn files(stages: &Stages, output: &Path) -> Result<Vec<(&'static str, Vec<u8>)>,
     })?;
     Ok(vec![
         ("singularities.obj", field::singularities_obj(field)),
-        ("loops.obj", loops_obj(field, &stages.separation.loops)),
+        ("loops.obj", loops_obj(field, &stages.run.separation.loops)),
         ("layout.obj", layout_files::layout_obj(layout)),
         ("patches.ply", ply),
         (

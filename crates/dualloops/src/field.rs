@@ -190,9 +190,12 @@ impl CrossField {
         {
             return Err(FieldError::Subdivide("the elements were renumbered".into()));
         }
-        let children = |v: &[f64]| v.iter().flat_map(|&x| [x; 4]).collect::<Vec<f64>>();
-        let frame = self.frame.iter().flat_map(|&x| [x; 4]).collect();
-        Ok(finish(mesh, frame, children(&self.angle), self.edges_split))
+        Ok(finish(
+            mesh,
+            per_child(&self.frame),
+            per_child(&self.angle),
+            self.edges_split,
+        ))
     }
     /// The smallest angle between `dir` (a tangent vector of face `f`) and any of the
     /// cross's four directions there, in radians, in [0, π/4].
@@ -230,6 +233,11 @@ pub fn cross_field_with_curvature(
         field = finish(mesh, frame, angle, total);
     }
     Ok(field)
+}
+
+/// A per-face value repeated for the four children of every face.
+fn per_child<T: Copy>(values: &[T]) -> Vec<T> {
+    values.iter().flat_map(|&x| [x; 4]).collect()
 }
 
 /// The unit-norm rounds stop once no face's cross turns by more than this (degrees).

@@ -116,8 +116,8 @@ pub struct LayoutRun {
     pub layout: Layout,
     /// How many times the surface was subdivided for this attempt.
     pub subdivisions: u32,
-    /// Whether its loops were let run along each other (no attempt with loops kept
-    /// apart gave a valid layout).
+    /// Whether its loops were let run along each other (loops kept apart left a
+    /// region that is no disc at every resolution tried).
     pub loops_along: bool,
     /// How many attempts (loops and layout) were made in all.
     pub attempts: u32,
