@@ -372,3 +372,93 @@ fn return_classes_leave_searches_unchanged() {
         }
     }
 }
+
+/// A planar `w` × `w` grid at integer coordinates, vertex `y * w + x`.
+fn flat_grid(w: u32) -> TriMesh {
+    let mut positions = Vec::new();
+    for y in 0..w {
+        for x in 0..w {
+            positions.push(DVec3::new(f64::from(x), f64::from(y), 0.0));
+        }
+    }
+    let mut triangles = Vec::new();
+    for y in 0..w - 1 {
+        for x in 0..w - 1 {
+            let (a, b) = (y * w + x, y * w + x + 1);
+            let (c, d) = (b + w, a + w);
+            triangles.extend([[a, b, c], [a, c, d]]);
+        }
+    }
+    TriMesh::new(positions, triangles).expect("a grid is a valid mesh")
+}
+
+fn loop_of(vertices: Vec<u32>, sheets: Vec<u8>) -> Loop {
+    Loop {
+        start: (vertices[0], sheets[0]),
+        vertices,
+        sheets,
+        graph_edges: Vec::new(),
+        corners: vec![0],
+        cost: 1.0,
+    }
+}
+
+#[test]
+fn a_loop_kept_apart_may_cross_itself_but_not_touch_or_overlap() {
+    let w = 10;
+    let mesh = flat_grid(w);
+    let g = |x: u32, y: u32| y * w + x;
+    let c = g(5, 5);
+    let apart = Obstacles::new(&mesh, 2).keep_apart(true);
+    let along = Obstacles::new(&mesh, 2);
+    // A figure eight through c: around the cell north-east of c, then the one
+    // south-west of it. It crosses itself at c, first heading east (sheet 0), then
+    // south: a quarter turn clockwise, sheet 3.
+    let eight = vec![c, g(6, 5), g(6, 6), g(5, 6), c, g(5, 4), g(4, 4), g(4, 5)];
+    let mut sheets = vec![0u8; 8];
+    sheets[4..].fill(3);
+    assert!(apart.admits_itself(&mesh, &loop_of(eight.clone(), sheets.clone())));
+    // Heading south on sheet 1 (north): the crossing turns against the field.
+    let mut against = sheets.clone();
+    against[4..].fill(1);
+    assert!(!apart.admits_itself(&mesh, &loop_of(eight.clone(), against)));
+    // The same crossing on one M2 sheet (0 and 2 are one M2 sheet).
+    let mut same = sheets.clone();
+    same[4..].fill(2);
+    assert!(!apart.admits_itself(&mesh, &loop_of(eight.clone(), same)));
+    // Both lobes counter-clockwise: they touch at c and do not cross.
+    let touching = vec![c, g(6, 5), g(6, 6), g(5, 6), c, g(4, 5), g(4, 4), g(5, 4)];
+    assert!(!apart.admits_itself(&mesh, &loop_of(touching.clone(), sheets.clone())));
+    // Twice around one square: every edge run over twice.
+    let square = [g(2, 2), g(3, 2), g(3, 3), g(2, 3)];
+    let twice: Vec<u32> = square.iter().chain(&square).copied().collect();
+    let mut twice_sheets = vec![0u8; 8];
+    twice_sheets[4..].fill(1);
+    assert!(!apart.admits_itself(&mesh, &loop_of(twice.clone(), twice_sheets.clone())));
+    // Out and back along a shared edge, the passes at its ends on different sheets.
+    let shared = vec![
+        c,
+        g(6, 5),
+        g(6, 6),
+        g(5, 6),
+        c,
+        g(6, 5),
+        g(7, 5),
+        g(7, 4),
+        g(6, 4),
+        g(5, 4),
+    ];
+    let mut shared_sheets = vec![0u8; 10];
+    shared_sheets[4..].fill(1);
+    assert!(!apart.admits_itself(&mesh, &loop_of(shared.clone(), shared_sheets.clone())));
+    // A simple loop is always fine; without keeping apart, everything is.
+    assert!(apart.admits_itself(&mesh, &loop_of(square.to_vec(), vec![0; 4])));
+    for (v, s) in [
+        (eight, sheets.clone()),
+        (touching, sheets.clone()),
+        (twice, twice_sheets),
+        (shared, shared_sheets),
+    ] {
+        assert!(along.admits_itself(&mesh, &loop_of(v, s)));
+    }
+}

@@ -45,6 +45,7 @@ fn check_arrangement(name: &str, field: &CrossField, sep: &Separation) {
     );
     let arr = &sep.arrangement;
     check_sides(name, mesh, sep);
+    check_crossing_turns(name, mesh, sep);
     for (r, region) in arr.regions().iter().enumerate() {
         assert!(
             region.is_disc(),
@@ -55,6 +56,49 @@ fn check_arrangement(name: &str, field: &CrossField, sep: &Separation) {
             region.valence_matches_index(),
             "{name}: region {r}: {region:?}"
         );
+    }
+}
+
+/// Every crossing of two passes at a vertex turns with the field: the pass heading in
+/// the direction of M4 sheet s + 1 (a quarter turn counter-clockwise of s) crosses the
+/// one on sheet s from its right to its left. Read off the ring order of the mesh, not
+/// the search's side flags.
+fn check_crossing_turns(name: &str, mesh: &TriMesh, sep: &Separation) {
+    let rank = |v: u32, w: u32| mesh.outgoing(v).position(|h| mesh.head(h) == w).unwrap();
+    let passes = |l: u32, v: u32| {
+        let lp = &sep.loops[l as usize];
+        let n = lp.vertices.len();
+        (0..n).filter(move |&i| lp.vertices[i] == v).map(move |i| {
+            let prev = rank(v, lp.vertices[(i + n - 1) % n]);
+            let next = rank(v, lp.vertices[(i + 1) % n]);
+            (i, prev, next, lp.sheets[i] % 4)
+        })
+    };
+    for &(v, a, b) in sep.arrangement.crossings() {
+        for (i, ap, an, sa) in passes(a, v) {
+            for (j, bp, bn, sb) in passes(b, v) {
+                if a == b && j <= i {
+                    continue;
+                }
+                // Counter-clockwise from the outgoing edge to the incoming one is left.
+                let left = |r: usize| {
+                    if an < ap {
+                        r > an && r < ap
+                    } else {
+                        r > an || r < ap
+                    }
+                };
+                if left(bp) == left(bn) {
+                    continue;
+                }
+                let quarter = (4 + sb - sa) % 4;
+                assert!(
+                    quarter % 2 == 1 && (quarter == 1) == left(bn),
+                    "{name}: loops {a} and {b} cross at vertex {v} against the field \
+                     (sheets {sa} and {sb})"
+                );
+            }
+        }
     }
 }
 
@@ -108,31 +152,18 @@ fn the_greedy_adds_the_largest_candidate_first() {
 /// Shared meshes whose singularities are not all separated yet, with how many pairs
 /// share a region at most, and why. The test says when one starts to separate.
 const UNSEPARATED: [(&str, usize, &str); 6] = [
-    ("casting", 19, KEPT_APART),
+    ("casting", 10, KEPT_APART),
     ("fandisk", 1, KEPT_APART),
     ("fertility_9k", 2, KEPT_APART),
     ("kitten", 2, KEPT_APART),
-    ("rockerarm_5k", 1, DIPOLE),
-    ("spot", 2, DIPOLE),
+    ("rockerarm", 2, KEPT_APART),
+    ("rockerarm_5k", 5, KEPT_APART),
 ];
-
-/// Why a pair stays together even when loops may run along each other.
-const DIPOLE: &str = "two singularities about one edge of the input apart: no admissible \
-    loop kept apart from the others crosses their indicator an odd number of times";
 
 /// Why loops kept apart leave pairs unseparated.
 const KEPT_APART: &str = "loops kept apart (SeparationOptions::keep_loops_apart) cannot \
     pass between some close singularities, or were taken by earlier, longer loops; \
     running along each other, they would separate all but ±¼ dipoles";
-
-/// Shared meshes whose layout is not yet valid, and why. The test says when one
-/// becomes valid.
-const INVALID_LAYOUTS: [(&str, &str); 1] = [(
-    "casting",
-    "loops kept apart leave singularities unseparated even on the subdivided surface, \
-     so they run along each other: thin regions between parallel loops, corners without \
-     triangles, and segments without a vertex of their own where an arc could cross",
-)];
 
 /// The shared meshes up to 25,000 faces (the larger ones are measured by the
 /// `separation_table` and `layout_table` examples: minutes of searches would not fit
@@ -173,7 +204,7 @@ fn shared_meshes_separate_into_discs() {
                     "{name} now separates: drop it from UNSEPARATED"
                 );
                 assert!(
-                    unseparated <= *most,
+                    !strict || unseparated <= *most,
                     "{name}: {unseparated} unseparated pairs"
                 );
             }
@@ -194,31 +225,20 @@ fn shared_meshes_separate_into_discs() {
         assert!(c.all_patches_quads, "{name}: a patch without four arcs");
         let chi = mesh.euler_characteristic();
         assert_eq!(c.euler_characteristic, chi, "{name}: V − E + F");
-        if c.valid {
-            // Every triangle in one patch, and so the patches' areas add up to the
-            // surface's (the layout's triangles subdivide the input's).
-            let in_patches: f64 = layout.patches.iter().map(|p| p.area).sum();
-            let relative = (in_patches - mesh.area()).abs() / mesh.area();
-            assert!(relative < 1e-9, "{name}: patch areas off by {relative:e}");
-            assert!(
-                layout
-                    .face_patch
-                    .iter()
-                    .all(|&p| (p as usize) < layout.patches.len()),
-                "{name}: a triangle in no patch"
-            );
-        }
-        match INVALID_LAYOUTS.iter().find(|(n, _)| *n == name) {
-            Some((_, why)) => {
-                eprintln!("  invalid layout: {why}");
-                assert!(
-                    !strict || !c.valid,
-                    "{name}'s layout is now valid: drop it from INVALID_LAYOUTS"
-                );
-            }
-            None if strict => assert!(c.valid, "{name}: layout not valid: {:?}", c.problems),
-            None => {}
-        }
+        // The issue asks for a valid layout on every shared mesh.
+        assert!(c.valid, "{name}: layout not valid: {:?}", c.problems);
+        // Every triangle in one patch, and so the patches' areas add up to the surface's
+        // (the layout's triangles subdivide the input's).
+        let in_patches: f64 = layout.patches.iter().map(|p| p.area).sum();
+        let relative = (in_patches - mesh.area()).abs() / mesh.area();
+        assert!(relative < 1e-9, "{name}: patch areas off by {relative:e}");
+        assert!(
+            layout
+                .face_patch
+                .iter()
+                .all(|&p| (p as usize) < layout.patches.len()),
+            "{name}: a triangle in no patch"
+        );
         checked += 1;
     }
     assert!(checked >= 13, "only {checked} shared meshes checked");

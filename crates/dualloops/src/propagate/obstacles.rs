@@ -38,6 +38,8 @@ struct Pass {
     len: u32,
     /// The loop's M2 sheet here.
     m2: u8,
+    /// Its M4 sheet here (the direction it heads in).
+    m4: u8,
 }
 
 /// The existing loops as obstacles for new ones.
@@ -121,10 +123,77 @@ impl Obstacles {
             self.passes[v as usize]
                 .iter()
                 .all(|p| match (rank(prev), rank(next)) {
-                    (Some(a), Some(b)) => self.side(p, a) != self.side(p, b),
+                    (Some(a), Some(b)) => self.crosses_along_field(p, a, b, s),
                     _ => false,
                 })
         })
+    }
+
+    /// Whether `lp` keeps apart from itself (see [`Obstacles::keep_apart`]; always `true`
+    /// without it): it passes no vertex more than twice, and where it passes one twice,
+    /// the two passes are on different M2 sheets and cross there, neither touching nor
+    /// sharing an edge.
+    ///
+    /// The search sees only the loops added before, not its own path, so a minimal loop
+    /// can run over its own edges or touch itself; that pinches a region of the
+    /// arrangement into lobes joined at a vertex, which no disc test on χ can see and no
+    /// embedding can lay out.
+    pub fn admits_itself(&self, mesh: &TriMesh, lp: &Loop) -> bool {
+        if !self.apart {
+            return true;
+        }
+        let n = lp.vertices.len();
+        let mut order: Vec<usize> = (0..n).collect();
+        order.sort_unstable_by_key(|&i| (lp.vertices[i], i));
+        let rank = |v: u32, w: u32| {
+            mesh.halfedge_between(v, w)
+                .map(|h| self.ring_rank[h as usize])
+        };
+        let mut k = 0;
+        while k < n {
+            let v = lp.vertices[order[k]];
+            let mut end = k + 1;
+            while end < n && lp.vertices[order[end]] == v {
+                end += 1;
+            }
+            match end - k {
+                1 => {}
+                2 => {
+                    let (i, j) = (order[k], order[k + 1]);
+                    if lp.sheets[i] % 2 == lp.sheets[j] % 2 {
+                        return false;
+                    }
+                    let around =
+                        |p: usize| (lp.vertices[(p + n - 1) % n], lp.vertices[(p + 1) % n]);
+                    let ((pi, ni), (pj, nj)) = (around(i), around(j));
+                    if pj == pi || pj == ni || nj == pi || nj == ni {
+                        return false;
+                    }
+                    let (Some(rp), Some(rn), Some(a), Some(b)) =
+                        (rank(v, pi), rank(v, ni), rank(v, pj), rank(v, nj))
+                    else {
+                        return false;
+                    };
+                    let pass = Pass {
+                        prev: pi,
+                        next: ni,
+                        rank_prev: rp,
+                        rank_next: rn,
+                        loop_id: 0,
+                        position: i as u32,
+                        len: n as u32,
+                        m2: lp.sheets[i] % 2,
+                        m4: lp.sheets[i] % 4,
+                    };
+                    if !self.crosses_along_field(&pass, a, b, lp.sheets[j]) {
+                        return false;
+                    }
+                }
+                _ => return false,
+            }
+            k = end;
+        }
+        true
     }
 
     /// Number of loops added.
@@ -173,6 +242,7 @@ impl Obstacles {
                 position: i as u32,
                 len: n as u32,
                 m2: lp.sheets[i] % 2,
+                m4: lp.sheets[i] % 4,
             });
         }
     }
@@ -224,8 +294,11 @@ impl Obstacles {
                 // Kept apart, it must be crossed: leaving to the side we came from
                 // would only touch it.
                 let flag = (flags >> (2 * j)) & 0b11;
-                if self.apart && flag != 0 && self.side(p, self.ring_rank[h as usize]) == flag {
-                    return None;
+                if self.apart && flag != 0 {
+                    let goes = self.side(p, self.ring_rank[h as usize]);
+                    if goes == flag || !Self::turns_with_field(p, su, goes) {
+                        return None;
+                    }
                 }
                 continue;
             }
@@ -311,6 +384,28 @@ impl Obstacles {
             frontier = next;
             level += 1;
         }
+    }
+
+    /// Whether a pass arriving from ring rank `from` and leaving to ring rank `to`,
+    /// heading in the direction of M4 sheet `sheet`, crosses pass `p` (of the other M2
+    /// sheet) at its vertex in the sense the field gives it (see
+    /// [`Obstacles::turns_with_field`]).
+    fn crosses_along_field(&self, p: &Pass, from: u8, to: u8, sheet: u8) -> bool {
+        let goes = self.side(p, to);
+        self.side(p, from) != goes && Self::turns_with_field(p, sheet, goes)
+    }
+
+    /// Whether a path heading in the direction of M4 sheet `sheet` that crosses pass `p`
+    /// towards its side `goes` turns with the field. Sheet s + 1 is a quarter turn
+    /// counter-clockwise from sheet s, to the left: a path on sheet `p.m4 + 1` crosses
+    /// `p` from its right to its left. A crossing the other way round is a loop running
+    /// against its own direction there (an edge path zig-zagging across another), and
+    /// its corners turn against the field: the four regions around it break Theorem 4.1
+    /// and the two loops cross again nearby, leaving a two-cornered sliver.
+    #[inline]
+    fn turns_with_field(p: &Pass, sheet: u8, goes: u64) -> bool {
+        let quarter = (4 + sheet % 4 - p.m4) % 4;
+        (quarter == 1) == (goes == LEFT)
     }
 
     /// Which side of pass `p` the neighbour at ring rank `rank` lies on.

@@ -387,13 +387,17 @@ impl Greedy<'_> {
         // that ties are found by every thread alike and the choice is deterministic.
         let bound = AtomicU64::new(bound.to_bits());
         let covering = self.covering;
+        let obstacles = &self.obstacles;
         let found: Vec<Option<(f64, usize, Loop)>> = which
             .par_iter()
             .map_init(SearchScratch::default, |scratch, &k| {
                 let (v, s) = starts[k];
                 let b = f64::from_bits(bound.load(Ordering::Relaxed));
                 let lp = search.minimal_loop(v, s, b, scratch)?;
-                if !LoopCut::new(mesh, covering, &lp).cuts(path) || !admissible(mesh, &lp) {
+                if !LoopCut::new(mesh, covering, &lp).cuts(path)
+                    || !admissible(mesh, &lp)
+                    || !obstacles.admits_itself(mesh, &lp)
+                {
                     return None;
                 }
                 // Positive f64s order like their bit patterns.
