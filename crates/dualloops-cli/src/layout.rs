@@ -9,9 +9,10 @@ use dualloops::mesh::io::ObjWriter;
 use dualloops::pipeline::{LayoutRun, PipelineOptions, Stage, loops_and_layout};
 use dualloops::primal::Layout;
 use dualloops::propagate::{Loop, PropagationOptions};
+use dualloops::quadmesh::{QuadMesh, QuadMeshOptions, default_edge_length, quad_mesh};
 use dualloops::report::{
-    ArrangementReport, INFO_SHARP_ANGLE_DEG, LayoutReport, LoopsReport, ParamsReport, Report,
-    peak_memory_bytes,
+    ArrangementReport, INFO_SHARP_ANGLE_DEG, LayoutReport, LoopsReport, ParamsReport,
+    QuadMeshReport, Report, peak_memory_bytes,
 };
 use dualloops::separate::{Separation, loop_deviation};
 
@@ -126,9 +127,21 @@ fn pipeline(args: &LayoutArgs) -> Result<(), CliError> {
         Features::Off => None,
         Features::Angle(deg) => Some(deg),
     };
-    let stages = run_stages(&surface, args.alpha, feature_angle, start, &mut progress)?;
+    let mut stages = run_stages(&surface, args.alpha, feature_angle, start, &mut progress)?;
+    // The quad mesh of a valid layout; a failure is reported after the layout's files
+    // are written.
+    let quads = (args.quad_mesh && stages.run.layout.checks.valid).then(|| {
+        progress.stage("quad mesh");
+        let edge = args
+            .edge_length
+            .unwrap_or_else(|| default_edge_length(&surface.mesh));
+        quad_stage(&mut stages, edge, start)
+    });
     progress.stage("writing");
-    let files = files(&stages, &args.output)?;
+    let mut files = files(&stages, &args.output)?;
+    if let Some(Ok(q)) = &quads {
+        files.push(("quads.obj", quads_obj(q)));
+    }
     let out = OutputDir::create(&args.output)?;
     for (name, bytes) in &files {
         out.write(name, bytes)?;
@@ -149,6 +162,9 @@ fn pipeline(args: &LayoutArgs) -> Result<(), CliError> {
                 out.path().display()
             ),
         });
+    }
+    if let Some(Err(e)) = quads {
+        return Err(e);
     }
     if let Some(what) = unbuilt_option(args) {
         return Err(CliError::Partial {
@@ -229,13 +245,62 @@ fn problems_summary(problems: &[String]) -> String {
 /// An option the user asked for whose stage is not built yet: the run must not look
 /// as if it had honoured it.
 fn unbuilt_option(args: &LayoutArgs) -> Option<&'static str> {
-    if args.quad_mesh {
-        Some("the quad mesh stage (--quad-mesh)")
-    } else if args.extra_loops {
+    if args.extra_loops {
         Some("adding extra loops (--extra-loops)")
     } else {
         None
     }
+}
+
+/// Builds the quad mesh of the layout with quads of about `edge_length`, and fills the
+/// report's `quad_mesh` section and timing.
+fn quad_stage(stages: &mut Stages, edge_length: f64, start: Instant) -> Result<QuadMesh, CliError> {
+    let t = Instant::now();
+    let layout = &stages.run.layout;
+    let quads = quad_mesh(layout, edge_length, &QuadMeshOptions::default()).map_err(|e| {
+        CliError::Stage {
+            stage: "quad mesh",
+            message: e.to_string(),
+        }
+    })?;
+    let quality = quads.quality(&layout.mesh);
+    let (arc_dev, corner_dev) = quads.layout_fidelity(layout, &stages.run.field);
+    let report = &mut stages.report;
+    report.quad_mesh = Some(QuadMeshReport {
+        vertices: quads.n_vertices(),
+        faces: quads.quads.len(),
+        scaled_jacobian_min: quality.scaled_jacobian_min,
+        scaled_jacobian_mean: quality.scaled_jacobian_mean,
+        arc_field_deviation_deg_mean: arc_dev,
+        corner_angle_deviation_deg_mean: corner_dev,
+    });
+    report.timings_s.quad_mesh = Some(t.elapsed().as_secs_f64());
+    report.timings_s.total = Some(start.elapsed().as_secs_f64());
+    report.peak_memory_bytes = peak_memory_bytes();
+    Ok(quads)
+}
+
+/// `quads.obj`: the quad mesh, its quads grouped `g patch_N` by layout patch.
+fn quads_obj(quads: &QuadMesh) -> Vec<u8> {
+    let mut obj = ObjWriter::new();
+    obj.comment(&format!(
+        "dualloops quad mesh: {} vertices, {} quads; the first {} vertices are the \
+         layout's nodes; target edge length {}",
+        quads.n_vertices(),
+        quads.quads.len(),
+        quads.nodes,
+        quads.edge_length
+    ));
+    let base = obj.vertices(&quads.positions);
+    let mut current = u32::MAX;
+    for (q, &p) in quads.quads.iter().zip(&quads.quad_patch) {
+        if p != current {
+            obj.group(&format!("patch_{p}"));
+            current = p;
+        }
+        obj.face(&q.map(|v| base + v));
+    }
+    obj.finish()
 }
 
 /// The `layout` section.

@@ -460,12 +460,70 @@ fn layout_options_take_effect() {
     assert!(out.stderr.is_empty(), "{}", stderr(&out));
     assert!(dir.path().join("quiet/layout.obj").is_file());
     // A stage that is not built is refused plainly, after the layout is written.
-    let out = dualloops_in(dir.path(), &["-o", "quads", "--quad-mesh"]);
+    let out = dualloops_in(dir.path(), &["-o", "extra", "--extra-loops"]);
     assert_eq!(out.status.code(), Some(1));
     let err = stderr(&out);
     assert!(err.contains("not yet implemented"), "{err}");
     assert_eq!(err.trim_end().lines().count(), 1, "{err}");
-    assert!(dir.path().join("quads/layout.obj").is_file());
+    assert!(dir.path().join("extra/layout.obj").is_file());
+}
+
+/// `--quad-mesh` writes quads.obj: all quads, grouped by patch, with the report's
+/// counts; `--edge-length` halved gives about four times the quads.
+#[test]
+fn quad_mesh_is_written_and_agrees_with_the_report() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = |args: &[&str]| -> (serde_json::Value, String) {
+        let out = dualloops_in(dir.path(), args);
+        assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+        let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        let folder = args[args.iter().position(|&a| a == "-o").unwrap() + 1];
+        let obj = std::fs::read_to_string(dir.path().join(folder).join("quads.obj")).unwrap();
+        (report, obj)
+    };
+    let (report, obj) = run(&["--json", "--quad-mesh", "-o", "q"]);
+    let q = &report["quad_mesh"];
+    let count = |prefix: &str| obj.lines().filter(|l| l.starts_with(prefix)).count();
+    assert_eq!(count("v ") as u64, q["vertices"].as_u64().unwrap(), "{q}");
+    assert_eq!(count("f ") as u64, q["faces"].as_u64().unwrap(), "{q}");
+    assert_eq!(
+        count("g patch_") as u64,
+        report["layout"]["patches"].as_u64().unwrap()
+    );
+    let n = count("v ");
+    for line in obj.lines().filter(|l| l.starts_with("f ")) {
+        let ids: Vec<usize> = line[2..]
+            .split_whitespace()
+            .map(|t| t.split('/').next().unwrap().parse().unwrap())
+            .collect();
+        assert_eq!(ids.len(), 4, "{line}");
+        assert!(ids.iter().all(|&i| i >= 1 && i <= n), "{line}");
+    }
+    for key in [
+        "scaled_jacobian_min",
+        "scaled_jacobian_mean",
+        "arc_field_deviation_deg_mean",
+        "corner_angle_deviation_deg_mean",
+    ] {
+        assert!(q[key].is_f64(), "{key}: {q}");
+    }
+    assert!(q["scaled_jacobian_mean"].as_f64().unwrap() > 0.5, "{q}");
+    assert!(report["timings_s"]["quad_mesh"].is_f64());
+    // The default edge length gives about half as many quads as input triangles.
+    let faces = q["faces"].as_f64().unwrap();
+    let triangles = report["input"]["faces"].as_f64().unwrap();
+    assert!(
+        faces > 0.25 * triangles && faces < triangles,
+        "{faces} quads for {triangles} triangles"
+    );
+    let (coarse, _) = run(&["--json", "--quad-mesh", "--edge-length", "0.1", "-o", "c"]);
+    let (fine, _) = run(&["--json", "--quad-mesh", "--edge-length", "0.05", "-o", "f"]);
+    let ratio = fine["quad_mesh"]["faces"].as_f64().unwrap()
+        / coarse["quad_mesh"]["faces"].as_f64().unwrap();
+    assert!(
+        (ratio - 4.0).abs() <= 1.2,
+        "halving the edge length: {ratio}× the quads"
+    );
 }
 
 #[test]

@@ -17,6 +17,8 @@
 //! * [`arrange`]: the loop arrangement: regions, their topology and valence.
 //! * [`crossing`]: an independent count of crossings between loops on M and M2.
 //! * [`primal`]: the quad layout: nodes, arcs and patches embedded on the surface.
+//! * [`quadmesh`]: the quad mesh refined from the layout: a grid per patch, relaxed on
+//!   the surface.
 //! * [`pipeline`]: the loop and layout stages together, with the surface subdivided
 //!   when its loops give no valid layout.
 //! * [`preview`]: a software-rendered picture of a surface with lines and points.
@@ -35,6 +37,7 @@ pub mod pipeline;
 pub mod preview;
 pub mod primal;
 pub mod propagate;
+pub mod quadmesh;
 pub mod report;
 pub mod separate;
 mod union_find;

@@ -203,6 +203,12 @@ pub struct QuadMeshReport {
     pub scaled_jacobian_min: f64,
     /// Mean scaled Jacobian.
     pub scaled_jacobian_mean: f64,
+    /// The layout's arc-field deviation measured on the relaxed quad mesh (its edges
+    /// along layout arcs), degrees.
+    pub arc_field_deviation_deg_mean: f64,
+    /// The layout's corner-angle deviation measured on the relaxed quad mesh (its
+    /// corners at layout nodes), degrees.
+    pub corner_angle_deviation_deg_mean: f64,
 }
 
 /// The `timings_s` section: seconds per stage, `None` for stages not run.

@@ -3,6 +3,7 @@
 
 mod common;
 
+use common::quads::check_quad_mesh;
 use common::setup;
 use dualloops::DVec3;
 use dualloops::crossing::{PathRef, count_crossings, count_self_crossings};
@@ -11,6 +12,7 @@ use dualloops::field::{FieldOptions, cross_field};
 use dualloops::mesh::io;
 use dualloops::mesh::{TriMesh, shapes};
 use dualloops::pipeline::{PipelineOptions, loops_and_layout};
+use dualloops::quadmesh;
 use dualloops::separate::{Separation, SeparationOptions, separate};
 
 fn run(mesh: &TriMesh) -> (CrossField, Separation) {
@@ -165,6 +167,25 @@ const KEPT_APART: &str = "loops kept apart (SeparationOptions::keep_loops_apart)
     pass between some close singularities, or were taken by earlier, longer loops; \
     running along each other, they would separate all but ±¼ dipoles";
 
+/// Shared meshes whose quad mesh still has inverted corners after relaxation, with how
+/// many at most. The harmonic map of a patch far from a rectangle (the layout's corner
+/// angles are 30–45° off on average) shears its grid, and the local relaxation does not
+/// untangle every corner; on the mechanical parts, quads also straddle sharp creases
+/// (feature curves, issue 8). Issue 7 asks for none.
+/// (Bounds are half as much again as measured, so that they fail on a real regression
+/// rather than on a last-digit change.)
+const INVERTED_CORNERS: [(&str, usize); 9] = [
+    ("block", 17),
+    ("bunny", 350),
+    ("casting", 11),
+    ("fandisk", 8),
+    ("fertility_9k", 20),
+    ("genus3", 250),
+    ("rockerarm", 47),
+    ("rockerarm_5k", 77),
+    ("spot", 47),
+];
+
 /// The shared meshes up to 25,000 faces (the larger ones are measured by the
 /// `separation_table` and `layout_table` examples: minutes of searches would not fit
 /// the test budget).
@@ -238,6 +259,31 @@ fn shared_meshes_separate_into_discs() {
                 .iter()
                 .all(|&p| (p as usize) < layout.patches.len()),
             "{name}: a triangle in no patch"
+        );
+        // The quad mesh refined from it (issue 7's checks on every shared mesh).
+        let edge = quadmesh::default_edge_length(&mesh);
+        let quads = quadmesh::quad_mesh(layout, edge, &quadmesh::QuadMeshOptions::default())
+            .unwrap_or_else(|e| panic!("{name}: quad mesh: {e}"));
+        let allowed = match INVERTED_CORNERS.iter().find(|(n, _)| *n == name) {
+            _ if !strict => usize::MAX,
+            Some((_, most)) => *most,
+            None => 0,
+        };
+        let q = check_quad_mesh(&name, &mesh, layout, &quads, allowed);
+        assert!(
+            !strict || allowed == 0 || q.inverted_corners > 0,
+            "{name}'s quad mesh has no inverted corner now: drop it from INVERTED_CORNERS"
+        );
+        let quality = quads.quality(&layout.mesh);
+        eprintln!(
+            "  quad mesh: {} quads, {} inverted corners, scaled Jacobian min {:.3} mean {:.3}, \
+             base complex {} patches (layout {})",
+            quads.quads.len(),
+            q.inverted_corners,
+            quality.scaled_jacobian_min,
+            quality.scaled_jacobian_mean,
+            q.base_complex_patches,
+            layout.patches.len()
         );
         checked += 1;
     }

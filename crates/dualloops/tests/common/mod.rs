@@ -155,3 +155,4 @@ pub const OCTAHEDRON_FACES: [[u32; 3]; 8] = [
     [3, 1, 5],
     [0, 3, 5],
 ];
+pub mod quads;

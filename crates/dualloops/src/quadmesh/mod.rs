@@ -1,0 +1,550 @@
+//! The quad mesh Q′ refined from the layout (paper section 5.4): one resolution per dual
+//! loop, each patch an n_a × n_b grid placed by a harmonic map to the unit square, then
+//! relaxed on the surface.
+//!
+//! Each dual loop is one ring of patches, and the arcs crossing it are the sides of that
+//! ring's patches that the loop passes through. Giving every arc crossing loop a the same
+//! number of segments n_a makes the opposite sides of every patch agree: a patch where
+//! loops a and b cross is an n_a × n_b grid, and neighbouring patches share their grid
+//! points on the arc between them. There are no T-junctions, by construction, and the
+//! quad mesh's irregular vertices are exactly the layout's irregular nodes.
+//!
+//! Grid points are computed once per arc (at arc-length fractions) and once per node, so
+//! that patches share them exactly; inside a patch they come from the inverse of its
+//! harmonic map. Every vertex lies on a triangle of the layout's surface (its anchor),
+//! and stays on the surface through the relaxation.
+
+mod patch;
+mod relax;
+
+use glam::{DVec2, DVec3};
+use rayon::prelude::*;
+use thiserror::Error;
+
+use crate::field::CrossField;
+use crate::mesh::TriMesh;
+use crate::primal::{Layout, NO_PATCH};
+use patch::{EdgeArcs, PatchDisc};
+pub use relax::closest_point_near;
+
+/// Options of the quad mesh.
+#[derive(Debug, Clone, PartialEq)]
+pub struct QuadMeshOptions {
+    /// Relaxation sweeps over all vertices. Default: `30`.
+    pub relax_iterations: u32,
+    /// The fewest segments per loop. Default: `1`. (Loops whose arcs would otherwise
+    /// give two quad edges between the same two vertices get more.)
+    pub min_resolution: u32,
+}
+
+impl Default for QuadMeshOptions {
+    fn default() -> Self {
+        QuadMeshOptions {
+            relax_iterations: 30,
+            min_resolution: 1,
+        }
+    }
+}
+
+/// Why no quad mesh could be made.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum QuadMeshError {
+    /// The layout is not valid: its patches are not all discs bounded by four arcs.
+    #[error("the layout is not valid, so it has no quad mesh")]
+    InvalidLayout,
+    /// The edge length is not a positive finite number.
+    #[error("the edge length must be a positive number, not {0}")]
+    EdgeLength(f64),
+    /// A patch could not be cut out of the surface as a disc with four sides.
+    #[error("patch {patch}: {why}")]
+    Patch {
+        /// The patch.
+        patch: usize,
+        /// What is wrong with it.
+        why: String,
+    },
+    /// A patch's harmonic map could not be solved.
+    #[error("patch {patch}: the harmonic map failed: {why}")]
+    Solve {
+        /// The patch.
+        patch: usize,
+        /// The solver's message.
+        why: String,
+    },
+    /// The quad mesh would need more vertices than fit in 32-bit indices.
+    #[error("the quad mesh would have {0} vertices: use a longer edge length")]
+    TooLarge(u64),
+}
+
+/// A pure quad mesh whose base complex is the layout.
+#[derive(Debug, Clone)]
+pub struct QuadMesh {
+    /// Vertex positions, each on the layout's surface.
+    pub positions: Vec<DVec3>,
+    /// The triangle of [`Layout::mesh`] each vertex lies on.
+    pub anchors: Vec<u32>,
+    /// Quads, counter-clockwise seen from outside (as the surface's triangles).
+    pub quads: Vec<[u32; 4]>,
+    /// The layout patch of each quad.
+    pub quad_patch: Vec<u32>,
+    /// The layout node at each vertex (`None` for the others): vertices `0..nodes` are
+    /// the nodes, in order.
+    pub nodes: usize,
+    /// Segments per arc of each loop (the resolution n of its strip).
+    pub loop_resolution: Vec<u32>,
+    /// The target edge length it was made for.
+    pub edge_length: f64,
+    /// Patches whose cotangent map folded, which were mapped by Tutte's embedding.
+    pub tutte_patches: usize,
+    /// Relaxation moves refused because they would have made a quad worse than
+    /// allowed.
+    pub refused_moves: usize,
+}
+
+/// Quality numbers of a quad mesh.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct QuadQuality {
+    /// The smallest scaled Jacobian over all quad corners (sin of the corner angle in
+    /// the tangent plane, negative for an inverted corner).
+    pub scaled_jacobian_min: f64,
+    /// Its mean.
+    pub scaled_jacobian_mean: f64,
+    /// Mean |corner angle − 90°| over all quad corners, degrees.
+    pub corner_angle_deviation_deg_mean: f64,
+}
+
+/// The default target edge length for a surface: quads of side L cover its area A with
+/// A / L² quads, so L = √(2A / F) gives about half as many quads as it has triangles F
+/// (about as many vertices).
+pub fn default_edge_length(surface: &TriMesh) -> f64 {
+    (2.0 * surface.area() / surface.n_faces().max(1) as f64).sqrt()
+}
+
+/// Builds the quad mesh of a valid layout with quads of about `edge_length`.
+pub fn quad_mesh(
+    layout: &Layout,
+    edge_length: f64,
+    options: &QuadMeshOptions,
+) -> Result<QuadMesh, QuadMeshError> {
+    if !layout.checks.valid {
+        return Err(QuadMeshError::InvalidLayout);
+    }
+    if !(edge_length.is_finite() && edge_length > 0.0) {
+        return Err(QuadMeshError::EdgeLength(edge_length));
+    }
+    let mesh = &layout.mesh;
+    let edge_arcs = EdgeArcs::new(layout);
+    let mut patch_faces: Vec<Vec<u32>> = vec![Vec::new(); layout.patches.len()];
+    for (f, &p) in layout.face_patch.iter().enumerate() {
+        if p != NO_PATCH {
+            patch_faces[p as usize].push(f as u32);
+        }
+    }
+    let discs: Vec<PatchDisc> = (0..layout.patches.len())
+        .into_par_iter()
+        .map(|p| PatchDisc::new(layout, &edge_arcs, p as u32, &patch_faces[p]))
+        .collect::<Result<_, _>>()?;
+    let resolution = loop_resolution(layout, edge_length, options.min_resolution);
+    let n_loops = resolution.len();
+    // Vertices: the nodes, then the inner points of every arc, then of every patch.
+    let arc_n = |a: usize| resolution[layout.arcs[a].loop_id as usize] as usize;
+    let mut arc_base = Vec::with_capacity(layout.arcs.len());
+    let mut count = layout.nodes.len() as u64;
+    for a in 0..layout.arcs.len() {
+        arc_base.push(count);
+        count += arc_n(a) as u64 - 1;
+    }
+    let mut patch_base = Vec::with_capacity(discs.len());
+    for d in &discs {
+        patch_base.push(count);
+        let (nu, nv) = (arc_n(d.side_arc[0] as usize), arc_n(d.side_arc[1] as usize));
+        count += ((nu - 1) * (nv - 1)) as u64;
+    }
+    if count > u64::from(u32::MAX / 2) {
+        return Err(QuadMeshError::TooLarge(count));
+    }
+    let mut positions = Vec::with_capacity(count as usize);
+    let mut anchors = Vec::with_capacity(count as usize);
+    for node in &layout.nodes {
+        positions.push(mesh.position(node.vertex));
+        anchors.push(mesh.face(mesh.vertex_halfedge(node.vertex)));
+    }
+    for (a, arc) in layout.arcs.iter().enumerate() {
+        for (p, f) in arc_points(mesh, &arc.path, arc_n(a)) {
+            positions.push(p);
+            anchors.push(f);
+        }
+    }
+    let maps: Vec<_> = discs
+        .par_iter()
+        .enumerate()
+        .map(|(p, d)| d.map_to_square(mesh, p as u32))
+        .collect::<Result<_, _>>()?;
+    let tutte_patches = maps.iter().filter(|m| m.folded).count();
+    let inner: Vec<Vec<(DVec3, u32)>> = discs
+        .par_iter()
+        .zip(&maps)
+        .map(|(d, map)| {
+            let (nu, nv) = (arc_n(d.side_arc[0] as usize), arc_n(d.side_arc[1] as usize));
+            let mut out = Vec::with_capacity((nu - 1) * (nv - 1));
+            for j in 1..nv {
+                for i in 1..nu {
+                    out.push(map.locate(DVec2::new(i as f64 / nu as f64, j as f64 / nv as f64)));
+                }
+            }
+            out
+        })
+        .collect();
+    for pts in inner {
+        for (p, f) in pts {
+            positions.push(p);
+            anchors.push(f);
+        }
+    }
+    // The quads of every patch, from its grid of vertex ids.
+    let mut quads = Vec::new();
+    let mut quad_patch = Vec::new();
+    for (p, d) in discs.iter().enumerate() {
+        let grid = patch_grid(layout, d, p, &arc_base, patch_base[p], &arc_n)?;
+        let (nu, nv) = (grid.nu, grid.nv);
+        for j in 0..nv {
+            for i in 0..nu {
+                quads.push([
+                    grid.at(i, j),
+                    grid.at(i + 1, j),
+                    grid.at(i + 1, j + 1),
+                    grid.at(i, j + 1),
+                ]);
+                quad_patch.push(p as u32);
+            }
+        }
+    }
+    let mut quad = QuadMesh {
+        positions,
+        anchors,
+        quads,
+        quad_patch,
+        nodes: layout.nodes.len(),
+        loop_resolution: resolution,
+        edge_length,
+        tutte_patches,
+        refused_moves: 0,
+    };
+    debug_assert_eq!(quad.loop_resolution.len(), n_loops);
+    relax::relax(&mut quad, mesh, options.relax_iterations);
+    Ok(quad)
+}
+
+/// The segments per arc of every loop: the mean length of the arcs crossing it over the
+/// edge length, rounded, at least `min`; raised where two quad edges would join the same
+/// two vertices (to 3 for an arc from a node to itself, to 2 for arcs of one segment
+/// between the same two nodes).
+fn loop_resolution(layout: &Layout, edge_length: f64, min: u32) -> Vec<u32> {
+    let n_loops = layout
+        .arcs
+        .iter()
+        .map(|a| a.loop_id as usize + 1)
+        .max()
+        .unwrap_or(0);
+    let mut length = vec![0.0f64; n_loops];
+    let mut arcs = vec![0usize; n_loops];
+    for arc in &layout.arcs {
+        let len: f64 = arc
+            .path
+            .windows(2)
+            .map(|w| {
+                layout
+                    .mesh
+                    .position(w[0])
+                    .distance(layout.mesh.position(w[1]))
+            })
+            .sum();
+        length[arc.loop_id as usize] += len;
+        arcs[arc.loop_id as usize] += 1;
+    }
+    let mut n: Vec<u32> = (0..n_loops)
+        .map(|l| {
+            let mean = length[l] / arcs[l].max(1) as f64;
+            ((mean / edge_length).round().min(f64::from(1u32 << 20)) as u32).max(min.max(1))
+        })
+        .collect();
+    // An arc from a node back to itself needs 3 segments (with 2, its two edges would
+    // join the same two vertices); arcs of 1 segment between the same two nodes would be
+    // one edge twice, so they get 2.
+    for arc in &layout.arcs {
+        if arc.nodes[0] == arc.nodes[1] {
+            let l = arc.loop_id as usize;
+            n[l] = n[l].max(3);
+        }
+    }
+    loop {
+        let mut seen = std::collections::HashMap::new();
+        let mut raise = Vec::new();
+        for (a, arc) in layout.arcs.iter().enumerate() {
+            if n[arc.loop_id as usize] != 1 {
+                continue;
+            }
+            let [x, y] = arc.nodes;
+            if let Some(b) = seen.insert((x.min(y), x.max(y)), a) {
+                raise.push(arc.loop_id);
+                raise.push(layout.arcs[b].loop_id);
+            }
+        }
+        if raise.is_empty() {
+            return n;
+        }
+        for l in raise {
+            n[l as usize] = 2;
+        }
+    }
+}
+
+/// The `n − 1` points splitting an edge path into `n` pieces of equal length, each with a
+/// triangle beside the edge it lies on.
+fn arc_points(mesh: &TriMesh, path: &[u32], n: usize) -> Vec<(DVec3, u32)> {
+    let pos = |v: u32| mesh.position(v);
+    let mut cum = vec![0.0];
+    for w in path.windows(2) {
+        cum.push(cum[cum.len() - 1] + pos(w[0]).distance(pos(w[1])));
+    }
+    let total = cum[cum.len() - 1];
+    let mut out = Vec::with_capacity(n.saturating_sub(1));
+    let mut i = 0;
+    for k in 1..n {
+        let target = total * k as f64 / n as f64;
+        while i + 2 < cum.len() && cum[i + 1] < target {
+            i += 1;
+        }
+        let (a, b) = (path[i], path[(i + 1).min(path.len() - 1)]);
+        let span = cum[i + 1] - cum[i];
+        let t = if span > 0.0 {
+            ((target - cum[i]) / span).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        let face = mesh
+            .halfedge_between(a, b)
+            .map_or_else(|| mesh.face(mesh.vertex_halfedge(a)), |h| mesh.face(h));
+        out.push((pos(a).lerp(pos(b), t), face));
+    }
+    out
+}
+
+/// The vertex ids of one patch's (nu + 1) × (nv + 1) grid.
+struct PatchGrid {
+    nu: usize,
+    nv: usize,
+    ids: Vec<u32>,
+}
+
+impl PatchGrid {
+    fn at(&self, i: usize, j: usize) -> u32 {
+        self.ids[j * (self.nu + 1) + i]
+    }
+}
+
+fn patch_grid(
+    layout: &Layout,
+    d: &PatchDisc,
+    p: usize,
+    arc_base: &[u64],
+    base: u64,
+    arc_n: &dyn Fn(usize) -> usize,
+) -> Result<PatchGrid, QuadMeshError> {
+    let fail = |why: &str| QuadMeshError::Patch {
+        patch: p,
+        why: why.to_string(),
+    };
+    let (nu, nv) = (arc_n(d.side_arc[0] as usize), arc_n(d.side_arc[1] as usize));
+    if arc_n(d.side_arc[2] as usize) != nu || arc_n(d.side_arc[3] as usize) != nv {
+        return Err(fail("its opposite sides cross different loops"));
+    }
+    let mut ids = vec![u32::MAX; (nu + 1) * (nv + 1)];
+    let idx = |i: usize, j: usize| j * (nu + 1) + i;
+    // Walk each side from its start corner: the node, the arc's inner points, the node.
+    for s in 0..4 {
+        let a = d.side_arc[s] as usize;
+        let arc = &layout.arcs[a];
+        let n = arc_n(a);
+        let (start, end) = if d.side_forward[s] {
+            (arc.nodes[0], arc.nodes[1])
+        } else {
+            (arc.nodes[1], arc.nodes[0])
+        };
+        for k in 0..=n {
+            let id = if k == 0 {
+                start
+            } else if k == n {
+                end
+            } else {
+                let inner = if d.side_forward[s] { k - 1 } else { n - 1 - k };
+                (arc_base[a] + inner as u64) as u32
+            };
+            let at = match s {
+                0 => idx(k, 0),
+                1 => idx(nu, k),
+                2 => idx(nu - k, nv),
+                _ => idx(0, nv - k),
+            };
+            if ids[at] != u32::MAX && ids[at] != id {
+                return Err(fail("its sides do not meet at its corners"));
+            }
+            ids[at] = id;
+        }
+    }
+    for j in 1..nv {
+        for i in 1..nu {
+            ids[idx(i, j)] = (base + ((j - 1) * (nu - 1) + (i - 1)) as u64) as u32;
+        }
+    }
+    Ok(PatchGrid { nu, nv, ids })
+}
+
+impl QuadMesh {
+    /// Number of vertices.
+    pub fn n_vertices(&self) -> usize {
+        self.positions.len()
+    }
+
+    /// The scaled Jacobians and corner angles of all quads (see [`QuadMesh::corners`]).
+    pub fn quality(&self, surface: &TriMesh) -> QuadQuality {
+        let mut min = f64::INFINITY;
+        let (mut sum, mut angle_sum, mut count) = (0.0, 0.0, 0usize);
+        for k in 0..self.quads.len() {
+            for (jac, angle) in self.corners(surface, k) {
+                min = min.min(jac);
+                sum += jac;
+                angle_sum += (angle - 90.0).abs();
+                count += 1;
+            }
+        }
+        if count == 0 {
+            return QuadQuality::default();
+        }
+        QuadQuality {
+            scaled_jacobian_min: min,
+            scaled_jacobian_mean: sum / count as f64,
+            corner_angle_deviation_deg_mean: angle_sum / count as f64,
+        }
+    }
+
+    /// The scaled Jacobian and angle (degrees) of each corner of quad `k`: measured in
+    /// the plane normal to the cross product of its diagonals, and negative if that
+    /// normal points against the surface (`surface`, the layout's mesh, at the quad's
+    /// corners' anchor triangles).
+    pub fn corners(&self, surface: &TriMesh, k: usize) -> [(f64, f64); 4] {
+        let q = self.quads[k];
+        let normal: DVec3 = q
+            .iter()
+            .map(|&v| {
+                surface
+                    .face_area_vector(self.anchors[v as usize])
+                    .normalize_or_zero()
+            })
+            .sum();
+        quad_corners(q.map(|v| self.positions[v as usize]), normal)
+    }
+
+    /// The layout's two fidelity measures on the quad mesh: the length-weighted mean
+    /// angle between the quad edges along layout arcs and the nearest field direction,
+    /// and the mean |corner angle − ideal| of the patch corners at the nodes (90°, or
+    /// 360°/valence at irregular ones), both in degrees.
+    ///
+    /// `field` is the field on the surface the layout was refined from
+    /// ([`Layout::face_parent`] maps into its faces).
+    pub fn layout_fidelity(&self, layout: &Layout, field: &CrossField) -> (f64, f64) {
+        let surface = &layout.mesh;
+        // Edges along arcs: those between quads of different patches.
+        let mut edge_quads: std::collections::HashMap<(u32, u32), u32> =
+            std::collections::HashMap::new();
+        let (mut dev, mut length) = (0.0, 0.0);
+        for (k, q) in self.quads.iter().enumerate() {
+            for i in 0..4 {
+                let (a, b) = (q[i], q[(i + 1) % 4]);
+                let key = (a.min(b), a.max(b));
+                match edge_quads.remove(&key) {
+                    Some(other) if self.quad_patch[other as usize] != self.quad_patch[k] => {
+                        let d = self.positions[b as usize] - self.positions[a as usize];
+                        let l = d.length();
+                        let mut s = 0.0;
+                        let mut n = 0.0;
+                        for v in [a, b] {
+                            let f = layout.face_parent[self.anchors[v as usize] as usize];
+                            let normal = field.mesh().face_normal(f);
+                            let t = d - normal * normal.dot(d);
+                            if t.length_squared() > 0.0 {
+                                s += field.deviation(f, t);
+                                n += 1.0;
+                            }
+                        }
+                        if n > 0.0 {
+                            dev += l * s / n;
+                            length += l;
+                        }
+                    }
+                    Some(_) => {}
+                    None => {
+                        edge_quads.insert(key, k as u32);
+                    }
+                }
+            }
+        }
+        let arc_dev = if length > 0.0 {
+            (dev / length).to_degrees()
+        } else {
+            0.0
+        };
+        let (mut total, mut count) = (0.0, 0usize);
+        for (k, q) in self.quads.iter().enumerate() {
+            let corners = self.corners(surface, k);
+            for i in 0..4 {
+                let v = q[i] as usize;
+                if v >= self.nodes {
+                    continue;
+                }
+                let valence = layout.nodes[v].valence;
+                let ideal = if valence == 4 || valence == 0 {
+                    90.0
+                } else {
+                    360.0 / f64::from(valence)
+                };
+                let (_, angle) = corners[i];
+                total += (angle - ideal).abs();
+                count += 1;
+            }
+        }
+        let corner_dev = if count > 0 { total / count as f64 } else { 0.0 };
+        (arc_dev, corner_dev)
+    }
+}
+
+/// The scaled Jacobians of the four corners of a quad and their angles (degrees), in
+/// the plane normal to the quad's diagonals' cross product (the usual normal of a
+/// non-planar quad, which for a quad bent over a crease lies between its two halves).
+/// The quad counts as inverted, all its Jacobians negated, when that normal points
+/// against `surface_normal`, the surface's normal at its corners.
+pub(super) fn quad_corners(p: [DVec3; 4], surface_normal: DVec3) -> [(f64, f64); 4] {
+    let n = (p[2] - p[0]).cross(p[3] - p[1]);
+    let len = n.length();
+    if len <= 0.0 || !len.is_finite() {
+        return [(-1.0, 0.0); 4];
+    }
+    let n = n / len;
+    let sign = if n.dot(surface_normal) < 0.0 {
+        -1.0
+    } else {
+        1.0
+    };
+    std::array::from_fn(|i| {
+        let (a, b) = (p[(i + 1) % 4] - p[i], p[(i + 3) % 4] - p[i]);
+        let (a, b) = (a - n * n.dot(a), b - n * n.dot(b));
+        let (la, lb) = (a.length(), b.length());
+        if la <= 0.0 || lb <= 0.0 {
+            return (-1.0, 0.0);
+        }
+        let jac = a.cross(b).dot(n) / (la * lb);
+        let angle = jac.atan2(a.dot(b) / (la * lb)).to_degrees();
+        let angle = if angle < 0.0 { angle + 360.0 } else { angle };
+        (sign * jac, angle)
+    })
+}

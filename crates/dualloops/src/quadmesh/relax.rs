@@ -1,0 +1,212 @@
+//! Relaxation of the quad mesh on the surface: tangential smoothing, every vertex kept
+//! on the layout's triangles (anchored to one), the combinatorics never changed.
+//!
+//! Each sweep moves every vertex in turn (Gauss–Seidel, in index order, so the result
+//! does not depend on threads) towards the centroid of its quads' centroids, within its
+//! tangent plane, then to the closest point of the surface near its anchor, which becomes
+//! its new anchor. A move is refused if it would bring a quad corner around the vertex
+//! below the worse of its current scaled Jacobian and [`MIN_JACOBIAN`]: the relaxation
+//! never inverts a quad, and never makes the worst corner around a vertex worse.
+
+use glam::DVec3;
+
+use super::QuadMesh;
+use crate::mesh::TriMesh;
+
+/// Corners at least this good (sin of the corner angle) may get worse, down to it.
+const MIN_JACOBIAN: f64 = 0.2;
+
+/// The most steps of the walk towards the closest triangle.
+const MAX_WALK: usize = 32;
+
+pub(super) fn relax(quad: &mut QuadMesh, surface: &TriMesh, iterations: u32) {
+    let nv = quad.positions.len();
+    // Vertex → quads, as compressed rows.
+    let mut start = vec![0usize; nv + 1];
+    for q in &quad.quads {
+        for &v in q {
+            start[v as usize + 1] += 1;
+        }
+    }
+    for v in 0..nv {
+        start[v + 1] += start[v];
+    }
+    let mut fill = start.clone();
+    let mut star = vec![0u32; start[nv]];
+    for (k, q) in quad.quads.iter().enumerate() {
+        for &v in q {
+            star[fill[v as usize]] = k as u32;
+            fill[v as usize] += 1;
+        }
+    }
+    for _ in 0..iterations {
+        for v in 0..nv {
+            let quads = &star[start[v]..start[v + 1]];
+            if quads.is_empty() {
+                continue;
+            }
+            let p = quad.positions[v];
+            let mut target = DVec3::ZERO;
+            for &k in quads {
+                let q = quad.quads[k as usize];
+                target += q.iter().map(|&w| quad.positions[w as usize]).sum::<DVec3>() / 4.0;
+            }
+            target /= quads.len() as f64;
+            let normal = surface.face_normal(quad.anchors[v]);
+            let d = target - p;
+            let d = d - normal * normal.dot(d);
+            let (before, before_soft) = star_quality(quad, surface, quads);
+            let (old_p, old_anchor) = (quad.positions[v], quad.anchors[v]);
+            let try_move = |quad: &mut QuadMesh, to: DVec3| {
+                let (moved, anchor) = closest_point_near(surface, old_anchor, to);
+                quad.positions[v] = moved;
+                quad.anchors[v] = anchor;
+                let after = star_quality(quad, surface, quads);
+                quad.positions[v] = old_p;
+                quad.anchors[v] = old_anchor;
+                (after, moved, anchor)
+            };
+            let mut best: Option<(f64, DVec3, u32)> = None;
+            if d.length_squared() > 1e-30 * (1.0 + p.length_squared()) {
+                let ((after, _), moved, anchor) = try_move(quad, p + d);
+                if after >= before.min(MIN_JACOBIAN) {
+                    best = Some((after, moved, anchor));
+                }
+            }
+            if before < 0.0 && best.is_none_or(|b| b.0 < 0.0) {
+                // An inverted corner: search around (steps of 1, ½ and ¼ of the mean
+                // edge in 8 directions, and shorter steps towards the centroid) for
+                // the position with the best sum of corner Jacobians capped at
+                // MIN_JACOBIAN (a sum untangles where the worst corner alone gets stuck),
+                // without a corner worse than the worst one now.
+                let mean_edge = star_edge(quad, quads, v);
+                let t1 = normal.any_orthonormal_vector();
+                let t2 = normal.cross(t1);
+                let mut candidates = vec![p + 0.5 * d, p + 0.25 * d];
+                for step in [1.0, 0.5, 0.25] {
+                    for k in 0..8 {
+                        let a = std::f64::consts::FRAC_PI_4 * f64::from(k);
+                        candidates.push(p + step * mean_edge * (a.cos() * t1 + a.sin() * t2));
+                    }
+                }
+                let mut best_soft = before_soft;
+                for c in candidates {
+                    let ((after, soft), moved, anchor) = try_move(quad, c);
+                    if soft > best_soft + 1e-12 && after >= before.min(0.0) {
+                        best_soft = soft;
+                        best = Some((after, moved, anchor));
+                    }
+                }
+            }
+            match best {
+                Some((_, moved, anchor)) => {
+                    quad.positions[v] = moved;
+                    quad.anchors[v] = anchor;
+                }
+                None => quad.refused_moves += 1,
+            }
+        }
+    }
+}
+
+/// The mean length of the edges of `quads` at vertex `v`.
+fn star_edge(quad: &QuadMesh, quads: &[u32], v: usize) -> f64 {
+    let (mut sum, mut n) = (0.0, 0);
+    for &k in quads {
+        let q = quad.quads[k as usize];
+        if let Some(i) = q.iter().position(|&w| w as usize == v) {
+            for w in [q[(i + 1) % 4], q[(i + 3) % 4]] {
+                sum += quad.positions[v].distance(quad.positions[w as usize]);
+                n += 1;
+            }
+        }
+    }
+    if n > 0 { sum / f64::from(n) } else { 0.0 }
+}
+
+/// The smallest scaled Jacobian over the corners of `quads`, and the sum of their
+/// Jacobians capped at [`MIN_JACOBIAN`].
+fn star_quality(quad: &QuadMesh, surface: &TriMesh, quads: &[u32]) -> (f64, f64) {
+    let (mut min, mut soft) = (f64::INFINITY, 0.0);
+    for &k in quads {
+        for (jac, _) in quad.corners(surface, k as usize) {
+            min = min.min(jac);
+            soft += jac.min(MIN_JACOBIAN);
+        }
+    }
+    (min, soft)
+}
+
+/// The closest point to `p` on `surface` near triangle `anchor`, and its triangle: a
+/// walk over the triangles around the best one's vertices while it gets closer. It
+/// finds the closest point of the whole surface when `p` is nearer to the anchor than
+/// to any other sheet of the surface (the relaxation moves vertices by less than an
+/// edge).
+pub fn closest_point_near(surface: &TriMesh, anchor: u32, p: DVec3) -> (DVec3, u32) {
+    let on = |f: u32| {
+        let [a, b, c] = surface.triangle_positions(f);
+        closest_on_triangle(p, a, b, c)
+    };
+    let mut best = anchor;
+    let mut best_p = on(anchor);
+    let mut best_d = best_p.distance_squared(p);
+    for _ in 0..MAX_WALK {
+        let mut improved = false;
+        let tri = surface.triangle(best);
+        for v in tri {
+            for f in surface.vertex_faces(v) {
+                let q = on(f);
+                let d = q.distance_squared(p);
+                if d < best_d * (1.0 - 1e-12) {
+                    best_d = d;
+                    best_p = q;
+                    best = f;
+                    improved = true;
+                }
+            }
+        }
+        if !improved {
+            break;
+        }
+    }
+    (best_p, best)
+}
+
+/// The closest point to `p` on triangle `abc` (Ericson, Real-Time Collision Detection,
+/// 5.1.5).
+pub(super) fn closest_on_triangle(p: DVec3, a: DVec3, b: DVec3, c: DVec3) -> DVec3 {
+    let (ab, ac, ap) = (b - a, c - a, p - a);
+    let (d1, d2) = (ab.dot(ap), ac.dot(ap));
+    if d1 <= 0.0 && d2 <= 0.0 {
+        return a;
+    }
+    let bp = p - b;
+    let (d3, d4) = (ab.dot(bp), ac.dot(bp));
+    if d3 >= 0.0 && d4 <= d3 {
+        return b;
+    }
+    let vc = d1 * d4 - d3 * d2;
+    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
+        return a + ab * (d1 / (d1 - d3));
+    }
+    let cp = p - c;
+    let (d5, d6) = (ab.dot(cp), ac.dot(cp));
+    if d6 >= 0.0 && d5 <= d6 {
+        return c;
+    }
+    let vb = d5 * d2 - d1 * d6;
+    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
+        return a + ac * (d2 / (d2 - d6));
+    }
+    let va = d3 * d6 - d5 * d4;
+    if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
+        return b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6)));
+    }
+    let denom = va + vb + vc;
+    if denom.abs() <= f64::MIN_POSITIVE {
+        return a;
+    }
+    let v = vb / denom;
+    let w = vc / denom;
+    a + ab * v + ac * w
+}

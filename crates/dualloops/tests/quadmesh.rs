@@ -1,0 +1,175 @@
+//! The quad mesh refined from the layout: a closed quad manifold with the surface's
+//! Euler characteristic, on the surface, with the layout's irregular nodes as its only
+//! irregular vertices, whose traced base complex is the layout; resolution scaling.
+
+mod common;
+
+use common::quads::{check_quad_mesh, check_quads};
+use dualloops::DVec3;
+use dualloops::field::{FieldOptions, cross_field};
+use dualloops::mesh::{TriMesh, shapes};
+use dualloops::pipeline::{LayoutRun, PipelineOptions, loops_and_layout};
+use dualloops::quadmesh::{
+    QuadMesh, QuadMeshOptions, closest_point_near, default_edge_length, quad_mesh,
+};
+
+fn run(mesh: &TriMesh) -> LayoutRun {
+    let field = cross_field(mesh, &FieldOptions::default()).unwrap();
+    loops_and_layout(field, &PipelineOptions::default(), |_| {}).unwrap()
+}
+
+/// The layout of `mesh` and its quad mesh with the default edge length and options.
+fn default_quads(mesh: &TriMesh) -> (LayoutRun, QuadMesh) {
+    let run = run(mesh);
+    let quads = quad_mesh(
+        &run.layout,
+        default_edge_length(mesh),
+        &QuadMeshOptions::default(),
+    )
+    .unwrap();
+    (run, quads)
+}
+
+#[test]
+fn rounded_cube_gives_six_grids_with_eight_valence_three_corners() {
+    let mesh = shapes::rounded_box(DVec3::ONE, 0.25, 8);
+    let (run, quads) = default_quads(&mesh);
+    let report = check_quad_mesh("rounded cube", &mesh, &run.layout, &quads, 0);
+    assert_eq!(report.irregular.len(), 8);
+    assert!(report.irregular.iter().all(|&(_, k)| k == 3));
+    assert_eq!(report.base_complex_patches, 6);
+    // Three loops, each one resolution: every patch n_a × n_b of two of them.
+    assert_eq!(quads.loop_resolution.len(), 3);
+    // Each two of them cross twice: 2 (r0 r1 + r1 r2 + r2 r0) quads.
+    let r = &quads.loop_resolution;
+    assert_eq!(
+        quads.quads.len() as u32,
+        2 * (r[0] * r[1] + r[1] * r[2] + r[2] * r[0])
+    );
+}
+
+#[test]
+fn singularity_free_torus_is_one_grid() {
+    let mesh = shapes::torus(1.0, 0.4, 48, 16);
+    let (run, quads) = default_quads(&mesh);
+    let report = check_quad_mesh("torus", &mesh, &run.layout, &quads, 0);
+    let [a, b] = [quads.loop_resolution[0], quads.loop_resolution[1]];
+    assert_eq!(quads.quads.len() as u32, a * b);
+    assert!(report.irregular.is_empty());
+}
+
+#[test]
+fn halving_the_edge_length_quadruples_the_quads() {
+    let mesh = shapes::demo();
+    let run = run(&mesh);
+    let l = default_edge_length(&mesh);
+    let options = QuadMeshOptions::default();
+    let coarse = quad_mesh(&run.layout, l, &options).unwrap();
+    let fine = quad_mesh(&run.layout, l / 2.0, &options).unwrap();
+    check_quad_mesh("demo", &mesh, &run.layout, &coarse, 0);
+    // Finer grids of the same patches are sheared more where a patch's shape is far
+    // from a rectangle, and the local relaxation does not yet untangle every corner:
+    // at most 1 % of them stay inverted (issue 7 is open on this).
+    check_quad_mesh(
+        "demo fine",
+        &mesh,
+        &run.layout,
+        &fine,
+        fine.quads.len() * 4 / 100,
+    );
+    let ratio = fine.quads.len() as f64 / coarse.quads.len() as f64;
+    assert!((ratio - 4.0).abs() <= 0.3 * 4.0, "ratio {ratio}");
+    // The default edge length gives about half the surface's triangle count.
+    let target = mesh.n_faces() as f64 / 2.0;
+    let got = coarse.quads.len() as f64;
+    assert!(
+        got > 0.5 * target && got < 2.0 * target,
+        "{got} quads for {target}"
+    );
+}
+
+#[test]
+fn bad_edge_lengths_and_invalid_layouts_are_errors() {
+    let mesh = shapes::demo();
+    let run = run(&mesh);
+    for l in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+        assert!(quad_mesh(&run.layout, l, &QuadMeshOptions::default()).is_err());
+    }
+    let mut invalid = run.layout.clone();
+    invalid.checks.valid = false;
+    assert!(quad_mesh(&invalid, 1.0, &QuadMeshOptions::default()).is_err());
+}
+
+#[test]
+fn relaxation_keeps_quads_valid_and_does_not_depend_on_threads() {
+    let mesh = shapes::demo();
+    let run = run(&mesh);
+    let l = default_edge_length(&mesh);
+    let none = QuadMeshOptions {
+        relax_iterations: 0,
+        ..QuadMeshOptions::default()
+    };
+    let raw = quad_mesh(&run.layout, l, &none).unwrap();
+    let relaxed = quad_mesh(&run.layout, l, &QuadMeshOptions::default()).unwrap();
+    // Before relaxation the structure is already right (corners may be inverted).
+    let before = check_quads("demo raw", &run.layout, &raw);
+    assert_eq!(before.euler, mesh.euler_characteristic());
+    check_quad_mesh("demo relaxed", &mesh, &run.layout, &relaxed, 0);
+    assert_eq!(
+        raw.quads, relaxed.quads,
+        "relaxation changes no combinatorics"
+    );
+    let (q0, q1) = (
+        raw.quality(&run.layout.mesh),
+        relaxed.quality(&run.layout.mesh),
+    );
+    assert!(
+        q1.scaled_jacobian_mean >= q0.scaled_jacobian_mean - 1e-3,
+        "relaxation made quads worse on average: {q0:?} → {q1:?}"
+    );
+    let one = common::with_threads(1, || {
+        quad_mesh(&run.layout, l, &QuadMeshOptions::default()).unwrap()
+    });
+    assert_eq!(one.positions, relaxed.positions);
+}
+
+/// The walk to the closest surface point agrees with a brute-force search over every
+/// triangle, for points just off the surface near their anchor.
+#[test]
+fn closest_point_walk_matches_brute_force() {
+    let mut rng = common::Rng(7);
+    for mesh in [
+        shapes::rounded_box(DVec3::new(1.0, 0.7, 0.5), 0.2, 6),
+        shapes::icosphere(1.0, 3),
+    ] {
+        let edge = mesh.mean_edge_length();
+        for _ in 0..300 {
+            let f = rng.below(mesh.n_faces()) as u32;
+            let [a, b, c] = mesh.triangle_positions(f);
+            let (u, v) = (rng.unit(), rng.unit());
+            let (u, v) = if u + v > 1.0 {
+                (1.0 - u, 1.0 - v)
+            } else {
+                (u, v)
+            };
+            let on = a + u * (b - a) + v * (c - a);
+            let jitter = DVec3::new(rng.unit() - 0.5, rng.unit() - 0.5, rng.unit() - 0.5);
+            let p = on + 0.3 * edge * jitter;
+            let (q, g) = closest_point_near(&mesh, f, p);
+            let brute = (0..mesh.n_faces() as u32)
+                .map(|h| {
+                    let [a, b, c] = mesh.triangle_positions(h);
+                    common::quads::point_triangle_distance(p, a, b, c)
+                })
+                .fold(f64::INFINITY, f64::min);
+            let [a, b, c] = mesh.triangle_positions(g);
+            let on_g = common::quads::point_triangle_distance(q, a, b, c);
+            assert!(on_g < 1e-12, "the point is not on its triangle");
+            assert!(
+                (p.distance(q) - brute).abs() <= 1e-12 * (1.0 + brute),
+                "walk {} vs brute force {brute}",
+                p.distance(q)
+            );
+        }
+    }
+}
