@@ -180,23 +180,8 @@ fn the_pipeline_subdivides_a_surface_too_coarse_for_its_loops() {
     use dualloops::field::{FieldOptions, cross_field};
     use dualloops::pipeline::{PipelineOptions, loops_and_layout};
 
-    let corners: Vec<DVec3> = (0..8)
-        .map(|i| DVec3::new(f64::from(i & 1), f64::from((i >> 1) & 1), f64::from(i >> 2)))
-        .collect();
-    // Two triangles per side, counter-clockwise seen from outside.
-    let quads = [
-        [0, 2, 3, 1],
-        [4, 5, 7, 6],
-        [0, 1, 5, 4],
-        [2, 6, 7, 3],
-        [0, 4, 6, 2],
-        [1, 3, 7, 5],
-    ];
-    let triangles: Vec<[u32; 3]> = quads
-        .iter()
-        .flat_map(|&[a, b, c, d]| [[a, b, c], [a, c, d]])
-        .collect();
-    let cube = TriMesh::new(corners, triangles).unwrap();
+    let cube = shapes::sharp_box(DVec3::ONE, 1);
+    assert_eq!(cube.n_faces(), 12);
     assert!(cube.signed_volume() > 0.0, "outward normals");
     let field = cross_field(&cube, &FieldOptions::default()).unwrap();
     assert_eq!(field.singularities().len(), 8);

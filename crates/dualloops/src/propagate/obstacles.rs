@@ -149,51 +149,26 @@ impl Obstacles {
             mesh.halfedge_between(v, w)
                 .map(|h| self.ring_rank[h as usize])
         };
-        let mut k = 0;
-        while k < n {
-            let v = lp.vertices[order[k]];
-            let mut end = k + 1;
-            while end < n && lp.vertices[order[end]] == v {
-                end += 1;
-            }
-            match end - k {
-                1 => {}
-                2 => {
-                    let (i, j) = (order[k], order[k + 1]);
-                    if lp.sheets[i] % 2 == lp.sheets[j] % 2 {
-                        return false;
-                    }
-                    let around =
-                        |p: usize| (lp.vertices[(p + n - 1) % n], lp.vertices[(p + 1) % n]);
-                    let ((pi, ni), (pj, nj)) = (around(i), around(j));
-                    if pj == pi || pj == ni || nj == pi || nj == ni {
-                        return false;
-                    }
-                    let (Some(rp), Some(rn), Some(a), Some(b)) =
-                        (rank(v, pi), rank(v, ni), rank(v, pj), rank(v, nj))
-                    else {
+        order
+            .chunk_by(|&a, &b| lp.vertices[a] == lp.vertices[b])
+            .all(|passes| match *passes {
+                [_] => true,
+                [i, j] => {
+                    let v = lp.vertices[i];
+                    let (pj, nj) = (lp.vertices[(j + n - 1) % n], lp.vertices[(j + 1) % n]);
+                    let Some(pass) = self.pass_at(mesh, lp, i, 0) else {
                         return false;
                     };
-                    let pass = Pass {
-                        prev: pi,
-                        next: ni,
-                        rank_prev: rp,
-                        rank_next: rn,
-                        loop_id: 0,
-                        position: i as u32,
-                        len: n as u32,
-                        m2: lp.sheets[i] % 2,
-                        m4: lp.sheets[i] % 4,
-                    };
-                    if !self.crosses_along_field(&pass, a, b, lp.sheets[j]) {
+                    let shares = [pass.prev, pass.next].iter().any(|&w| w == pj || w == nj);
+                    let (Some(a), Some(b)) = (rank(v, pj), rank(v, nj)) else {
                         return false;
-                    }
+                    };
+                    pass.m2 != lp.sheets[j] % 2
+                        && !shares
+                        && self.crosses_along_field(&pass, a, b, lp.sheets[j])
                 }
-                _ => return false,
-            }
-            k = end;
-        }
-        true
+                _ => false,
+            })
     }
 
     /// Number of loops added.
@@ -219,32 +194,38 @@ impl Obstacles {
         let id = self.loops;
         self.loops += 1;
         for i in 0..n {
-            let v = lp.vertices[i];
-            let prev = lp.vertices[(i + n - 1) % n];
-            let next = lp.vertices[(i + 1) % n];
-            let (Some(hp), Some(hn)) = (
-                mesh.halfedge_between(v, prev),
-                mesh.halfedge_between(v, next),
-            ) else {
+            let Some(pass) = self.pass_at(mesh, lp, i, id) else {
                 continue;
             };
-            let list = &mut self.passes[v as usize];
+            let list = &mut self.passes[lp.vertices[i] as usize];
             if list.len() >= MAX_PASSES {
                 self.untracked += 1;
                 continue;
             }
-            list.push(Pass {
-                prev,
-                next,
-                rank_prev: self.ring_rank[hp as usize],
-                rank_next: self.ring_rank[hn as usize],
-                loop_id: id,
-                position: i as u32,
-                len: n as u32,
-                m2: lp.sheets[i] % 2,
-                m4: lp.sheets[i] % 4,
-            });
+            list.push(pass);
         }
+    }
+
+    /// The pass of loop `lp` (numbered `loop_id`) through its vertex `i`, or `None` if
+    /// its neighbours there share no edge with it.
+    fn pass_at(&self, mesh: &TriMesh, lp: &Loop, i: usize, loop_id: u32) -> Option<Pass> {
+        let n = lp.vertices.len();
+        let v = lp.vertices[i];
+        let prev = lp.vertices[(i + n - 1) % n];
+        let next = lp.vertices[(i + 1) % n];
+        let hp = mesh.halfedge_between(v, prev)?;
+        let hn = mesh.halfedge_between(v, next)?;
+        Some(Pass {
+            prev,
+            next,
+            rank_prev: self.ring_rank[hp as usize],
+            rank_next: self.ring_rank[hn as usize],
+            loop_id,
+            position: i as u32,
+            len: n as u32,
+            m2: lp.sheets[i] % 2,
+            m4: lp.sheets[i] % 4,
+        })
     }
 
     /// Whether an existing loop passes `v` on the M2 sheet of M4 sheet `s`.

@@ -87,8 +87,7 @@ pub struct QuadMesh {
     pub quads: Vec<[u32; 4]>,
     /// The layout patch of each quad.
     pub quad_patch: Vec<u32>,
-    /// The layout node at each vertex (`None` for the others): vertices `0..nodes` are
-    /// the nodes, in order.
+    /// Number of layout nodes: vertices `0..nodes` are the nodes, in order.
     pub nodes: usize,
     /// Segments per arc of each loop (the resolution n of its strip).
     pub loop_resolution: Vec<u32>,
@@ -145,7 +144,6 @@ pub fn quad_mesh(
         .map(|p| PatchDisc::new(layout, &edge_arcs, p as u32, &patch_faces[p]))
         .collect::<Result<_, _>>()?;
     let resolution = loop_resolution(layout, edge_length, options.min_resolution);
-    let n_loops = resolution.len();
     // Vertices: the nodes, then the inner points of every arc, then of every patch.
     let arc_n = |a: usize| resolution[layout.arcs[a].loop_id as usize] as usize;
     let mut arc_base = Vec::with_capacity(layout.arcs.len());
@@ -230,7 +228,6 @@ pub fn quad_mesh(
         tutte_patches,
         refused_moves: 0,
     };
-    debug_assert_eq!(quad.loop_resolution.len(), n_loops);
     relax::relax(&mut quad, mesh, options.relax_iterations);
     Ok(quad)
 }

@@ -262,7 +262,11 @@ impl PatchDisc {
     /// The harmonic map to the unit square: side 0 to the bottom edge, then
     /// counter-clockwise; each side by arc length. Cotangent weights, or uniform ones
     /// (Tutte's embedding, which cannot fold) if the cotangent map folds a triangle.
-    pub(super) fn map_to_square(&self, mesh: &TriMesh, p: u32) -> Result<PatchMap, QuadMeshError> {
+    pub(super) fn map_to_square<'a>(
+        &'a self,
+        mesh: &'a TriMesh,
+        p: u32,
+    ) -> Result<PatchMap<'a>, QuadMeshError> {
         let nv = self.vertex.len();
         let pos = |l: u32| mesh.position(self.vertex[l as usize]);
         let mut uv = vec![DVec2::ZERO; nv];
@@ -409,39 +413,41 @@ impl PatchDisc {
 }
 
 /// The harmonic map of one patch, with a bucket grid to invert it.
-pub(super) struct PatchMap {
+pub(super) struct PatchMap<'a> {
+    disc: &'a PatchDisc,
+    mesh: &'a TriMesh,
     uv: Vec<DVec2>,
-    triangles: Vec<[u32; 3]>,
-    faces: Vec<u32>,
-    positions: Vec<DVec3>,
     buckets: Vec<Vec<u32>>,
     resolution: usize,
     /// Whether the cotangent map folded and Tutte's embedding was used instead.
     pub(super) folded: bool,
 }
 
-impl PatchMap {
-    fn new(disc: &PatchDisc, mesh: &TriMesh, uv: Vec<DVec2>, folded: bool) -> PatchMap {
-        let resolution = ((disc.triangles.len() as f64).sqrt().ceil() as usize).clamp(1, 256);
-        let mut buckets = vec![Vec::new(); resolution * resolution];
-        let cell = |x: f64| ((x * resolution as f64).floor().max(0.0) as usize).min(resolution - 1);
+/// The bucket of coordinate `x` ∈ [0, 1] among `r`.
+fn bucket(x: f64, r: usize) -> usize {
+    ((x * r as f64).floor().max(0.0) as usize).min(r - 1)
+}
+
+impl<'a> PatchMap<'a> {
+    fn new(disc: &'a PatchDisc, mesh: &'a TriMesh, uv: Vec<DVec2>, folded: bool) -> Self {
+        let r = ((disc.triangles.len() as f64).sqrt().ceil() as usize).clamp(1, 256);
+        let mut buckets = vec![Vec::new(); r * r];
         for (i, t) in disc.triangles.iter().enumerate() {
             let q = t.map(|l| uv[l as usize]);
             let lo = q[0].min(q[1]).min(q[2]);
             let hi = q[0].max(q[1]).max(q[2]);
-            for by in cell(lo.y)..=cell(hi.y) {
-                for bx in cell(lo.x)..=cell(hi.x) {
-                    buckets[by * resolution + bx].push(i as u32);
+            for by in bucket(lo.y, r)..=bucket(hi.y, r) {
+                for bx in bucket(lo.x, r)..=bucket(hi.x, r) {
+                    buckets[by * r + bx].push(i as u32);
                 }
             }
         }
         PatchMap {
-            positions: disc.vertex.iter().map(|&v| mesh.position(v)).collect(),
+            disc,
+            mesh,
             uv,
-            triangles: disc.triangles.clone(),
-            faces: disc.faces.clone(),
             buckets,
-            resolution,
+            resolution: r,
             folded,
         }
     }
@@ -449,8 +455,9 @@ impl PatchMap {
     /// The point of the surface the map sends to `q` in the square, and its triangle.
     pub(super) fn locate(&self, q: DVec2) -> (DVec3, u32) {
         let r = self.resolution;
-        let cell = |x: f64| ((x * r as f64).floor().max(0.0) as usize).min(r - 1);
-        let bucket = &self.buckets[cell(q.y) * r + cell(q.x)];
+        let triangles = &self.disc.triangles;
+        let pos = |l: u32| self.mesh.position(self.disc.vertex[l as usize]);
+        let in_bucket = &self.buckets[bucket(q.y, r) * r + bucket(q.x, r)];
         let best = |ids: &mut dyn Iterator<Item = u32>| {
             let mut best: Option<(f64, u32, [f64; 3])> = None;
             for i in ids {
@@ -463,28 +470,24 @@ impl PatchMap {
             }
             best
         };
-        let found = match best(&mut bucket.iter().copied()) {
+        let found = match best(&mut in_bucket.iter().copied()) {
             Some(b) if b.0 >= -1e-9 => Some(b),
-            _ => best(&mut (0..self.triangles.len() as u32)),
+            _ => best(&mut (0..triangles.len() as u32)),
         };
         let Some((_, i, b)) = found else {
             // Every triangle is flat in the map: take the first corner.
-            let t = self.triangles[0];
-            return (self.positions[t[0] as usize], self.faces[0]);
+            return (pos(triangles[0][0]), self.disc.faces[0]);
         };
         // Clamped to the triangle, so that the point lies on the surface.
         let b = b.map(|x| x.max(0.0));
         let sum = b[0] + b[1] + b[2];
-        let t = self.triangles[i as usize];
-        let p = (b[0] * self.positions[t[0] as usize]
-            + b[1] * self.positions[t[1] as usize]
-            + b[2] * self.positions[t[2] as usize])
-            / sum;
-        (p, self.faces[i as usize])
+        let t = triangles[i as usize];
+        let p = (b[0] * pos(t[0]) + b[1] * pos(t[1]) + b[2] * pos(t[2])) / sum;
+        (p, self.disc.faces[i as usize])
     }
 
     fn barycentric(&self, i: u32, q: DVec2) -> Option<[f64; 3]> {
-        let t = self.triangles[i as usize];
+        let t = self.disc.triangles[i as usize];
         let [a, b, c] = t.map(|l| self.uv[l as usize]);
         let area = (b - a).perp_dot(c - a);
         if area.abs() <= 1e-300 {
