@@ -4,7 +4,7 @@ use std::time::Instant;
 
 use dualloops::report::Report;
 
-use crate::cli::BenchArgs;
+use crate::cli::{BenchArgs, FeatureChoice};
 use crate::error::CliError;
 use crate::input;
 use crate::layout::{DEFAULT_ALPHA, run_stages};
@@ -36,7 +36,14 @@ pub fn run(args: &BenchArgs) -> Result<(), CliError> {
         progress.stage("load");
         let outcome = input::load(Some(path)).and_then(|surface| {
             surface.require_closed_connected()?;
-            let report = run_stages(&surface, DEFAULT_ALPHA, None, start, &mut progress)?.report;
+            let report = run_stages(
+                &surface,
+                DEFAULT_ALPHA,
+                FeatureChoice::Auto,
+                start,
+                &mut progress,
+            )?
+            .report;
             Ok((surface, report))
         });
         progress.finish();

@@ -48,9 +48,13 @@ pub struct LayoutArgs {
     /// Anisotropy α ≥ 1 of the loop cost c_α.
     #[arg(long, default_value_t = crate::layout::DEFAULT_ALPHA, value_parser = parse_alpha)]
     pub alpha: f64,
-    /// Sharp-feature angle in degrees, or `off`.
-    #[arg(long, default_value = "off", value_parser = parse_features)]
-    pub features: Features,
+    /// Sharp features: edges with a dihedral angle above DEG degrees become feature
+    /// curves that the field, the loops and the arcs follow; `off` for none. By default
+    /// (`auto`) features are on at 60° when the surface has sharp edges: when its
+    /// curves at 60° (pieces shorter than 3% of the bounding-box diagonal dropped) are
+    /// at least one bounding-box diagonal long.
+    #[arg(long, default_value = "auto", value_name = "DEG|off", value_parser = parse_features)]
+    pub features: FeatureChoice,
     /// Add extra loops that improve alignment (paper section 6).
     #[arg(long)]
     pub extra_loops: bool,
@@ -108,19 +112,25 @@ pub struct BenchArgs {
 
 /// The `--features` value.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Features {
+pub enum FeatureChoice {
+    /// On at the default angle if the surface has sharp edges
+    /// ([`dualloops::features::Features::auto`]).
+    Auto,
     /// Features off.
     Off,
     /// Edges sharper than this many degrees are features.
     Angle(f64),
 }
 
-fn parse_features(s: &str) -> Result<Features, String> {
+fn parse_features(s: &str) -> Result<FeatureChoice, String> {
     if s.eq_ignore_ascii_case("off") {
-        return Ok(Features::Off);
+        return Ok(FeatureChoice::Off);
+    }
+    if s.eq_ignore_ascii_case("auto") {
+        return Ok(FeatureChoice::Auto);
     }
     match s.parse::<f64>() {
-        Ok(deg) if deg > 0.0 && deg < 180.0 => Ok(Features::Angle(deg)),
+        Ok(deg) if deg > 0.0 && deg < 180.0 => Ok(FeatureChoice::Angle(deg)),
         _ => Err(format!(
             "expected an angle in degrees between 0 and 180, or `off`, got {s:?}"
         )),

@@ -3,7 +3,9 @@
 use std::time::Instant;
 
 use dualloops::DVec3;
-use dualloops::field::{CrossField, FieldOptions, cross_field};
+use dualloops::curvature::principal_curvature;
+use dualloops::features::Features;
+use dualloops::field::{CrossField, FieldOptions, cross_field_with_features};
 use dualloops::mesh::io::ObjWriter;
 use dualloops::preview::{PreviewOptions, Scene, render_png};
 use dualloops::report::{self, FieldReport, INFO_SHARP_ANGLE_DEG, InputReport, Report};
@@ -21,13 +23,21 @@ pub struct FieldRun {
     pub seconds: f64,
 }
 
-/// Computes the cross field of a surface.
-pub fn compute(surface: &Surface, options: &FieldOptions) -> Result<FieldRun, CliError> {
+/// Computes the cross field of a surface, following its feature curves `features`.
+pub fn compute(
+    surface: &Surface,
+    features: Features,
+    options: &FieldOptions,
+) -> Result<FieldRun, CliError> {
     let start = Instant::now();
-    let field = cross_field(&surface.mesh, options).map_err(|e| CliError::Stage {
-        stage: "field",
-        message: e.to_string(),
-    })?;
+    let curvature = principal_curvature(&surface.mesh, &options.curvature);
+    let field =
+        cross_field_with_features(&surface.mesh, &curvature, features, options).map_err(|e| {
+            CliError::Stage {
+                stage: "field",
+                message: e.to_string(),
+            }
+        })?;
     Ok(FieldRun {
         field,
         seconds: start.elapsed().as_secs_f64(),
@@ -53,14 +63,18 @@ pub fn write_outputs(
     out.write("preview.png", &png)
 }
 
-/// The report's `input` and `field` sections and timings.
-pub fn report(surface: &Surface, run: &FieldRun, sharp_angle_deg: f64, start: Instant) -> Report {
+/// The report's `input` and `field` sections and timings. Sharp edges are counted at
+/// the feature angle, or at the `info` angle with features off.
+pub fn report(surface: &Surface, run: &FieldRun, start: Instant) -> Report {
     let mut report = Report::new();
-    report.input = Some(InputReport::from_mesh(
+    let features = run.field.features();
+    let mut input = InputReport::from_mesh(
         &surface.name,
         &surface.mesh,
-        sharp_angle_deg,
-    ));
+        features.angle_deg().unwrap_or(INFO_SHARP_ANGLE_DEG),
+    );
+    input.feature_curves = features.angle_deg().map(|_| features.curves().len());
+    report.input = Some(input);
     report.field = Some(FieldReport::from_field(&run.field));
     report.timings_s.load = Some(surface.load_seconds);
     report.timings_s.field = Some(run.seconds);
@@ -73,10 +87,14 @@ pub fn report(surface: &Surface, run: &FieldRun, sharp_angle_deg: f64, start: In
 pub fn run(args: &FieldArgs) -> Result<(), CliError> {
     let start = Instant::now();
     let surface = input::load(args.input.as_deref())?;
-    let run = compute(&surface, &FieldOptions::default())?;
+    let run = compute(
+        &surface,
+        Features::auto(&surface.mesh),
+        &FieldOptions::default(),
+    )?;
     let out = OutputDir::create(&args.output)?;
     write_outputs(&out, &run.field, true)?;
-    let report = report(&surface, &run, INFO_SHARP_ANGLE_DEG, start);
+    let report = report(&surface, &run, start);
     out.write_report(&report)?;
     if args.json {
         print_json(&report)?;

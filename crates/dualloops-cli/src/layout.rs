@@ -4,6 +4,7 @@
 use std::path::Path;
 use std::time::Instant;
 
+use dualloops::features::{FeatureOptions, Features};
 use dualloops::field::{CrossField, FieldOptions};
 use dualloops::mesh::io::ObjWriter;
 use dualloops::pipeline::{LayoutRun, PipelineOptions, Stage, loops_and_layout};
@@ -11,12 +12,12 @@ use dualloops::primal::Layout;
 use dualloops::propagate::{Loop, PropagationOptions};
 use dualloops::quadmesh::{QuadMesh, QuadMeshOptions, default_edge_length, quad_mesh};
 use dualloops::report::{
-    ArrangementReport, INFO_SHARP_ANGLE_DEG, LayoutReport, LoopsReport, ParamsReport,
-    QuadMeshReport, Report, peak_memory_bytes,
+    ArrangementReport, LayoutReport, LoopsReport, ParamsReport, QuadMeshReport, Report,
+    peak_memory_bytes,
 };
 use dualloops::separate::{Separation, loop_deviation};
 
-use crate::cli::{Features, LayoutArgs};
+use crate::cli::{FeatureChoice, LayoutArgs};
 use crate::error::CliError;
 use crate::input::Surface;
 use crate::output::{OutputDir, print_json};
@@ -56,16 +57,19 @@ pub struct Stages {
 pub fn run_stages(
     surface: &Surface,
     alpha: f64,
-    feature_angle: Option<f64>,
+    features: FeatureChoice,
     start: Instant,
     progress: &mut Progress,
 ) -> Result<Stages, CliError> {
-    let options = FieldOptions {
-        feature_angle_deg: feature_angle,
-        ..FieldOptions::default()
+    let mesh = &surface.mesh;
+    let features = match features {
+        FeatureChoice::Auto => Features::auto(mesh),
+        FeatureChoice::Off => Features::none(mesh),
+        FeatureChoice::Angle(deg) => Features::detect(mesh, &FeatureOptions::at_angle(deg)),
     };
+    let feature_angle = features.angle_deg();
     progress.stage("field");
-    let field_run = field::compute(surface, &options)?;
+    let field_run = field::compute(surface, features, &FieldOptions::default())?;
     let options = PipelineOptions {
         propagation: PropagationOptions {
             alpha,
@@ -74,12 +78,7 @@ pub fn run_stages(
         ..PipelineOptions::default()
     };
     // The field section first, so that the field itself can move on to the loops.
-    let mut report = field::report(
-        surface,
-        &field_run,
-        feature_angle.unwrap_or(INFO_SHARP_ANGLE_DEG),
-        start,
-    );
+    let mut report = field::report(surface, &field_run, start);
     report.params = Some(ParamsReport {
         alpha,
         k_ring: K_RING,
@@ -123,11 +122,7 @@ fn pipeline(args: &LayoutArgs) -> Result<(), CliError> {
     progress.stage("load");
     let surface = input::load(args.input.as_deref())?;
     surface.require_closed_connected()?;
-    let feature_angle = match args.features {
-        Features::Off => None,
-        Features::Angle(deg) => Some(deg),
-    };
-    let mut stages = run_stages(&surface, args.alpha, feature_angle, start, &mut progress)?;
+    let mut stages = run_stages(&surface, args.alpha, args.features, start, &mut progress)?;
     // The quad mesh of a valid layout; a failure is reported after the layout's files
     // are written.
     let quads = (args.quad_mesh && stages.run.layout.checks.valid).then(|| {
@@ -315,8 +310,7 @@ fn layout_report(layout: &Layout) -> LayoutReport {
         valid: layout.checks.valid,
         arc_field_deviation_deg_mean: layout.arc_field_deviation_deg_mean,
         corner_angle_deviation_deg_mean: layout.corner_angle_deviation_deg_mean,
-        // Feature curves are not traced yet, so there is no coverage to measure.
-        feature_coverage: None,
+        feature_coverage: layout.feature_coverage(),
     }
 }
 

@@ -32,6 +32,7 @@ use glam::DVec3;
 use thiserror::Error;
 
 use crate::curvature::{CurvatureOptions, PrincipalCurvature, principal_curvature};
+use crate::features::{FeatureOptions, Features};
 use crate::mesh::TriMesh;
 
 /// Options of [`cross_field`].
@@ -58,6 +59,8 @@ pub struct FieldOptions {
     pub unit_length: f64,
     /// Dihedral angle in degrees above which edges are sharp features that the field
     /// must follow exactly, or `None` for no feature constraints. Default: `None`.
+    /// [`cross_field`] detects them with [`FeatureOptions::at_angle`];
+    /// [`cross_field_with_features`] takes the curves instead and ignores this.
     pub feature_angle_deg: Option<f64>,
     /// How the curvature is estimated. Default: [`CurvatureOptions::default`].
     pub curvature: CurvatureOptions,
@@ -118,6 +121,7 @@ pub struct CrossField {
     vertex_index: Vec<i32>,
     singularities: Vec<Singularity>,
     edges_split: usize,
+    features: Features,
 }
 
 impl CrossField {
@@ -174,6 +178,11 @@ impl CrossField {
     pub fn edges_split(&self) -> usize {
         self.edges_split
     }
+    /// The feature curves the field follows, on [`CrossField::mesh`] (none without
+    /// feature constraints).
+    pub fn features(&self) -> &Features {
+        &self.features
+    }
     /// The same field on the surface with every triangle split in four
     /// ([`TriMesh::split_in_four`]): each child face keeps its parent's frame and angle,
     /// being in its plane, so the singularities are the same vertices with the same
@@ -190,11 +199,16 @@ impl CrossField {
         {
             return Err(FieldError::Subdivide("the elements were renumbered".into()));
         }
+        let features = self
+            .features
+            .on_refined(&mesh)
+            .map_err(|e| FieldError::Subdivide(e.to_string()))?;
         Ok(finish(
             mesh,
             per_child(&self.frame),
             per_child(&self.angle),
             self.edges_split,
+            features,
         ))
     }
     /// The smallest angle between `dir` (a tangent vector of face `f`) and any of the
@@ -217,6 +231,22 @@ pub fn cross_field_with_curvature(
     curvature: &PrincipalCurvature,
     options: &FieldOptions,
 ) -> Result<CrossField, FieldError> {
+    let features = match options.feature_angle_deg {
+        Some(deg) => Features::detect(mesh, &FeatureOptions::at_angle(deg)),
+        None => Features::none(mesh),
+    };
+    cross_field_with_features(mesh, curvature, features, options)
+}
+
+/// As [`cross_field_with_curvature`], constrained to the given feature curves of `mesh`
+/// (`options.feature_angle_deg` is not used): the faces along a curve take the
+/// direction of their longest curve edge.
+pub fn cross_field_with_features(
+    mesh: &TriMesh,
+    curvature: &PrincipalCurvature,
+    features: Features,
+    options: &FieldOptions,
+) -> Result<CrossField, FieldError> {
     let frame: Vec<DVec3> = (0..mesh.n_faces() as u32)
         .map(|f| {
             let [a, b, _] = mesh.triangle_positions(f);
@@ -224,13 +254,17 @@ pub fn cross_field_with_curvature(
         })
         .collect();
     let transport = transport_angles(mesh, &frame);
-    let angle = solve_angles(mesh, &frame, &transport, curvature, options)?;
-    let mut field = finish(mesh.clone(), frame, angle, 0);
+    let angle = solve_angles(mesh, &frame, &transport, curvature, &features, options)?;
+    let mut field = finish(mesh.clone(), frame, angle, 0, features);
     // Split edges between singular vertices; a split never creates a new singularity
     // (the new vertex sees the same field on both halves of each face), so this ends.
     while let Some((mesh, frame, angle, n)) = split_singular_edges(&field) {
         let total = field.edges_split + n;
-        field = finish(mesh, frame, angle, total);
+        let features = field
+            .features
+            .on_refined(&mesh)
+            .map_err(|e| FieldError::Subdivide(e.to_string()))?;
+        field = finish(mesh, frame, angle, total, features);
     }
     Ok(field)
 }
@@ -280,17 +314,18 @@ fn solve_angles(
     frame: &[DVec3],
     transport: &[f64],
     curvature: &PrincipalCurvature,
+    features: &Features,
     options: &FieldOptions,
 ) -> Result<Vec<f64>, FieldError> {
     let nf = mesh.n_faces();
     let angle_in = |f: u32, d: DVec3| angle_in_frame(mesh, frame, f, d);
     let power = |a: f64| c64::new((4.0 * a).cos(), (4.0 * a).sin());
 
-    // Hard constraints: faces on a sharp edge take the direction of their longest one.
+    // Hard constraints: faces on a feature take the direction of their longest edge on it.
     let mut fixed: Vec<Option<c64>> = vec![None; nf];
-    if let Some(deg) = options.feature_angle_deg {
+    {
         let mut best = vec![0.0f64; nf];
-        for e in mesh.sharp_edges(deg) {
+        for e in features.edges() {
             let h = mesh.edge_halfedge(e);
             let len = mesh.edge_length(e);
             for h in [Some(h), mesh.twin(h)].into_iter().flatten() {
@@ -432,7 +467,13 @@ fn solve_angles(
 }
 
 /// Matchings, vertex indices and singularities for given angles.
-fn finish(mesh: TriMesh, frame: Vec<DVec3>, angle: Vec<f64>, edges_split: usize) -> CrossField {
+fn finish(
+    mesh: TriMesh,
+    frame: Vec<DVec3>,
+    angle: Vec<f64>,
+    edges_split: usize,
+    features: Features,
+) -> CrossField {
     let transport = transport_angles(&mesh, &frame);
     let matching: Vec<u8> = (0..mesh.n_halfedges() as u32)
         .map(|h| match mesh.twin(h) {
@@ -465,6 +506,7 @@ fn finish(mesh: TriMesh, frame: Vec<DVec3>, angle: Vec<f64>, edges_split: usize)
         vertex_index,
         singularities,
         edges_split,
+        features,
     }
 }
 

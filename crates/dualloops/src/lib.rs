@@ -10,6 +10,7 @@
 //! * [`mesh`]: the input surface as a [`TriMesh`] with half-edge connectivity, file
 //!   readers and writers, validation and repair, and procedural test shapes.
 //! * [`curvature`]: principal curvature directions per face, with a confidence.
+//! * [`features`]: sharp feature curves, chained from edges by dihedral angle.
 //! * [`field`]: the smooth cross field aligned with them, matchings and singularities.
 //! * [`covering`]: the branched coverings M4 / M2 induced by the field.
 //! * [`propagate`]: the propagation graph P and minimal admissible loops.
@@ -30,6 +31,7 @@ pub mod arrange;
 pub mod covering;
 pub mod crossing;
 pub mod curvature;
+pub mod features;
 pub mod field;
 pub mod mesh;
 mod ord_f64;

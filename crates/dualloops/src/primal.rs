@@ -13,6 +13,11 @@
 //! the region. The paths form a tree, so they never cross; cutting the region along
 //! them leaves one sector per corner, and the patch of an intersection is the union of
 //! the four sectors around it. Patches are exact sets of the refined triangles.
+//!
+//! Along feature curves (paper section 6) the arcs are not plain geodesics: a feature
+//! edge costs a fraction of its length ([`LayoutOptions::feature_weight`]), a regular
+//! node sits on a feature of its region (at a corner of the curve network if it holds
+//! one), so an arc whose corridor holds a feature runs exactly on it.
 
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
@@ -21,6 +26,7 @@ use thiserror::Error;
 
 use crate::DVec3;
 use crate::arrange::{ArrangeError, Arrangement, Intersection, Segment};
+use crate::features::{FeatureError, Features};
 use crate::field::CrossField;
 use crate::mesh::{MeshError, TriMesh};
 use crate::ord_f64::OrdF64;
@@ -41,6 +47,12 @@ pub struct LayoutOptions {
     /// When the layout is not valid at `refinements`, it is built again with one more
     /// level, up to this many. Default: 2.
     pub max_refinements: u32,
+    /// An edge on a feature curve costs this fraction of what it would cost elsewhere,
+    /// so that arcs near a feature snap onto it. Default: `0.1`.
+    pub feature_weight: f64,
+    /// A singular node moves onto a feature curve of its region within this many mean
+    /// edge lengths (of the field's surface) of its singularity. Default: `3.0`.
+    pub feature_snap: f64,
 }
 
 impl Default for LayoutOptions {
@@ -49,6 +61,8 @@ impl Default for LayoutOptions {
             field_weight: 4.0,
             refinements: 1,
             max_refinements: 2,
+            feature_weight: 0.1,
+            feature_snap: 3.0,
         }
     }
 }
@@ -65,6 +79,9 @@ pub enum LayoutError {
     /// The loops do not form an arrangement on the refined surface.
     #[error("the loop arrangement: {0}")]
     Arrangement(#[from] ArrangeError),
+    /// The field's feature curves could not be carried to the refined surface (a bug).
+    #[error("the feature curves: {0}")]
+    Features(#[from] FeatureError),
 }
 
 /// A node of the layout: one region of the arrangement.
@@ -160,6 +177,8 @@ pub struct Layout {
     /// Mean over patch corners of |corner angle − 90°| (360°/valence at irregular
     /// nodes), degrees.
     pub corner_angle_deviation_deg_mean: f64,
+    /// The field's feature curves on [`Layout::mesh`].
+    pub features: Features,
 }
 
 /// [`Layout::face_patch`] of a triangle in no patch.
@@ -169,6 +188,31 @@ impl Layout {
     /// Nodes of valence other than 4.
     pub fn irregular_nodes(&self) -> usize {
         self.nodes.iter().filter(|n| n.valence != 4).count()
+    }
+
+    /// The fraction of the feature curves' length that lies on arcs, or `None` when
+    /// there are no feature curves.
+    pub fn feature_coverage(&self) -> Option<f64> {
+        if self.features.is_empty() {
+            return None;
+        }
+        let mut on_arc = vec![false; self.mesh.n_edges()];
+        for arc in &self.arcs {
+            for w in arc.path.windows(2) {
+                if let Some(h) = self.mesh.halfedge_between(w[0], w[1]) {
+                    on_arc[self.mesh.edge(h) as usize] = true;
+                }
+            }
+        }
+        let (mut covered, mut total) = (0.0, 0.0);
+        for e in self.features.edges() {
+            let l = self.mesh.edge_length(e);
+            total += l;
+            if on_arc[e as usize] {
+                covered += l;
+            }
+        }
+        (total > 0.0).then(|| covered / total)
     }
 
     /// The points of arc `a`'s path.
@@ -352,8 +396,10 @@ fn layout_at(
     }
     let mut combinatorics = Combinatorics::new(&arrangement, &mut problems, &mut early_warnings);
     combinatorics.dual_consistent &= same;
+    let features = field.features().on_refined(&refined.mesh)?;
     let mut builder = Embedder {
         field,
+        features: &features,
         mesh: &refined.mesh,
         face_parent: &refined.face_parent,
         arr: &arrangement,
@@ -445,6 +491,7 @@ fn layout_at(
         checks,
         arc_field_deviation_deg_mean: 0.0,
         corner_angle_deviation_deg_mean: embedding.corner_deviation,
+        features,
     };
     layout.arc_field_deviation_deg_mean = arc_field_deviation(&layout, field);
     Ok(layout)
@@ -629,6 +676,7 @@ struct Embedding {
 /// Traces the arcs in every region and cuts the regions into sectors.
 struct Embedder<'a> {
     field: &'a CrossField,
+    features: &'a Features,
     mesh: &'a TriMesh,
     face_parent: &'a [u32],
     arr: &'a Arrangement,
@@ -657,7 +705,13 @@ impl Embedder<'_> {
                 let h = mesh.edge_halfedge(e);
                 let d = mesh.halfedge_vector(h);
                 let dev = edge_deviation(mesh, self.field, self.face_parent, h, d);
-                d.length() * (1.0 + self.options.field_weight * dev / std::f64::consts::FRAC_PI_4)
+                let w = d.length()
+                    * (1.0 + self.options.field_weight * dev / std::f64::consts::FRAC_PI_4);
+                if self.features.is_feature_edge(e) {
+                    w * self.options.feature_weight
+                } else {
+                    w
+                }
             })
             .collect();
     }
@@ -739,19 +793,35 @@ impl Embedder<'_> {
         // Node vertices.
         let dist_to_loops = self.distance_to_loops(&vertex_region);
         let mut node_vertex = vec![NONE; n_regions];
+        // A regular node sits where its region is widest, on a feature corner if the
+        // region holds one, else on a feature if it holds one.
+        let mut corner = vec![false; mesh.n_vertices()];
+        for &c in self.features.corners() {
+            corner[c as usize] = true;
+        }
+        let rank = |v: usize| {
+            let feature = self.features.is_feature_vertex(v as u32);
+            (corner[v] && feature, feature, OrdF64(dist_to_loops[v]))
+        };
         for (v, &r) in vertex_region.iter().enumerate() {
             if r == NONE {
                 continue;
             }
             let best = node_vertex[r as usize];
-            if best == NONE || dist_to_loops[v] > dist_to_loops[best as usize] {
+            if best == NONE || rank(v) > rank(best as usize) {
                 node_vertex[r as usize] = v as u32;
             }
         }
+        // A singular node sits at its singularity, or on a feature passing close by:
+        // the field puts singularities a ring or two off the curves it follows, and an
+        // irregular node off the feature would keep its arcs off it.
+        let snap = self.options.feature_snap * self.field.mesh().mean_edge_length();
         for s in self.field.singularities() {
             let r = vertex_region[s.vertex as usize];
             if r != NONE && comb.nodes[r as usize].singularity.is_some() {
-                node_vertex[r as usize] = s.vertex;
+                node_vertex[r as usize] = self
+                    .nearest_feature_vertex(s.vertex, r, snap, &vertex_region, &corner)
+                    .unwrap_or(s.vertex);
             }
         }
         // Field-weighted distances from every node through its region (every interior
@@ -1055,6 +1125,54 @@ impl Embedder<'_> {
                     .then(a.2.total_cmp(&b.2))
             })
             .map(|(_, _, _, p)| path[p as usize])
+    }
+
+    /// The feature vertex of region `r` nearest to `from` (a corner of the curves if
+    /// one is as near as the nearest vertex plus one edge), at most `radius` away along
+    /// the region's edges; `None` if there is none.
+    fn nearest_feature_vertex(
+        &self,
+        from: u32,
+        r: u32,
+        radius: f64,
+        vertex_region: &[u32],
+        corner: &[bool],
+    ) -> Option<u32> {
+        if self.features.is_empty() || radius <= 0.0 {
+            return None;
+        }
+        let mesh = self.mesh;
+        let mut dist: std::collections::HashMap<u32, f64> = std::collections::HashMap::new();
+        let mut heap = BinaryHeap::new();
+        dist.insert(from, 0.0);
+        heap.push((Reverse(OrdF64(0.0)), from));
+        let mut found: Vec<(f64, u32)> = Vec::new();
+        while let Some((Reverse(OrdF64(d)), v)) = heap.pop() {
+            if d > dist[&v] {
+                continue;
+            }
+            if self.features.is_feature_vertex(v) {
+                found.push((d, v));
+            }
+            for h in mesh.outgoing(v) {
+                let w = mesh.head(h);
+                let nd = d + mesh.edge_length(mesh.edge(h));
+                if vertex_region[w as usize] != r || nd > radius {
+                    continue;
+                }
+                if dist.get(&w).is_none_or(|&old| nd < old) {
+                    dist.insert(w, nd);
+                    heap.push((Reverse(OrdF64(nd)), w));
+                }
+            }
+        }
+        let &(nearest, _) = found.first()?;
+        let slack = nearest + mesh.mean_edge_length();
+        found
+            .iter()
+            .find(|&&(d, v)| d <= slack && corner[v as usize])
+            .or(found.first())
+            .map(|&(_, v)| v)
     }
 
     /// Geodesic distance of every vertex to the nearest loop vertex.

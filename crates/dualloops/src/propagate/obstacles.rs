@@ -7,7 +7,14 @@
 //! along the loop keeps the flag, moving off it to the other side is refused. Loops on
 //! the other M2 sheet are transversal: they may be crossed, but only at a vertex, never
 //! run along (see [`crate::arrange`], which relies on it).
+//!
+//! Feature curves (paper section 6) are obstacles too: each is lifted to the M2 sheet
+//! whose line follows its tangent, and no loop on that sheet may touch it, so that it
+//! ends up inside a corridor between parallel loops, where an arc can follow it. Loops
+//! of the other sheet cross it, at a vertex; no loop runs along a feature edge.
 
+use crate::covering::Covering;
+use crate::field::CrossField;
 use crate::mesh::TriMesh;
 
 use super::Loop;
@@ -54,6 +61,12 @@ pub struct Obstacles {
     loops: u32,
     untracked: usize,
     apart: bool,
+    /// Per vertex: bit m is set if no loop on M2 sheet m may visit it (a feature curve
+    /// with that sheet's line passes it).
+    feature_sheets: Vec<u8>,
+    /// Per edge: on a feature curve, so no loop runs along it.
+    feature_edge: Vec<bool>,
+    has_features: bool,
 }
 
 impl Obstacles {
@@ -74,7 +87,52 @@ impl Obstacles {
             loops: 0,
             untracked: 0,
             apart: false,
+            feature_sheets: vec![0; mesh.n_vertices()],
+            feature_edge: vec![false; mesh.n_edges()],
+            has_features: false,
         }
+    }
+
+    /// Makes the field's feature curves obstacles: each feature vertex is refused to
+    /// loops on the M2 sheet whose line follows the curve there (both sheets at a
+    /// corner where the curve turns), and no loop may run along a feature edge.
+    /// `covering` must be `field`'s, on the mesh these obstacles are for.
+    pub fn along_features(mut self, field: &CrossField, covering: &Covering) -> Obstacles {
+        let mesh = field.mesh();
+        let features = field.features();
+        let mut vertices = Vec::new();
+        for e in features.edges() {
+            if e as usize >= self.feature_edge.len() {
+                continue;
+            }
+            self.feature_edge[e as usize] = true;
+            let h = mesh.edge_halfedge(e);
+            for h in [Some(h), mesh.twin(h)].into_iter().flatten() {
+                let v = mesh.tail(h);
+                if covering.is_branch_point(v) {
+                    continue;
+                }
+                let along = mesh.halfedge_vector(h).normalize_or_zero();
+                let alignment = |s: u8| {
+                    let k = covering.direction_in_face(h, s);
+                    field.direction(h / 3, k).dot(along).abs()
+                };
+                let m2 = if alignment(0) >= alignment(1) { 0 } else { 1 };
+                self.feature_sheets[v as usize] |= 1 << m2;
+                vertices.push(v);
+            }
+        }
+        self.has_features = !vertices.is_empty() || self.feature_edge.iter().any(|&f| f);
+        vertices.sort_unstable();
+        vertices.dedup();
+        self.mark_near(mesh, &vertices);
+        self
+    }
+
+    /// Whether a feature curve refuses loops on M4 sheet `s` at `v`.
+    #[inline]
+    fn feature_refuses(&self, v: u32, s: u8) -> bool {
+        (self.feature_sheets[v as usize] >> (s % 2)) & 1 != 0
     }
 
     /// Keeps new loops apart from the existing ones: they may not touch a loop of their
@@ -92,14 +150,15 @@ impl Obstacles {
     #[inline]
     pub fn refuses(&self, v: u32, s: u8) -> bool {
         let at = &self.passes[v as usize];
-        self.apart && (at.len() >= 2 || at.iter().any(|p| p.m2 == s % 2))
+        self.feature_refuses(v, s)
+            || (self.apart && (at.len() >= 2 || at.iter().any(|p| p.m2 == s % 2)))
     }
 
     /// Whether a loop may not start at `v` on M4 sheet `s`: on a loop of its M2 sheet,
     /// or, kept apart, on any loop (it could touch a transversal one there unnoticed).
     #[inline]
     pub fn refuses_start(&self, v: u32, s: u8) -> bool {
-        self.occupied(v, s) || (self.apart && self.any_at(v))
+        self.occupied(v, s) || self.feature_refuses(v, s) || (self.apart && self.any_at(v))
     }
 
     /// Whether `lp` keeps apart from the loops added so far (see
@@ -254,6 +313,11 @@ impl Obstacles {
     ) -> Option<PassFlags> {
         let u = mesh.tail(h);
         let w = mesh.head(h);
+        if self.has_features
+            && (self.feature_edge[mesh.edge(h) as usize] || self.feature_refuses(w, sw))
+        {
+            return None;
+        }
         let at_u = &self.passes[u as usize];
         let at_w = &self.passes[w as usize];
         if at_u.is_empty() && at_w.is_empty() {
@@ -332,6 +396,11 @@ impl Obstacles {
     pub fn may_step(&self, mesh: &TriMesh, h: u32, su: u8, sw: u8) -> bool {
         let u = mesh.tail(h);
         let w = mesh.head(h);
+        if self.has_features
+            && (self.feature_edge[mesh.edge(h) as usize] || self.feature_refuses(w, sw))
+        {
+            return false;
+        }
         let at_u = &self.passes[u as usize];
         if at_u.is_empty() && self.passes[w as usize].is_empty() {
             return true;

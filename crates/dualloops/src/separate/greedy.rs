@@ -150,7 +150,9 @@ pub fn separate(
         sis,
         uncut: vec![true; n],
         hopeless: vec![false; n],
-        obstacles: Obstacles::new(mesh, graph.k_ring()).keep_apart(options.keep_loops_apart),
+        obstacles: Obstacles::new(mesh, graph.k_ring())
+            .keep_apart(options.keep_loops_apart)
+            .along_features(field, covering),
         loops: Vec::new(),
         candidates: Vec::new(),
         start_stride: options.start_stride,

@@ -1,0 +1,366 @@
+//! Sharp feature curves (paper section 6): edges whose dihedral angle exceeds a
+//! threshold, chained into curves between corners.
+//!
+//! A *corner* is a feature vertex where the curve network does not simply continue:
+//! one feature edge (an end), three or more (a junction), or two that meet at an angle
+//! sharper than [`FeatureOptions::corner_angle_deg`]. Curves run from corner to corner,
+//! or close on themselves. Connected pieces of the network shorter than
+//! [`FeatureOptions::min_length`] are dropped: on scanned or organic surfaces a few
+//! edges are sharp by noise, and a constraint there would only pin the field to it.
+//!
+//! The later stages see the curves on refined copies of the surface
+//! ([`Features::on_refined`]): the field constrains the faces along them, the loops may
+//! not cross them on the M2 sheet of their tangent ([`crate::propagate::Obstacles`]),
+//! and the layout traces its arcs along them ([`crate::primal`]).
+
+use glam::DVec3;
+use thiserror::Error;
+
+use crate::mesh::TriMesh;
+use crate::union_find::UnionFind;
+
+/// The default feature angle, in degrees: dihedral angles above it are sharp. A
+/// machined part's edges are 90° or so; on coarse meshes of smooth shapes, a few edges
+/// reach 40–50° where the shape bends tightly, and very few 60°.
+pub const DEFAULT_FEATURE_ANGLE_DEG: f64 = 60.0;
+
+/// [`Features::auto`] turns features on when the curves at the default angle are at
+/// least this many bounding-box diagonals long. On the shared models, the mechanical
+/// parts have 6–13 diagonals of curves at 60°, the smooth ones at most 0.35.
+pub const AUTO_MIN_LENGTH: f64 = 1.0;
+
+/// Options of [`Features::detect`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FeatureOptions {
+    /// Edges whose unsigned dihedral angle exceeds this many degrees are sharp.
+    /// Default: [`DEFAULT_FEATURE_ANGLE_DEG`].
+    pub angle_deg: f64,
+    /// A connected piece of the feature network shorter than this fraction of the
+    /// bounding-box diagonal is dropped. Default: `0.03`.
+    pub min_length: f64,
+    /// Two feature edges meeting at a vertex at a turn sharper than this many degrees
+    /// make the vertex a corner, where a curve ends. Default: `50.0`.
+    pub corner_angle_deg: f64,
+}
+
+impl Default for FeatureOptions {
+    fn default() -> Self {
+        FeatureOptions {
+            angle_deg: DEFAULT_FEATURE_ANGLE_DEG,
+            min_length: 0.03,
+            corner_angle_deg: 50.0,
+        }
+    }
+}
+
+impl FeatureOptions {
+    /// The default options at another feature angle.
+    pub fn at_angle(angle_deg: f64) -> FeatureOptions {
+        FeatureOptions {
+            angle_deg,
+            ..FeatureOptions::default()
+        }
+    }
+}
+
+/// Why features could not be carried to a refined surface.
+#[derive(Debug, Error, Clone, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum FeatureError {
+    /// Two consecutive curve vertices are neither joined by an edge of the refined
+    /// surface nor by a path of its vertices along their segment: the surface was not a
+    /// refinement of the one the features were found on.
+    #[error(
+        "feature curve {curve}: vertices {from} and {to} are not joined on the refined surface"
+    )]
+    NotARefinement {
+        /// The curve.
+        curve: usize,
+        /// Its two vertices.
+        from: u32,
+        /// Its two vertices.
+        to: u32,
+    },
+}
+
+/// One feature curve: a path of mesh vertices along sharp edges.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct FeatureCurve {
+    /// Its vertices in order; for a closed curve the first is not repeated at the end.
+    pub vertices: Vec<u32>,
+    /// Whether it closes on itself (no corner on it).
+    pub closed: bool,
+}
+
+impl FeatureCurve {
+    /// Its edges as vertex pairs, in order.
+    pub fn segments(&self) -> impl Iterator<Item = (u32, u32)> + '_ {
+        let n = self.vertices.len();
+        let m = if self.closed { n } else { n.saturating_sub(1) };
+        (0..m).map(move |i| (self.vertices[i], self.vertices[(i + 1) % n]))
+    }
+}
+
+/// The feature curves of one surface, with per-edge and per-vertex lookups.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Features {
+    curves: Vec<FeatureCurve>,
+    /// Per edge of the surface: on a curve.
+    edge: Vec<bool>,
+    /// Per vertex: number of curve edges at it.
+    degree: Vec<u8>,
+    corners: Vec<u32>,
+    sharp_edges: usize,
+    angle_deg: Option<f64>,
+    corner_angle_deg: f64,
+}
+
+impl Features {
+    /// No features on `mesh`.
+    pub fn none(mesh: &TriMesh) -> Features {
+        Features {
+            curves: Vec::new(),
+            edge: vec![false; mesh.n_edges()],
+            degree: vec![0; mesh.n_vertices()],
+            corners: Vec::new(),
+            sharp_edges: 0,
+            angle_deg: None,
+            corner_angle_deg: FeatureOptions::default().corner_angle_deg,
+        }
+    }
+
+    /// Detects the sharp edges of `mesh` and chains them into curves.
+    pub fn detect(mesh: &TriMesh, options: &FeatureOptions) -> Features {
+        let sharp = mesh.sharp_edges(options.angle_deg);
+        let (lo, hi) = mesh.bounding_box();
+        let min_length = options.min_length * (hi - lo).length();
+        // Connected pieces and their lengths.
+        let mut pieces = UnionFind::new(mesh.n_vertices());
+        for &e in &sharp {
+            let [a, b] = mesh.edge_vertices(e);
+            pieces.union(a, b);
+        }
+        let mut length = vec![0.0f64; mesh.n_vertices()];
+        for &e in &sharp {
+            let root = pieces.find(mesh.edge_vertices(e)[0]);
+            length[root as usize] += mesh.edge_length(e);
+        }
+        let mut edge = vec![false; mesh.n_edges()];
+        for &e in &sharp {
+            let root = pieces.find(mesh.edge_vertices(e)[0]);
+            if length[root as usize] >= min_length {
+                edge[e as usize] = true;
+            }
+        }
+        let mut features = Features::from_edges(mesh, edge, options.corner_angle_deg);
+        features.sharp_edges = sharp.len();
+        features.angle_deg = Some(options.angle_deg);
+        features
+    }
+
+    /// The default: the features at [`DEFAULT_FEATURE_ANGLE_DEG`] if the surface has
+    /// sharp edges, that is, if their curves (short pieces dropped) are at least
+    /// [`AUTO_MIN_LENGTH`] bounding-box diagonals long; else none.
+    pub fn auto(mesh: &TriMesh) -> Features {
+        let features = Features::detect(mesh, &FeatureOptions::default());
+        let (lo, hi) = mesh.bounding_box();
+        if features.length(mesh) >= AUTO_MIN_LENGTH * (hi - lo).length() {
+            features
+        } else {
+            Features::none(mesh)
+        }
+    }
+
+    /// The features of a surface given its feature edges: chained between corners.
+    fn from_edges(mesh: &TriMesh, edge: Vec<bool>, corner_angle_deg: f64) -> Features {
+        let nv = mesh.n_vertices();
+        let mut degree = vec![0u8; nv];
+        for e in (0..mesh.n_edges() as u32).filter(|&e| edge[e as usize]) {
+            for v in mesh.edge_vertices(e) {
+                degree[v as usize] = degree[v as usize].saturating_add(1);
+            }
+        }
+        let feature_out = |v: u32| {
+            mesh.outgoing(v)
+                .filter(|&h| edge[mesh.edge(h) as usize])
+                .collect::<Vec<u32>>()
+        };
+        let cos_corner = corner_angle_deg.to_radians().cos();
+        let is_corner = |v: u32| match degree[v as usize] {
+            0 => false,
+            2 => {
+                let out = feature_out(v);
+                let a = mesh.halfedge_vector(out[0]).normalize_or_zero();
+                let b = mesh.halfedge_vector(out[1]).normalize_or_zero();
+                // Straight on is a = −b; the turn is the angle between a and −b.
+                (-a).dot(b) < cos_corner
+            }
+            _ => true,
+        };
+        let corners: Vec<u32> = (0..nv as u32).filter(|&v| is_corner(v)).collect();
+        let mut corner = vec![false; nv];
+        for &c in &corners {
+            corner[c as usize] = true;
+        }
+        let mut used = vec![false; mesh.n_edges()];
+        let mut curves = Vec::new();
+        // Walks from `v` along feature half-edge `h` until a corner or back at `stop`.
+        let walk = |mut h: u32, used: &mut Vec<bool>, stop: u32| {
+            let mut vertices = vec![mesh.tail(h)];
+            loop {
+                used[mesh.edge(h) as usize] = true;
+                let w = mesh.head(h);
+                if w == stop || corner[w as usize] {
+                    if w != stop || corner[w as usize] {
+                        vertices.push(w);
+                    }
+                    return (vertices, w == stop && !corner[w as usize]);
+                }
+                vertices.push(w);
+                let next = mesh.outgoing(w).find(|&g| {
+                    let e = mesh.edge(g);
+                    edge[e as usize] && !used[e as usize]
+                });
+                match next {
+                    Some(g) => h = g,
+                    // A closed chain through a corner-free vertex whose edges are all
+                    // used: it came back around.
+                    None => return (vertices, false),
+                }
+            }
+        };
+        for &c in &corners {
+            for h in feature_out(c) {
+                if !used[mesh.edge(h) as usize] {
+                    let (vertices, closed) = walk(h, &mut used, u32::MAX);
+                    curves.push(FeatureCurve { vertices, closed });
+                }
+            }
+        }
+        // What is left are closed curves without corners.
+        for v in 0..nv as u32 {
+            if let Some(h) = feature_out(v)
+                .into_iter()
+                .find(|&h| !used[mesh.edge(h) as usize])
+            {
+                let (vertices, closed) = walk(h, &mut used, v);
+                curves.push(FeatureCurve { vertices, closed });
+            }
+        }
+        Features {
+            curves,
+            edge,
+            degree,
+            corners,
+            sharp_edges: 0,
+            angle_deg: None,
+            corner_angle_deg,
+        }
+    }
+
+    /// The same curves on `refined`, a surface that keeps this one's vertices (same
+    /// indices and positions) and splits some of its edges at new vertices (as
+    /// [`TriMesh::split_in_four`] and the field's splitting of edges between
+    /// singularities do).
+    pub fn on_refined(&self, refined: &TriMesh) -> Result<Features, FeatureError> {
+        let mut edge = vec![false; refined.n_edges()];
+        for (i, curve) in self.curves.iter().enumerate() {
+            for (a, b) in curve.segments() {
+                let mut path = Vec::new();
+                if !thread(refined, a, b, &mut path, 0) {
+                    return Err(FeatureError::NotARefinement {
+                        curve: i,
+                        from: a,
+                        to: b,
+                    });
+                }
+                for h in path {
+                    edge[refined.edge(h) as usize] = true;
+                }
+            }
+        }
+        // A refinement keeps straight curves straight, so the corners are the same.
+        let mut features = Features::from_edges(refined, edge, self.corner_angle_deg);
+        features.sharp_edges = self.sharp_edges;
+        features.angle_deg = self.angle_deg;
+        Ok(features)
+    }
+
+    /// The curves.
+    pub fn curves(&self) -> &[FeatureCurve] {
+        &self.curves
+    }
+
+    /// Whether there is no feature curve.
+    pub fn is_empty(&self) -> bool {
+        self.curves.is_empty()
+    }
+
+    /// The feature angle they were detected at; `None` for [`Features::none`].
+    pub fn angle_deg(&self) -> Option<f64> {
+        self.angle_deg
+    }
+
+    /// How many edges were sharp before short pieces were dropped (on the surface they
+    /// were detected on).
+    pub fn sharp_edges(&self) -> usize {
+        self.sharp_edges
+    }
+
+    /// Whether edge `e` lies on a curve.
+    #[inline]
+    pub fn is_feature_edge(&self, e: u32) -> bool {
+        self.edge.get(e as usize).copied().unwrap_or(false)
+    }
+
+    /// Whether vertex `v` lies on a curve.
+    #[inline]
+    pub fn is_feature_vertex(&self, v: u32) -> bool {
+        self.degree.get(v as usize).is_some_and(|&d| d > 0)
+    }
+
+    /// The corners: curve ends, junctions and sharp turns, in vertex order.
+    pub fn corners(&self) -> &[u32] {
+        &self.corners
+    }
+
+    /// The edges on curves.
+    pub fn edges(&self) -> impl Iterator<Item = u32> + '_ {
+        (0..self.edge.len() as u32).filter(|&e| self.edge[e as usize])
+    }
+
+    /// The total length of the curves on `mesh` (the surface they are on).
+    pub fn length(&self, mesh: &TriMesh) -> f64 {
+        self.edges().map(|e| mesh.edge_length(e)).sum()
+    }
+}
+
+/// Appends to `path` the half-edges from `a` to `b` on `mesh`: the edge between them,
+/// or, recursively, through a vertex on the segment between them.
+fn thread(mesh: &TriMesh, a: u32, b: u32, path: &mut Vec<u32>, depth: u32) -> bool {
+    if let Some(h) = mesh.halfedge_between(a, b) {
+        path.push(h);
+        return true;
+    }
+    if depth > 16 {
+        return false;
+    }
+    let (pa, pb) = (mesh.position(a), mesh.position(b));
+    let tolerance = 1e-9 * pa.distance(pb).max(f64::MIN_POSITIVE);
+    let on_segment = |p: DVec3| {
+        let d = pb - pa;
+        let t = (p - pa).dot(d) / d.length_squared().max(f64::MIN_POSITIVE);
+        t > 0.0 && t < 1.0 && (pa + d * t).distance(p) <= tolerance
+    };
+    let Some(m) = mesh
+        .one_ring(a)
+        .filter(|&m| on_segment(mesh.position(m)))
+        .min_by(|&x, &y| {
+            let (dx, dy) = (mesh.position(x).distance(pa), mesh.position(y).distance(pa));
+            dx.total_cmp(&dy)
+        })
+    else {
+        return false;
+    };
+    thread(mesh, a, m, path, depth + 1) && thread(mesh, m, b, path, depth + 1)
+}

@@ -1,0 +1,373 @@
+//! Sharp feature curves (paper section 6): detection and chaining, against a brute-force
+//! reading of the sharp edges; their constraint on the loops; and layouts whose arcs lie
+//! on them.
+
+mod common;
+
+use std::collections::{HashMap, HashSet};
+
+use dualloops::DVec3;
+use dualloops::covering::Covering;
+use dualloops::curvature::principal_curvature;
+use dualloops::features::{FeatureOptions, Features};
+use dualloops::field::{CrossField, FieldOptions, cross_field_with_features};
+use dualloops::mesh::{TriMesh, io, shapes};
+use dualloops::pipeline::{LayoutRun, PipelineOptions, loops_and_layout};
+use dualloops::propagate::Loop;
+
+/// The field of `mesh` following `features`.
+fn field_with(mesh: &TriMesh, features: Features) -> CrossField {
+    let options = FieldOptions::default();
+    let curvature = principal_curvature(mesh, &options.curvature);
+    cross_field_with_features(mesh, &curvature, features, &options).expect("a field")
+}
+
+/// Loops and layout of `mesh` with its default features.
+fn layout_run(mesh: &TriMesh) -> LayoutRun {
+    let field = field_with(mesh, Features::auto(mesh));
+    loops_and_layout(field, &PipelineOptions::default(), |_| {}).expect("a layout")
+}
+
+/// Checks the curves of `f` on `mesh` against the sharp edges read directly: the kept
+/// edges are exactly the sharp edges of connected pieces at least `min_length` long,
+/// every kept edge is on exactly one curve, a curve's inner vertices are simple
+/// continuations and its ends are corners.
+fn check_chains(name: &str, mesh: &TriMesh, f: &Features, options: &FeatureOptions) {
+    let sharp: Vec<u32> = (0..mesh.n_edges() as u32)
+        .filter(|&e| {
+            mesh.dihedral_angle(e)
+                .is_some_and(|a| a.abs().to_degrees() > options.angle_deg)
+        })
+        .collect();
+    assert_eq!(f.sharp_edges(), sharp.len(), "{name}");
+    // Pieces by flooding over shared vertices.
+    let mut at: HashMap<u32, Vec<u32>> = HashMap::new();
+    for &e in &sharp {
+        for v in mesh.edge_vertices(e) {
+            at.entry(v).or_default().push(e);
+        }
+    }
+    let (lo, hi) = mesh.bounding_box();
+    let min = options.min_length * (hi - lo).length();
+    let mut kept: HashSet<u32> = HashSet::new();
+    let mut seen: HashSet<u32> = HashSet::new();
+    for &e in &sharp {
+        if !seen.insert(e) {
+            continue;
+        }
+        let mut piece = vec![e];
+        let mut stack = vec![e];
+        while let Some(x) = stack.pop() {
+            for v in mesh.edge_vertices(x) {
+                for &y in &at[&v] {
+                    if seen.insert(y) {
+                        piece.push(y);
+                        stack.push(y);
+                    }
+                }
+            }
+        }
+        let length: f64 = piece.iter().map(|&x| mesh.edge_length(x)).sum();
+        if length >= min {
+            kept.extend(piece);
+        }
+    }
+    let edges: HashSet<u32> = f.edges().collect();
+    assert_eq!(edges, kept, "{name}: kept edges");
+    // Every kept edge on exactly one curve.
+    let mut count: HashMap<u32, usize> = HashMap::new();
+    let corners: HashSet<u32> = f.corners().iter().copied().collect();
+    let degree = |v: u32| {
+        mesh.outgoing(v)
+            .filter(|&h| kept.contains(&mesh.edge(h)))
+            .count()
+    };
+    for c in f.curves() {
+        assert!(c.vertices.len() >= 2, "{name}: a curve of one vertex");
+        for (a, b) in c.segments() {
+            let h = mesh
+                .halfedge_between(a, b)
+                .unwrap_or_else(|| panic!("{name}: {a}-{b} is no edge"));
+            *count.entry(mesh.edge(h)).or_default() += 1;
+        }
+        let n = c.vertices.len();
+        let inner = if c.closed { 0..n } else { 1..n - 1 };
+        for i in inner {
+            let v = c.vertices[i];
+            assert_eq!(degree(v), 2, "{name}: inner vertex {v} is a junction");
+            assert!(
+                !corners.contains(&v),
+                "{name}: inner vertex {v} is a corner"
+            );
+        }
+        if !c.closed {
+            for v in [c.vertices[0], c.vertices[n - 1]] {
+                assert!(corners.contains(&v), "{name}: curve end {v} is no corner");
+            }
+        }
+    }
+    for &e in &kept {
+        assert_eq!(
+            count.get(&e),
+            Some(&1),
+            "{name}: edge {e} on {count:?} curves"
+        );
+    }
+    for &v in &corners {
+        let d = degree(v);
+        assert!(d > 0, "{name}: corner {v} has no feature edge");
+        if d == 2 {
+            // A corner of degree 2 must turn by more than the corner angle.
+            let out: Vec<DVec3> = mesh
+                .outgoing(v)
+                .filter(|&h| kept.contains(&mesh.edge(h)))
+                .map(|h| mesh.halfedge_vector(h).normalize())
+                .collect();
+            let turn = (-out[0]).dot(out[1]).clamp(-1.0, 1.0).acos().to_degrees();
+            assert!(
+                turn > options.corner_angle_deg - 1e-9,
+                "{name}: corner {v} turns {turn}°"
+            );
+        }
+    }
+}
+
+#[test]
+fn a_sharp_box_has_its_twelve_edges_as_curves() {
+    let size = DVec3::new(2.0, 1.0, 1.5);
+    let mesh = shapes::sharp_box(size, 6);
+    let options = FeatureOptions::default();
+    let f = Features::detect(&mesh, &options);
+    check_chains("sharp box", &mesh, &f, &options);
+    assert_eq!(f.curves().len(), 12);
+    assert_eq!(f.corners().len(), 8);
+    let length = f.length(&mesh);
+    assert!(
+        (length - 4.0 * (size.x + size.y + size.z)).abs() < 1e-9,
+        "{length}"
+    );
+    for c in f.curves() {
+        assert!(!c.closed);
+        // Straight along an axis from corner to corner.
+        let a = mesh.position(c.vertices[0]);
+        let b = mesh.position(*c.vertices.last().unwrap());
+        let d = (b - a).abs();
+        assert_eq!(
+            d.cmpgt(DVec3::splat(1e-9)).bitmask().count_ones(),
+            1,
+            "{a} {b}"
+        );
+        for &corner in [a, b].iter() {
+            assert!(((corner.abs() - size * 0.5).abs()).max_element() < 1e-9);
+        }
+    }
+    // Auto turns them on; the detection angle is recorded.
+    let auto = Features::auto(&mesh);
+    assert_eq!(auto, f);
+    assert_eq!(auto.angle_deg(), Some(options.angle_deg));
+}
+
+#[test]
+fn smooth_shapes_have_no_features_by_default() {
+    for (name, mesh) in [
+        ("rounded box", shapes::rounded_box(DVec3::ONE, 0.25, 8)),
+        ("torus", shapes::torus(1.0, 0.4, 48, 16)),
+        ("sphere", shapes::icosphere(1.0, 3)),
+        ("demo", shapes::demo()),
+    ] {
+        let f = Features::auto(&mesh);
+        assert!(f.is_empty(), "{name}: {} curves", f.curves().len());
+        assert_eq!(f.angle_deg(), None, "{name}");
+        assert_eq!(f.edges().count(), 0, "{name}");
+    }
+}
+
+/// Random bumpy boxes and spheres at random thresholds: the chains agree with the
+/// brute-force reading of the sharp edges.
+#[test]
+fn chains_agree_with_the_sharp_edges_on_random_shapes() {
+    let mut rng = common::Rng(0x5eed_f00d);
+    for case in 0..24 {
+        let base = if case % 2 == 0 {
+            shapes::sharp_box(DVec3::new(1.0, 1.3, 0.8), 3 + rng.below(4) as u32)
+        } else {
+            shapes::icosphere(1.0, 1 + rng.below(2) as u32)
+        };
+        let amplitude = 0.02 + 0.1 * rng.unit();
+        let positions: Vec<DVec3> = base
+            .positions()
+            .iter()
+            .map(|&p| {
+                p + amplitude * DVec3::new(rng.unit() - 0.5, rng.unit() - 0.5, rng.unit() - 0.5)
+            })
+            .collect();
+        let mesh = TriMesh::new(positions, base.triangles().to_vec()).expect("a mesh");
+        let options = FeatureOptions {
+            angle_deg: 10.0 + 60.0 * rng.unit(),
+            min_length: 0.1 * rng.unit(),
+            corner_angle_deg: 20.0 + 60.0 * rng.unit(),
+        };
+        let f = Features::detect(&mesh, &options);
+        check_chains(&format!("case {case}"), &mesh, &f, &options);
+        // Carried to the surface split in four, the curves keep their length and
+        // corners, and every edge becomes two.
+        let fine = mesh.split_in_four().expect("a split");
+        let g = f.on_refined(&fine).expect("a refinement");
+        assert_eq!(g.edges().count(), 2 * f.edges().count(), "case {case}");
+        assert!((g.length(&fine) - f.length(&mesh)).abs() < 1e-9 * (1.0 + f.length(&mesh)));
+        assert_eq!(g.corners(), f.corners(), "case {case}");
+        assert_eq!(g.curves().len(), f.curves().len(), "case {case}");
+    }
+}
+
+#[test]
+fn features_cannot_be_carried_to_another_surface() {
+    let mesh = shapes::sharp_box(DVec3::ONE, 4);
+    let f = Features::detect(&mesh, &FeatureOptions::default());
+    let other = shapes::sharp_box(DVec3::ONE, 5);
+    assert!(f.on_refined(&other).is_err());
+}
+
+/// How the loops meet the feature curves, read from positions alone: no loop runs along
+/// a feature edge, and where a loop passes a feature vertex it heads across the curve
+/// (at more than 45° to it), never along it.
+fn check_loops_cross_features(name: &str, field: &CrossField, loops: &[Loop]) {
+    let mesh = field.mesh();
+    let features = field.features();
+    for (i, lp) in loops.iter().enumerate() {
+        let n = lp.vertices.len();
+        for k in 0..n {
+            let (v, w) = (lp.vertices[k], lp.vertices[(k + 1) % n]);
+            if let Some(h) = mesh.halfedge_between(v, w) {
+                assert!(
+                    !features.is_feature_edge(mesh.edge(h)),
+                    "{name}: loop {i} runs along feature edge {v}-{w}"
+                );
+            }
+            if !features.is_feature_vertex(v) {
+                continue;
+            }
+            let (p, q) = (lp.vertices[(k + n - 1) % n], w);
+            let heading = (mesh.position(q) - mesh.position(p)).normalize();
+            let tangent: Vec<DVec3> = mesh
+                .outgoing(v)
+                .filter(|&h| features.is_feature_edge(mesh.edge(h)))
+                .map(|h| mesh.halfedge_vector(h).normalize())
+                .collect();
+            for t in tangent {
+                let cos = heading.dot(t).abs();
+                assert!(
+                    cos < std::f64::consts::FRAC_1_SQRT_2 + 0.2,
+                    "{name}: loop {i} runs along the feature at vertex {v} (cos {cos:.2})"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn a_sharp_box_layout_lies_on_its_edges() {
+    let size = DVec3::new(2.0, 1.0, 1.5);
+    let mesh = shapes::sharp_box(size, 8);
+    let run = layout_run(&mesh);
+    let layout = &run.layout;
+    assert!(layout.checks.valid, "{:?}", layout.checks.problems);
+    check_loops_cross_features("sharp box", &run.field, &run.separation.loops);
+    assert_eq!(run.separation.loops.len(), 3);
+    assert_eq!(layout.patches.len(), 6);
+    assert_eq!(layout.nodes.len(), 8);
+    assert_eq!(layout.feature_coverage(), Some(1.0));
+    // Every arc runs on feature edges from corner to corner.
+    for (a, arc) in layout.arcs.iter().enumerate() {
+        for w in arc.path.windows(2) {
+            let h = layout.mesh.halfedge_between(w[0], w[1]).expect("an edge");
+            assert!(
+                layout.features.is_feature_edge(layout.mesh.edge(h)),
+                "arc {a} leaves the box's edges"
+            );
+        }
+    }
+    for n in &layout.nodes {
+        let p = layout.mesh.position(n.vertex);
+        assert!(
+            ((p.abs() - size * 0.5).abs()).max_element() < 1e-9,
+            "node at {p}"
+        );
+    }
+    // With features off the box still gets 6 patches (its corners are singular), but
+    // its arcs cut across the faces.
+    let field = field_with(&mesh, Features::none(&mesh));
+    let off = loops_and_layout(field, &PipelineOptions::default(), |_| {}).unwrap();
+    assert_eq!(off.layout.feature_coverage(), None);
+}
+
+/// Feature curves on the shared mechanical parts: the layout stays valid, loops cross
+/// the curves and never run along them, and the arcs cover nearly all of them.
+#[test]
+fn shared_mechanical_parts_follow_their_sharp_edges() {
+    let Some(dir) = common::meshes_dir() else {
+        return;
+    };
+    // Least coverage measured (fraction of feature length on arcs), with some slack.
+    for (name, least) in [
+        ("fandisk", 0.95),
+        ("joint", 0.95),
+        ("block", 0.6),
+        ("cube", 1.0),
+    ] {
+        let path = dir.join(format!("{name}.obj"));
+        if !path.exists() {
+            continue;
+        }
+        let mesh = io::load(&path).unwrap().mesh;
+        let run = layout_run(&mesh);
+        let layout = &run.layout;
+        assert!(
+            !layout.features.is_empty(),
+            "{name}: no features by default"
+        );
+        assert!(layout.checks.valid, "{name}: {:?}", layout.checks.problems);
+        check_loops_cross_features(name, &run.field, &run.separation.loops);
+        let coverage = layout.feature_coverage().unwrap();
+        eprintln!(
+            "{name}: {} curves, {} loops, {} patches, coverage {coverage:.3}",
+            layout.features.curves().len(),
+            run.separation.loops.len(),
+            layout.patches.len()
+        );
+        assert!(
+            coverage >= least,
+            "{name}: feature coverage {coverage} < {least}"
+        );
+        // The covering's sheets at feature vertices: the loops' sheet there is never
+        // the one of the feature's line (the obstacle rule, checked from the field).
+        let covering = Covering::new(&run.field);
+        check_sheets(name, &run.field, &covering, &run.separation.loops);
+    }
+}
+
+/// At every feature vertex a loop passes, its M2 sheet is not the one whose line follows
+/// the feature there.
+fn check_sheets(name: &str, field: &CrossField, covering: &Covering, loops: &[Loop]) {
+    let mesh = field.mesh();
+    let features = field.features();
+    for (i, lp) in loops.iter().enumerate() {
+        for (k, &v) in lp.vertices.iter().enumerate() {
+            if !features.is_feature_vertex(v) {
+                continue;
+            }
+            for h in mesh.outgoing(v) {
+                if !features.is_feature_edge(mesh.edge(h)) {
+                    continue;
+                }
+                let t = mesh.halfedge_vector(h).normalize();
+                let s = lp.sheets[k];
+                let dir = field.direction(h / 3, covering.direction_in_face(h, s));
+                assert!(
+                    dir.dot(t).abs() < std::f64::consts::FRAC_1_SQRT_2,
+                    "{name}: loop {i} at feature vertex {v} heads along the feature's line"
+                );
+            }
+        }
+    }
+}
