@@ -32,14 +32,6 @@ pub enum CliError {
         /// Why.
         message: String,
     },
-    /// The run did what is built, then reached a stage that is not (exit 1).
-    #[error("{what} is not yet implemented; {done}")]
-    Partial {
-        /// The missing stage.
-        what: &'static str,
-        /// What was done and written before it.
-        done: String,
-    },
     /// An output file could not be written (exit 1).
     #[error("cannot write {}: {source}", path.display())]
     Output {
@@ -55,7 +47,7 @@ impl CliError {
     pub fn exit_code(&self) -> u8 {
         match self {
             CliError::Input { .. } | CliError::Surface { .. } => 2,
-            CliError::Stage { .. } | CliError::Partial { .. } | CliError::Output { .. } => 1,
+            CliError::Stage { .. } | CliError::Output { .. } => 1,
         }
     }
 }

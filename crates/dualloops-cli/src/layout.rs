@@ -4,10 +4,11 @@
 use std::path::Path;
 use std::time::Instant;
 
+use dualloops::extra::{ExtraLoopOptions, ExtraLoops, add_extra_loops};
 use dualloops::features::{FeatureOptions, Features};
 use dualloops::field::{CrossField, FieldOptions};
 use dualloops::mesh::io::ObjWriter;
-use dualloops::pipeline::{LayoutRun, PipelineOptions, Stage, loops_and_layout};
+use dualloops::pipeline::{LayoutRun, PipelineError, PipelineOptions, Stage, loops_and_layout};
 use dualloops::primal::Layout;
 use dualloops::propagate::{Loop, PropagationOptions};
 use dualloops::quadmesh::{QuadMesh, QuadMeshOptions, default_edge_length, quad_mesh};
@@ -58,6 +59,7 @@ pub fn run_stages(
     surface: &Surface,
     alpha: f64,
     features: FeatureChoice,
+    extra_loops: bool,
     start: Instant,
     progress: &mut Progress,
 ) -> Result<Stages, CliError> {
@@ -84,24 +86,35 @@ pub fn run_stages(
         k_ring: K_RING,
         feature_angle_deg: feature_angle,
     });
-    let run = loops_and_layout(field_run.field, &options, |stage| {
+    let stage_error = |e: PipelineError| CliError::Stage {
+        stage: e.stage(),
+        message: e.to_string(),
+    };
+    let mut run = loops_and_layout(field_run.field, &options, |stage| {
         progress.stage(match stage {
             Stage::Loops => "loops",
             Stage::Layout => "layout",
             Stage::Subdivide => "subdivide",
         });
     })
-    .map_err(|e| CliError::Stage {
-        stage: e.stage(),
-        message: e.to_string(),
-    })?;
+    .map_err(stage_error)?;
+    let extra = if extra_loops {
+        progress.stage("extra loops");
+        let t = Instant::now();
+        let extra = add_extra_loops(&mut run, &options, &ExtraLoopOptions::default())
+            .map_err(stage_error)?;
+        run.seconds.loops += t.elapsed().as_secs_f64();
+        extra
+    } else {
+        ExtraLoops::default()
+    };
     let loops = &run.separation.loops;
     let (mean_dev, max_dev) = loop_deviation(&run.field, &run.covering, loops);
     report.loops = Some(LoopsReport {
         count: loops.len(),
         total_cost: loops.iter().map(|l| l.cost).sum(),
-        extra_added: 0,
-        extra_removed: 0,
+        extra_added: extra.added,
+        extra_removed: extra.removed,
         mean_abs_deviation_deg: mean_dev,
         max_abs_deviation_deg: max_dev,
     });
@@ -122,7 +135,14 @@ fn pipeline(args: &LayoutArgs) -> Result<(), CliError> {
     progress.stage("load");
     let surface = input::load(args.input.as_deref())?;
     surface.require_closed_connected()?;
-    let mut stages = run_stages(&surface, args.alpha, args.features, start, &mut progress)?;
+    let mut stages = run_stages(
+        &surface,
+        args.alpha,
+        args.features,
+        args.extra_loops,
+        start,
+        &mut progress,
+    )?;
     // The quad mesh of a valid layout; a failure is reported after the layout's files
     // are written.
     let quads = (args.quad_mesh && stages.run.layout.checks.valid).then(|| {
@@ -160,15 +180,6 @@ fn pipeline(args: &LayoutArgs) -> Result<(), CliError> {
     }
     if let Some(Err(e)) = quads {
         return Err(e);
-    }
-    if let Some(what) = unbuilt_option(args) {
-        return Err(CliError::Partial {
-            what,
-            done: format!(
-                "the layout was built and written to {}",
-                out.path().display()
-            ),
-        });
     }
     if !args.quiet && !args.json {
         let l = &stages.run.layout;
@@ -234,16 +245,6 @@ fn problems_summary(problems: &[String]) -> String {
             let noun = if n == 1 { "problem" } else { "problems" };
             format!("{n} {noun}: {}{more}", shown.join("; "))
         }
-    }
-}
-
-/// An option the user asked for whose stage is not built yet: the run must not look
-/// as if it had honoured it.
-fn unbuilt_option(args: &LayoutArgs) -> Option<&'static str> {
-    if args.extra_loops {
-        Some("adding extra loops (--extra-loops)")
-    } else {
-        None
     }
 }
 

@@ -459,12 +459,28 @@ fn layout_options_take_effect() {
     assert!(out.stdout.is_empty());
     assert!(out.stderr.is_empty(), "{}", stderr(&out));
     assert!(dir.path().join("quiet/layout.obj").is_file());
-    // A stage that is not built is refused plainly, after the layout is written.
-    let out = dualloops_in(dir.path(), &["-o", "extra", "--extra-loops"]);
-    assert_eq!(out.status.code(), Some(1));
-    let err = stderr(&out);
-    assert!(err.contains("not yet implemented"), "{err}");
-    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    // --extra-loops reports what it added and removed, and never makes the layout
+    // follow the field worse.
+    let extra = run(&["--json", "--extra-loops", "-o", "extra"]);
+    let added = extra["loops"]["extra_added"].as_u64().unwrap();
+    let removed = extra["loops"]["extra_removed"].as_u64().unwrap();
+    assert_eq!(
+        extra["loops"]["count"].as_u64().unwrap(),
+        plain["loops"]["count"].as_u64().unwrap() + added - removed
+    );
+    assert_eq!(extra["layout"]["valid"], plain["layout"]["valid"]);
+    let dev = |r: &serde_json::Value| {
+        r["layout"]["arc_field_deviation_deg_mean"]
+            .as_f64()
+            .unwrap()
+    };
+    assert!(
+        dev(&extra) <= dev(&plain),
+        "{} > {}",
+        dev(&extra),
+        dev(&plain)
+    );
+    assert_eq!(plain["loops"]["extra_added"], 0);
     assert!(dir.path().join("extra/layout.obj").is_file());
 }
 

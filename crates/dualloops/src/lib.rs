@@ -20,6 +20,7 @@
 //! * [`primal`]: the quad layout: nodes, arcs and patches embedded on the surface.
 //! * [`quadmesh`]: the quad mesh refined from the layout: a grid per patch, relaxed on
 //!   the surface.
+//! * [`extra`]: additional loops that improve the layout's alignment (paper section 6).
 //! * [`pipeline`]: the loop and layout stages together, with the surface subdivided
 //!   when its loops give no valid layout.
 //! * [`preview`]: a software-rendered picture of a surface with lines and points.
@@ -31,6 +32,7 @@ pub mod arrange;
 pub mod covering;
 pub mod crossing;
 pub mod curvature;
+pub mod extra;
 pub mod features;
 pub mod field;
 pub mod mesh;

@@ -162,13 +162,26 @@ impl Obstacles {
     }
 
     /// Whether `lp` keeps apart from the loops added so far (see
-    /// [`Obstacles::keep_apart`]; always `true` without it): no vertex it refuses, and
-    /// every transversal loop it meets crossed, not touched.
+    /// [`Obstacles::keep_apart`]; without it, only the feature curves are checked): no
+    /// vertex it refuses, no feature edge run along, and every transversal loop it meets
+    /// crossed, not touched.
     pub fn admits(&self, mesh: &TriMesh, lp: &Loop) -> bool {
+        let n = lp.vertices.len();
+        if self.has_features {
+            let on_feature = (0..n).any(|i| {
+                let (v, w) = (lp.vertices[i], lp.vertices[(i + 1) % n]);
+                self.feature_refuses(v, lp.sheets[i])
+                    || mesh
+                        .halfedge_between(v, w)
+                        .is_some_and(|h| self.feature_edge[mesh.edge(h) as usize])
+            });
+            if on_feature {
+                return false;
+            }
+        }
         if !self.apart {
             return true;
         }
-        let n = lp.vertices.len();
         (0..n).all(|i| {
             let (v, s) = (lp.vertices[i], lp.sheets[i]);
             if self.refuses(v, s) {

@@ -184,6 +184,144 @@ pub fn separate(
     })
 }
 
+/// A candidate additional loop (paper section 6, "Additional Loops").
+#[derive(Debug, Clone)]
+pub struct ExtraCandidate {
+    /// The loop: admissible, and M2-compatible with the loops it was found for.
+    pub lp: Loop,
+    /// The SI it makes doubly cut (an index into [`SeparationIndicators::new`]'s list).
+    pub indicator: usize,
+}
+
+/// Which of an SI's two lifts to M2 are cut, from its crossing counts per M4 lift
+/// ([`LoopCut::crossings`], summed over loops): M2 lift m is M4 lifts m and m + 2, and is
+/// cut when crossed an odd number of times, or on both of its M4 lifts (heuristic I
+/// restricted to it).
+pub fn m2_lifts_cut(c: [u32; 4]) -> [bool; 2] {
+    let cut = |m: usize| {
+        let (a, b) = (c[m], c[m + 2]);
+        (a + b) % 2 == 1 || (a > 0 && b > 0)
+    };
+    [cut(0), cut(1)]
+}
+
+/// Candidates for additional loops (paper section 6): for each SI that `loops` cut on
+/// one lift of M2 only, the cheapest admissible minimal loop through it that cuts its
+/// other lift, crossing none of `loops` on M2 (kept apart from them as
+/// `options.keep_loops_apart` says). Adding one makes that SI doubly cut, which changes
+/// the irregular nodes' connectivity in the layout: a singly cut SI may be a separatrix
+/// of the layout, a doubly cut one cannot.
+///
+/// The SIs are tried shortest first (those between close singularities are the ones
+/// that become separatrices), at most `max_indicators` of them; each candidate appears
+/// once, for the first SI that found it.
+pub fn extra_candidates(
+    field: &CrossField,
+    covering: &Covering,
+    graph: &PropagationGraph,
+    loops: &[Loop],
+    options: &SeparationOptions,
+    max_indicators: usize,
+) -> Vec<ExtraCandidate> {
+    let mesh = field.mesh();
+    let sis = SeparationIndicators::new(field);
+    let cuts: Vec<LoopCut> = loops
+        .iter()
+        .map(|l| LoopCut::new(mesh, covering, l))
+        .collect();
+    // Singly cut SIs and the M2 lift a new loop must cut.
+    let mut singly: Vec<(f64, usize, usize)> = (0..sis.len())
+        .into_par_iter()
+        .filter_map(|i| {
+            let path = sis.path(i);
+            let mut total = [0u32; 4];
+            for c in &cuts {
+                for (t, x) in total.iter_mut().zip(c.crossings(&path)) {
+                    *t += x;
+                }
+            }
+            match m2_lifts_cut(total) {
+                [true, false] => Some((sis.length(i), i, 1)),
+                [false, true] => Some((sis.length(i), i, 0)),
+                _ => None,
+            }
+        })
+        .collect();
+    singly.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+    singly.truncate(max_indicators);
+    let n = sis.len();
+    let mut greedy = Greedy {
+        field,
+        covering,
+        graph,
+        stats: SeparationStats {
+            indicators: n,
+            ..SeparationStats::default()
+        },
+        sis,
+        uncut: vec![false; n],
+        hopeless: vec![false; n],
+        obstacles: Obstacles::new(mesh, graph.k_ring())
+            .keep_apart(options.keep_loops_apart)
+            .along_features(field, covering),
+        loops: Vec::new(),
+        candidates: Vec::new(),
+        start_stride: options.start_stride,
+        classes: None,
+    };
+    for l in loops {
+        greedy.obstacles.add_loop(mesh, l);
+    }
+    greedy.update_classes();
+    let mut found: Vec<ExtraCandidate> = Vec::new();
+    for (_, i, lift) in singly {
+        let path = greedy.sis.path(i);
+        let starts = greedy.starts_along(&path);
+        let accept = |lp: &Loop| {
+            m2_lifts_cut(LoopCut::new(mesh, covering, lp).crossings(&path))[lift]
+                && loops.iter().all(|l| compatible(mesh, lp, l))
+        };
+        let (lp, _) = greedy.cheapest_cut(greedy.search(), &accept, &starts, options.start_stride);
+        let Some(lp) = lp else { continue };
+        let mut key = lp.vertices.clone();
+        key.sort_unstable();
+        let duplicate = found.iter().any(|c| {
+            let mut k = c.lp.vertices.clone();
+            k.sort_unstable();
+            k == key
+        });
+        if !duplicate {
+            found.push(ExtraCandidate { lp, indicator: i });
+        }
+    }
+    found
+}
+
+/// Whether loop `lp` may join `loops` as the greedy would let it: admissible on its own,
+/// crossing none of them on M2 nor running along one on the other sheet, and, with
+/// `options.keep_loops_apart`, apart from them all and from itself (see
+/// [`Obstacles::keep_apart`]); feature curves are obstacles as in the greedy.
+pub fn may_join(
+    field: &CrossField,
+    covering: &Covering,
+    k_ring: u32,
+    loops: &[Loop],
+    lp: &Loop,
+    options: &SeparationOptions,
+) -> bool {
+    let mesh = field.mesh();
+    if !admissible(mesh, lp) || !loops.iter().all(|l| compatible(mesh, lp, l)) {
+        return false;
+    }
+    let mut obstacles = Obstacles::new(mesh, k_ring)
+        .keep_apart(options.keep_loops_apart)
+        .along_features(field, covering);
+    for l in loops {
+        obstacles.add_loop(mesh, l);
+    }
+    obstacles.admits(mesh, lp) && obstacles.admits_itself(mesh, lp)
+}
+
 impl Greedy<'_> {
     fn mesh(&self) -> &TriMesh {
         self.field.mesh()
@@ -283,10 +421,42 @@ impl Greedy<'_> {
     /// number of times. (Not for the initial SIs: such loops are long, and max-first
     /// would pick them before the loops that make the layout.)
     fn candidate(&mut self, i: usize) -> Option<Loop> {
-        let mesh = self.field.mesh();
         let path = self.sis.path(i);
-        // A loop crosses the SI only by running along an edge it crosses, through both
-        // ends of that edge: one end of every crossed edge is start enough.
+        let starts = self.starts_along(&path);
+        self.update_classes();
+        let (found, searches, odd) = self.candidate_search(i, &path, &starts);
+        self.stats.searches += searches;
+        self.stats.odd_searches += usize::from(odd);
+        found
+    }
+
+    /// The searches of [`Greedy::candidate`]: the loop, the number of searches, and
+    /// whether the odd-crossing search was needed.
+    fn candidate_search(
+        &self,
+        i: usize,
+        path: &DualPath,
+        starts: &[(u32, u8)],
+    ) -> (Option<Loop>, usize, bool) {
+        let search = self.search();
+        let (mesh, covering) = (self.field.mesh(), self.covering);
+        let cuts = |lp: &Loop| LoopCut::new(mesh, covering, lp).cuts(path);
+        let (found, searches) = self.cheapest_cut(search, &cuts, starts, self.start_stride);
+        if found.is_some() || i < self.stats.indicators {
+            return (found, searches, false);
+        }
+        let crossed: Vec<u32> = path.crossed.iter().map(|&h| mesh.edge(h)).collect();
+        let odd = OddCrossing::new(mesh, &crossed, self.graph.k_ring());
+        // Every start: this is the last resort for the SI.
+        let (found, more) = self.cheapest_cut(search.crossing_odd(&odd), &cuts, starts, 1);
+        (found, searches + more, true)
+    }
+
+    /// The start positions of loops that may cross `path`: a loop crosses the SI only by
+    /// running along an edge it crosses, through both ends of that edge, so one end of
+    /// every crossed edge is start enough (on sheets 0 and 1).
+    fn starts_along(&self, path: &DualPath) -> Vec<(u32, u8)> {
+        let mesh = self.field.mesh();
         let mut starts: Vec<(u32, u8)> = Vec::new();
         let mut seen = std::collections::HashSet::new();
         for &h in &path.crossed {
@@ -301,32 +471,33 @@ impl Greedy<'_> {
                 starts.push((v, 1));
             }
         }
-        let search = LoopSearch::new(mesh, self.covering, self.graph).avoiding(&self.obstacles);
-        // The classes change with the obstacles only: once per loop added.
-        let loops = self.obstacles.n_loops();
-        if self.classes.as_ref().is_none_or(|(n, _)| *n != loops) {
-            self.classes = Some((loops, search.return_classes()));
-        }
-        let search = match &self.classes {
-            Some((_, classes)) => search.within(classes),
-            None => search,
-        };
-        let (found, searches) = self.cheapest_cut(search, &path, &starts, self.start_stride);
-        self.stats.searches += searches;
-        if found.is_some() || i < self.stats.indicators {
-            return found;
-        }
-        self.stats.odd_searches += 1;
-        let crossed: Vec<u32> = path.crossed.iter().map(|&h| mesh.edge(h)).collect();
-        let odd = OddCrossing::new(mesh, &crossed, self.graph.k_ring());
-        // Every start: this is the last resort for the SI.
-        let (found, searches) = self.cheapest_cut(search.crossing_odd(&odd), &path, &starts, 1);
-        self.stats.searches += searches;
-        found
+        starts
     }
 
-    /// The cheapest admissible loop cutting `path` among the minimal loops of `search`
-    /// through `starts` (which follow the SI in order), and how many searches it took.
+    /// Recomputes the return classes if loops were added since (they change with the
+    /// obstacles only).
+    fn update_classes(&mut self) {
+        let loops = self.obstacles.n_loops();
+        if self.classes.as_ref().is_none_or(|(n, _)| *n != loops) {
+            let search = LoopSearch::new(self.field.mesh(), self.covering, self.graph)
+                .avoiding(&self.obstacles);
+            self.classes = Some((loops, search.return_classes()));
+        }
+    }
+
+    /// The loop search avoiding the loops so far, within the return classes if known.
+    fn search(&self) -> LoopSearch<'_> {
+        let search =
+            LoopSearch::new(self.field.mesh(), self.covering, self.graph).avoiding(&self.obstacles);
+        match &self.classes {
+            Some((n, classes)) if *n == self.obstacles.n_loops() => search.within(classes),
+            _ => search,
+        }
+    }
+
+    /// The cheapest admissible loop that `accept`s (cuts the SI) among the minimal loops
+    /// of `search` through `starts` (which follow the SI in order), and how many
+    /// searches it took.
     ///
     /// With a stride above 1, every stride-th start is searched first, then the starts
     /// around the best one: neighbouring starts have similar minimal loops, and this
@@ -334,7 +505,7 @@ impl Greedy<'_> {
     fn cheapest_cut(
         &self,
         search: LoopSearch<'_>,
-        path: &DualPath,
+        accept: &(dyn Fn(&Loop) -> bool + Sync),
         starts: &[(u32, u8)],
         stride: usize,
     ) -> (Option<Loop>, usize) {
@@ -343,7 +514,7 @@ impl Greedy<'_> {
         let stride = stride.max(1);
         if stride == 1 || vertices <= 4 * stride {
             let all: Vec<usize> = (0..starts.len()).collect();
-            let best = self.search_starts(search, path, starts, &all, f64::INFINITY);
+            let best = self.search_starts(search, accept, starts, &all, f64::INFINITY);
             return (best.map(|b| b.2), all.len());
         }
         let coarse: Vec<usize> = (0..vertices)
@@ -351,13 +522,13 @@ impl Greedy<'_> {
             .flat_map(|v| [2 * v, 2 * v + 1])
             .collect();
         let mut searches = coarse.len();
-        let Some(first) = self.search_starts(search, path, starts, &coarse, f64::INFINITY) else {
+        let Some(first) = self.search_starts(search, accept, starts, &coarse, f64::INFINITY) else {
             // Nothing cuts from the coarse starts: try the others before giving up.
             let rest: Vec<usize> = (0..starts.len())
                 .filter(|k| (k / 2) % stride != 0)
                 .collect();
             searches += rest.len();
-            let best = self.search_starts(search, path, starts, &rest, f64::INFINITY);
+            let best = self.search_starts(search, accept, starts, &rest, f64::INFINITY);
             return (best.map(|b| b.2), searches);
         };
         let centre = first.1 / 2;
@@ -367,19 +538,19 @@ impl Greedy<'_> {
             .collect();
         searches += near.len();
         let bound = first.0 * (1.0 + 1e-4) + 1e-9;
-        let best = match self.search_starts(search, path, starts, &near, bound) {
+        let best = match self.search_starts(search, accept, starts, &near, bound) {
             Some(b) if (b.0, b.1) < (first.0, first.1) => b,
             _ => first,
         };
         (Some(best.2), searches)
     }
 
-    /// The cheapest admissible cutting loop among the minimal loops through
+    /// The cheapest admissible loop that `accept`s among the minimal loops through
     /// `starts[k]` for `k` in `which`, cheaper than `bound`: its cost, start and loop.
     fn search_starts(
         &self,
         search: LoopSearch<'_>,
-        path: &DualPath,
+        accept: &(dyn Fn(&Loop) -> bool + Sync),
         starts: &[(u32, u8)],
         which: &[usize],
         bound: f64,
@@ -388,7 +559,6 @@ impl Greedy<'_> {
         // A shared bound prunes the searches; it is kept a little above the best cost so
         // that ties are found by every thread alike and the choice is deterministic.
         let bound = AtomicU64::new(bound.to_bits());
-        let covering = self.covering;
         let obstacles = &self.obstacles;
         let found: Vec<Option<(f64, usize, Loop)>> = which
             .par_iter()
@@ -396,10 +566,7 @@ impl Greedy<'_> {
                 let (v, s) = starts[k];
                 let b = f64::from_bits(bound.load(Ordering::Relaxed));
                 let lp = search.minimal_loop(v, s, b, scratch)?;
-                if !LoopCut::new(mesh, covering, &lp).cuts(path)
-                    || !admissible(mesh, &lp)
-                    || !obstacles.admits_itself(mesh, &lp)
-                {
+                if !accept(&lp) || !admissible(mesh, &lp) || !obstacles.admits_itself(mesh, &lp) {
                     return None;
                 }
                 // Positive f64s order like their bit patterns.

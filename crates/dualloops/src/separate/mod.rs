@@ -5,6 +5,7 @@ pub mod greedy;
 pub mod indicators;
 
 pub use greedy::{
-    SeparateError, Separation, SeparationOptions, SeparationStats, loop_deviation, separate,
+    ExtraCandidate, SeparateError, Separation, SeparationOptions, SeparationStats,
+    extra_candidates, loop_deviation, m2_lifts_cut, may_join, separate,
 };
 pub use indicators::{DualPath, LoopCut, SeparationIndicators, SiKind};
