@@ -14,6 +14,9 @@ use dualloops::field::{CrossField, FieldOptions, cross_field_with_features};
 use dualloops::mesh::{TriMesh, io, shapes};
 use dualloops::pipeline::{LayoutRun, PipelineOptions, loops_and_layout};
 use dualloops::propagate::Loop;
+use dualloops::quadmesh::{QuadMeshOptions, default_edge_length, quad_mesh};
+
+use common::quads::check_quad_mesh;
 
 /// The field of `mesh` following `features`.
 fn field_with(mesh: &TriMesh, features: Features) -> CrossField {
@@ -294,11 +297,27 @@ fn a_sharp_box_layout_lies_on_its_edges() {
             "node at {p}"
         );
     }
-    // With features off the box still gets 6 patches (its corners are singular), but
-    // its arcs cut across the faces.
+    // With features off there is no coverage to measure.
     let field = field_with(&mesh, Features::none(&mesh));
     let off = loops_and_layout(field, &PipelineOptions::default(), |_| {}).unwrap();
     assert_eq!(off.layout.feature_coverage(), None);
+    // The quad mesh keeps its corners at the box's corners and its arc points on the
+    // box's edges, through the relaxation: 8 corners and n − 1 points per edge.
+    let quads = quad_mesh(layout, 0.2, &QuadMeshOptions::default()).unwrap();
+    let report = check_quad_mesh("sharp box", &mesh, layout, &quads, 0);
+    assert_eq!(report.base_complex_patches, 6);
+    let on_edge = |p: DVec3| {
+        let d = (p.abs() - size * 0.5).abs();
+        d.cmplt(DVec3::splat(1e-9)).bitmask().count_ones() >= 2
+    };
+    let count = quads.positions.iter().filter(|&&p| on_edge(p)).count();
+    let expected: usize = layout
+        .arcs
+        .iter()
+        .map(|a| quads.loop_resolution[a.loop_id as usize] as usize - 1)
+        .sum::<usize>()
+        + 8;
+    assert_eq!(count, expected, "quad vertices on the box's edges");
 }
 
 /// Feature curves on the shared mechanical parts: the layout stays valid, loops cross
@@ -308,12 +327,13 @@ fn shared_mechanical_parts_follow_their_sharp_edges() {
     let Some(dir) = common::meshes_dir() else {
         return;
     };
-    // Least coverage measured (fraction of feature length on arcs), with some slack.
-    for (name, least) in [
-        ("fandisk", 0.95),
-        ("joint", 0.95),
-        ("block", 0.6),
-        ("cube", 1.0),
+    // Least coverage measured (fraction of feature length on arcs), with some slack,
+    // and the most inverted quad corners allowed (1.5 times those measured).
+    for (name, least, inverted) in [
+        ("fandisk", 0.95, 2),
+        ("joint", 0.95, 70),
+        ("block", 0.6, 50),
+        ("cube", 1.0, 0),
     ] {
         let path = dir.join(format!("{name}.obj"));
         if !path.exists() {
@@ -343,6 +363,18 @@ fn shared_mechanical_parts_follow_their_sharp_edges() {
         // the one of the feature's line (the obstacle rule, checked from the field).
         let covering = Covering::new(&run.field);
         check_sheets(name, &run.field, &covering, &run.separation.loops);
+        let quads = quad_mesh(
+            layout,
+            default_edge_length(&mesh),
+            &QuadMeshOptions::default(),
+        )
+        .unwrap();
+        let q = check_quad_mesh(name, &mesh, layout, &quads, inverted);
+        eprintln!(
+            "  quad mesh: {} quads, {} inverted corners",
+            quads.quads.len(),
+            q.inverted_corners
+        );
     }
 }
 

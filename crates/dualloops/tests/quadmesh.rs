@@ -68,15 +68,8 @@ fn halving_the_edge_length_quadruples_the_quads() {
     let fine = quad_mesh(&run.layout, l / 2.0, &options).unwrap();
     check_quad_mesh("demo", &mesh, &run.layout, &coarse, 0);
     // Finer grids of the same patches are sheared more where a patch's shape is far
-    // from a rectangle, and the local relaxation does not yet untangle every corner:
-    // at most 1 % of them stay inverted (issue 7 is open on this).
-    check_quad_mesh(
-        "demo fine",
-        &mesh,
-        &run.layout,
-        &fine,
-        fine.quads.len() * 4 / 100,
-    );
+    // from a rectangle: the relaxation untangles them too.
+    check_quad_mesh("demo fine", &mesh, &run.layout, &fine, 0);
     let ratio = fine.quads.len() as f64 / coarse.quads.len() as f64;
     assert!((ratio - 4.0).abs() <= 0.3 * 4.0, "ratio {ratio}");
     // The default edge length gives about half the surface's triangle count.
@@ -106,7 +99,9 @@ fn relaxation_keeps_quads_valid_and_does_not_depend_on_threads() {
     let run = run(&mesh);
     let l = default_edge_length(&mesh);
     let none = QuadMeshOptions {
+        smooth_iterations: 0,
         relax_iterations: 0,
+        untangle_sweeps: 0,
         ..QuadMeshOptions::default()
     };
     let raw = quad_mesh(&run.layout, l, &none).unwrap();
@@ -172,4 +167,51 @@ fn closest_point_walk_matches_brute_force() {
             );
         }
     }
+}
+
+/// The untangling alone, on the grid as placed (whose patches far from rectangles shear
+/// it into inverted corners): it never makes the worst corner worse (each move is kept
+/// only if no corner around the vertex drops below the worst one), and it removes most
+/// of the inverted corners without any smoothing.
+#[test]
+fn untangling_never_lowers_the_worst_corner_and_removes_inversions() {
+    let mesh = shapes::demo();
+    let run = run(&mesh);
+    let l = default_edge_length(&mesh) / 2.0;
+    let only = |sweeps: u32| QuadMeshOptions {
+        smooth_iterations: 0,
+        relax_iterations: 0,
+        untangle_sweeps: sweeps,
+        ..QuadMeshOptions::default()
+    };
+    let raw = quad_mesh(&run.layout, l, &only(0)).unwrap();
+    let raw_report = check_quads("demo raw", &run.layout, &raw);
+    assert!(
+        raw_report.inverted_corners > 0,
+        "the test needs a tangled grid"
+    );
+    let mut worst = raw.quality(&run.layout.mesh).scaled_jacobian_min;
+    let mut inverted = raw_report.inverted_corners;
+    for sweeps in [1, 5, 200] {
+        let untangled = quad_mesh(&run.layout, l, &only(sweeps)).unwrap();
+        assert_eq!(
+            untangled.quads, raw.quads,
+            "untangling changes no combinatorics"
+        );
+        let report = check_quads("demo untangled", &run.layout, &untangled);
+        let min = untangled.quality(&run.layout.mesh).scaled_jacobian_min;
+        assert!(
+            min >= worst,
+            "{sweeps} sweeps: worst corner {worst} → {min}"
+        );
+        assert!(report.inverted_corners <= inverted, "{sweeps} sweeps");
+        assert!(report.surface_distance <= 1e-9);
+        worst = min;
+        inverted = report.inverted_corners;
+    }
+    assert!(
+        inverted * 4 <= raw_report.inverted_corners,
+        "{inverted} of {} inverted corners left",
+        raw_report.inverted_corners
+    );
 }

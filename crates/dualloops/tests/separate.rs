@@ -168,23 +168,13 @@ const KEPT_APART: &str = "loops kept apart (SeparationOptions::keep_loops_apart)
     running along each other, they would separate all but ±¼ dipoles";
 
 /// Shared meshes whose quad mesh still has inverted corners after relaxation, with how
-/// many at most. The harmonic map of a patch far from a rectangle (the layout's corner
-/// angles are 30–45° off on average) shears its grid, and the local relaxation does not
-/// untangle every corner; on the mechanical parts, quads also straddle sharp creases
-/// (feature curves, issue 8). Issue 7 asks for none.
+/// many at most. On casting a few corners on its sharp creases stay inverted: quads
+/// there straddle a crease (feature curves, issue 8), their diagonals' normal almost at
+/// right angles to the surface's, and neither the smoothing nor the local untangling
+/// finds a position for them. Issue 7 asks for none.
 /// (Bounds are half as much again as measured, so that they fail on a real regression
 /// rather than on a last-digit change.)
-const INVERTED_CORNERS: [(&str, usize); 9] = [
-    ("block", 17),
-    ("bunny", 350),
-    ("casting", 11),
-    ("fandisk", 8),
-    ("fertility_9k", 20),
-    ("genus3", 250),
-    ("rockerarm", 47),
-    ("rockerarm_5k", 77),
-    ("spot", 47),
-];
+const INVERTED_CORNERS: [(&str, usize); 1] = [("casting", 9)];
 
 /// The shared meshes up to 25,000 faces (the larger ones are measured by the
 /// `separation_table` and `layout_table` examples: minutes of searches would not fit

@@ -16,6 +16,8 @@
 
 mod patch;
 mod relax;
+mod slide;
+mod untangle;
 
 use glam::{DVec2, DVec3};
 use rayon::prelude::*;
@@ -26,12 +28,26 @@ use crate::mesh::TriMesh;
 use crate::primal::{Layout, NO_PATCH};
 use patch::{EdgeArcs, PatchDisc};
 pub use relax::closest_point_near;
+use slide::{Slide, Slides};
+
+/// How many times vertices around corners still inverted are freed from their feature
+/// lines and the mesh relaxed again.
+const RELEASE_ROUNDS: usize = 3;
 
 /// Options of the quad mesh.
 #[derive(Debug, Clone, PartialEq)]
 pub struct QuadMeshOptions {
-    /// Relaxation sweeps over all vertices. Default: `30`.
+    /// Unguarded smoothing sweeps over all vertices, first: each vertex to the centroid of
+    /// its quads' centroids on the surface, whatever that does to its corners. It evens
+    /// out the grids across arcs and nodes (only the combinatorics are fixed), undoing
+    /// the shear of patches far from rectangles, which no local move can. Default: `30`.
+    pub smooth_iterations: u32,
+    /// Guarded smoothing sweeps over all vertices, next: the same moves, refused where
+    /// they would make a corner worse than allowed. Default: `10`.
     pub relax_iterations: u32,
+    /// Untangling sweeps, last, at most: vertices with a bad corner move to where their
+    /// worst corner is best, and then their neighbours. Default: `200`.
+    pub untangle_sweeps: u32,
     /// The fewest segments per loop. Default: `1`. (Loops whose arcs would otherwise
     /// give two quad edges between the same two vertices get more.)
     pub min_resolution: u32,
@@ -40,7 +56,9 @@ pub struct QuadMeshOptions {
 impl Default for QuadMeshOptions {
     fn default() -> Self {
         QuadMeshOptions {
-            relax_iterations: 30,
+            smooth_iterations: 30,
+            relax_iterations: 10,
+            untangle_sweeps: 200,
             min_resolution: 1,
         }
     }
@@ -163,12 +181,68 @@ pub fn quad_mesh(
     }
     let mut positions = Vec::with_capacity(count as usize);
     let mut anchors = Vec::with_capacity(count as usize);
+    // Nodes at corners of the feature curves stay put, nodes and arc points on a curve
+    // slide along it.
+    let features = &layout.features;
+    let arc_paths: Vec<&[u32]> = layout.arcs.iter().map(|a| a.path.as_slice()).collect();
+    let mut slides = Slides::free(count as usize, mesh, features, &arc_paths);
+    let mut curve_of = vec![u32::MAX; mesh.n_vertices()];
+    let mut corner = vec![false; mesh.n_vertices()];
+    for &c in features.corners() {
+        corner[c as usize] = true;
+    }
+    for (k, c) in features.curves().iter().enumerate() {
+        for &v in &c.vertices {
+            curve_of[v as usize] = k as u32;
+        }
+    }
+    let mut curve_slide: Vec<Option<Slide>> = vec![None; features.curves().len()];
     for node in &layout.nodes {
+        let v = node.vertex as usize;
+        if corner[v] {
+            slides.set(positions.len(), Slide::Fixed);
+        } else if curve_of[v] != u32::MAX {
+            let k = curve_of[v] as usize;
+            let slide = *curve_slide[k].get_or_insert_with(|| {
+                let c = &features.curves()[k];
+                let mut line = c.vertices.clone();
+                if c.closed {
+                    line.push(c.vertices[0]);
+                }
+                slides.line(mesh, &line)
+            });
+            slides.set(positions.len(), slide);
+        }
         positions.push(mesh.position(node.vertex));
         anchors.push(mesh.face(mesh.vertex_halfedge(node.vertex)));
     }
+    let on_feature = |a: u32, b: u32| {
+        mesh.halfedge_between(a, b)
+            .is_some_and(|h| features.is_feature_edge(mesh.edge(h)))
+    };
     for (a, arc) in layout.arcs.iter().enumerate() {
-        for (p, f) in arc_points(mesh, &arc.path, arc_n(a)) {
+        let path = &arc.path;
+        // The runs of feature edges along the arc, each one polyline.
+        let mut run_of: Vec<Option<Slide>> = vec![None; path.len().saturating_sub(1)];
+        let mut i = 0;
+        while i + 1 < path.len() {
+            if !on_feature(path[i], path[i + 1]) {
+                i += 1;
+                continue;
+            }
+            let start = i;
+            while i + 1 < path.len() && on_feature(path[i], path[i + 1]) {
+                i += 1;
+            }
+            let slide = slides.line(mesh, &path[start..=i]);
+            for r in &mut run_of[start..i] {
+                *r = Some(slide);
+            }
+        }
+        for (p, f, segment) in arc_points(mesh, path, arc_n(a)) {
+            if let Some(Some(slide)) = run_of.get(segment) {
+                slides.set(positions.len(), *slide);
+            }
             positions.push(p);
             anchors.push(f);
         }
@@ -228,7 +302,11 @@ pub fn quad_mesh(
         tutte_patches,
         refused_moves: 0,
     };
-    relax::relax(&mut quad, mesh, options.relax_iterations);
+    relax::relax(&mut quad, mesh, &slides, options);
+    // Each round frees more vertices around the corners still inverted.
+    for _ in 0..RELEASE_ROUNDS {
+        relax::release_and_untangle(&mut quad, mesh, &mut slides, options);
+    }
     Ok(quad)
 }
 
@@ -297,8 +375,8 @@ fn loop_resolution(layout: &Layout, edge_length: f64, min: u32) -> Vec<u32> {
 }
 
 /// The `n − 1` points splitting an edge path into `n` pieces of equal length, each with a
-/// triangle beside the edge it lies on.
-fn arc_points(mesh: &TriMesh, path: &[u32], n: usize) -> Vec<(DVec3, u32)> {
+/// triangle beside the edge it lies on and that edge's index along the path.
+fn arc_points(mesh: &TriMesh, path: &[u32], n: usize) -> Vec<(DVec3, u32, usize)> {
     let pos = |v: u32| mesh.position(v);
     let mut cum = vec![0.0];
     for w in path.windows(2) {
@@ -322,7 +400,7 @@ fn arc_points(mesh: &TriMesh, path: &[u32], n: usize) -> Vec<(DVec3, u32)> {
         let face = mesh
             .halfedge_between(a, b)
             .map_or_else(|| mesh.face(mesh.vertex_halfedge(a)), |h| mesh.face(h));
-        out.push((pos(a).lerp(pos(b), t), face));
+        out.push((pos(a).lerp(pos(b), t), face, i));
     }
     out
 }

@@ -1,16 +1,22 @@
-//! Relaxation of the quad mesh on the surface: tangential smoothing, every vertex kept
-//! on the layout's triangles (anchored to one), the combinatorics never changed.
+//! Relaxation of the quad mesh on the surface: tangential smoothing and untangling,
+//! every vertex kept on the layout's triangles (anchored to one), the combinatorics
+//! never changed.
 //!
 //! Each sweep moves every vertex in turn (Gauss–Seidel, in index order, so the result
 //! does not depend on threads) towards the centroid of its quads' centroids, within its
 //! tangent plane, then to the closest point of the surface near its anchor, which becomes
-//! its new anchor. A move is refused if it would bring a quad corner around the vertex
-//! below the worse of its current scaled Jacobian and [`MIN_JACOBIAN`]: the relaxation
-//! never inverts a quad, and never makes the worst corner around a vertex worse.
+//! its new anchor. The first sweeps take every move: the grids placed patch by patch are
+//! sheared where a patch is far from a rectangle (a corner of almost 180° at a node),
+//! and only moving arc points and nodes with the rest, through corners inverted on the
+//! way, evens them out. The next sweeps refuse a move that would bring a quad corner
+//! around the vertex below the worse of its current scaled Jacobian and
+//! [`MIN_JACOBIAN`]. Last, the untangling (module `untangle`) moves the vertices of the
+//! corners still bad to where their worst corner is best.
 
 use glam::DVec3;
 
-use super::QuadMesh;
+use super::slide::Slides;
+use super::{QuadMesh, QuadMeshOptions, untangle};
 use crate::mesh::TriMesh;
 
 /// Corners at least this good (sin of the corner angle) may get worse, down to it.
@@ -19,29 +25,176 @@ const MIN_JACOBIAN: f64 = 0.2;
 /// The most steps of the walk towards the closest triangle.
 const MAX_WALK: usize = 32;
 
-pub(super) fn relax(quad: &mut QuadMesh, surface: &TriMesh, iterations: u32) {
+/// Relaxes the quad mesh on the surface as `options` say: unguarded smoothing, guarded
+/// smoothing, untangling. Where that leaves a few inverted corners, the guarded smoothing alone
+/// (as many sweeps) and the untangling are tried from the placed grid too, and the
+/// result with fewer inverted corners (then the better worst corner) is kept: on
+/// surfaces with sharp creases the unguarded smoothing can pull a region into a
+/// configuration the local untangling cannot undo.
+pub(super) fn relax(
+    quad: &mut QuadMesh,
+    surface: &TriMesh,
+    slides: &Slides,
+    options: &QuadMeshOptions,
+) {
+    let stars = Stars::new(quad);
+    let placed = (quad.positions.clone(), quad.anchors.clone());
+    smooth_free(quad, surface, slides, &stars, options.smooth_iterations);
+    smooth(quad, surface, slides, &stars, options.relax_iterations);
+    untangle::untangle(quad, surface, slides, &stars, options.untangle_sweeps);
+    let first = inverted_corners(quad, surface);
+    // Only where a few corners are left (at most one per hundred quads): where there are
+    // more, the layout is too coarse for the surface there, the guarded smoothing does
+    // no better, and it would cost as much as everything else.
+    if first.0 == 0 || options.smooth_iterations == 0 || first.0 * 100 > quad.quads.len() {
+        return;
+    }
+    let smoothed = (
+        std::mem::replace(&mut quad.positions, placed.0),
+        std::mem::replace(&mut quad.anchors, placed.1),
+        std::mem::take(&mut quad.refused_moves),
+    );
+    smooth(
+        quad,
+        surface,
+        slides,
+        &stars,
+        options.smooth_iterations + options.relax_iterations,
+    );
+    untangle::untangle(quad, surface, slides, &stars, options.untangle_sweeps);
+    let second = inverted_corners(quad, surface);
+    if first.0 < second.0 || (first.0 == second.0 && first.1 >= second.1) {
+        quad.positions = smoothed.0;
+        quad.anchors = smoothed.1;
+        quad.refused_moves = smoothed.2;
+    }
+}
+
+/// Where corners are still inverted after [`relax`], frees the vertices of their quads
+/// and of the quads around those from their feature lines (a quad mesh with a crease
+/// rounded off locally is better than one with an inverted quad) and untangles again.
+pub(super) fn release_and_untangle(
+    quad: &mut QuadMesh,
+    surface: &TriMesh,
+    slides: &mut Slides,
+    options: &QuadMeshOptions,
+) {
+    if inverted_corners(quad, surface).0 == 0 || !slides.any_constrained() {
+        return;
+    }
+    let stars = Stars::new(quad);
+    let mut release = Vec::new();
+    for k in 0..quad.quads.len() {
+        if quad.corners(surface, k).iter().any(|c| c.0 <= 0.0) {
+            for &v in &quad.quads[k] {
+                for &j in stars.of(v as usize) {
+                    release.extend_from_slice(&quad.quads[j as usize]);
+                }
+            }
+        }
+    }
+    release.sort_unstable();
+    release.dedup();
+    for &v in &release {
+        slides.release(v as usize);
+    }
+    smooth_free(quad, surface, slides, &stars, options.smooth_iterations);
+    smooth(quad, surface, slides, &stars, options.relax_iterations);
+    untangle::untangle(quad, surface, slides, &stars, options.untangle_sweeps);
+}
+
+/// How many quad corners are inverted (scaled Jacobian ≤ 0), and the smallest scaled
+/// Jacobian.
+fn inverted_corners(quad: &QuadMesh, surface: &TriMesh) -> (usize, f64) {
+    let (mut count, mut min) = (0, f64::INFINITY);
+    for k in 0..quad.quads.len() {
+        for (jac, _) in quad.corners(surface, k) {
+            count += usize::from(jac <= 0.0);
+            min = min.min(jac);
+        }
+    }
+    (count, min)
+}
+
+/// The quads around every vertex, as compressed rows.
+pub(super) struct Stars {
+    start: Vec<usize>,
+    star: Vec<u32>,
+}
+
+impl Stars {
+    pub(super) fn new(quad: &QuadMesh) -> Stars {
+        let nv = quad.positions.len();
+        let mut start = vec![0usize; nv + 1];
+        for q in &quad.quads {
+            for &v in q {
+                start[v as usize + 1] += 1;
+            }
+        }
+        for v in 0..nv {
+            start[v + 1] += start[v];
+        }
+        let mut fill = start.clone();
+        let mut star = vec![0u32; start[nv]];
+        for (k, q) in quad.quads.iter().enumerate() {
+            for &v in q {
+                star[fill[v as usize]] = k as u32;
+                fill[v as usize] += 1;
+            }
+        }
+        Stars { start, star }
+    }
+
+    /// The quads with vertex `v`.
+    pub(super) fn of(&self, v: usize) -> &[u32] {
+        &self.star[self.start[v]..self.start[v + 1]]
+    }
+}
+
+/// Unguarded tangential smoothing: every vertex to the centroid of its quads' centroids
+/// (in its tangent plane, then onto the surface), whatever that does to its corners.
+fn smooth_free(
+    quad: &mut QuadMesh,
+    surface: &TriMesh,
+    slides: &Slides,
+    stars: &Stars,
+    iterations: u32,
+) {
     let nv = quad.positions.len();
-    // Vertex → quads, as compressed rows.
-    let mut start = vec![0usize; nv + 1];
-    for q in &quad.quads {
-        for &v in q {
-            start[v as usize + 1] += 1;
-        }
-    }
-    for v in 0..nv {
-        start[v + 1] += start[v];
-    }
-    let mut fill = start.clone();
-    let mut star = vec![0u32; start[nv]];
-    for (k, q) in quad.quads.iter().enumerate() {
-        for &v in q {
-            star[fill[v as usize]] = k as u32;
-            fill[v as usize] += 1;
-        }
-    }
     for _ in 0..iterations {
         for v in 0..nv {
-            let quads = &star[start[v]..start[v + 1]];
+            let quads = stars.of(v);
+            if quads.is_empty() {
+                continue;
+            }
+            let p = quad.positions[v];
+            let mut target = DVec3::ZERO;
+            for &k in quads {
+                let q = quad.quads[k as usize];
+                target += q.iter().map(|&w| quad.positions[w as usize]).sum::<DVec3>();
+            }
+            target /= 4.0 * quads.len() as f64;
+            let normal = surface.face_normal(quad.anchors[v]);
+            let d = target - p;
+            let (moved, anchor) = slides.project(
+                surface,
+                v,
+                p,
+                quad.anchors[v],
+                p + d - normal * normal.dot(d),
+            );
+            quad.positions[v] = moved;
+            quad.anchors[v] = anchor;
+        }
+    }
+}
+
+/// Guarded tangential smoothing sweeps (see the module's comment).
+fn smooth(quad: &mut QuadMesh, surface: &TriMesh, slides: &Slides, stars: &Stars, iterations: u32) {
+    let nv = quad.positions.len();
+    for _ in 0..iterations {
+        for v in 0..nv {
+            let quads = stars.of(v);
             if quads.is_empty() {
                 continue;
             }
@@ -58,7 +211,7 @@ pub(super) fn relax(quad: &mut QuadMesh, surface: &TriMesh, iterations: u32) {
             let (before, before_soft) = star_quality(quad, surface, quads);
             let (old_p, old_anchor) = (quad.positions[v], quad.anchors[v]);
             let try_move = |quad: &mut QuadMesh, to: DVec3| {
-                let (moved, anchor) = closest_point_near(surface, old_anchor, to);
+                let (moved, anchor) = slides.project(surface, v, old_p, old_anchor, to);
                 quad.positions[v] = moved;
                 quad.anchors[v] = anchor;
                 let after = star_quality(quad, surface, quads);
@@ -143,6 +296,16 @@ fn star_quality(quad: &QuadMesh, surface: &TriMesh, quads: &[u32]) -> (f64, f64)
 /// to any other sheet of the surface (the relaxation moves vertices by less than an
 /// edge).
 pub fn closest_point_near(surface: &TriMesh, anchor: u32, p: DVec3) -> (DVec3, u32) {
+    closest_point_within(surface, anchor, p, |_| true)
+}
+
+/// As [`closest_point_near`], walking only over the triangles `allowed` says.
+pub(super) fn closest_point_within(
+    surface: &TriMesh,
+    anchor: u32,
+    p: DVec3,
+    allowed: impl Fn(u32) -> bool,
+) -> (DVec3, u32) {
     let on = |f: u32| {
         let [a, b, c] = surface.triangle_positions(f);
         closest_on_triangle(p, a, b, c)
@@ -154,7 +317,7 @@ pub fn closest_point_near(surface: &TriMesh, anchor: u32, p: DVec3) -> (DVec3, u
         let mut improved = false;
         let tri = surface.triangle(best);
         for v in tri {
-            for f in surface.vertex_faces(v) {
+            for f in surface.vertex_faces(v).filter(|&f| allowed(f)) {
                 let q = on(f);
                 let d = q.distance_squared(p);
                 if d < best_d * (1.0 - 1e-12) {

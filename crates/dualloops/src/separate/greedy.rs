@@ -137,27 +137,7 @@ pub fn separate(
     options: &SeparationOptions,
 ) -> Result<Separation, SeparateError> {
     let mesh = field.mesh();
-    let sis = SeparationIndicators::new(field);
-    let n = sis.len();
-    let mut greedy = Greedy {
-        field,
-        covering,
-        graph,
-        stats: SeparationStats {
-            indicators: n,
-            ..SeparationStats::default()
-        },
-        sis,
-        uncut: vec![true; n],
-        hopeless: vec![false; n],
-        obstacles: Obstacles::new(mesh, graph.k_ring())
-            .keep_apart(options.keep_loops_apart)
-            .along_features(field, covering),
-        loops: Vec::new(),
-        candidates: Vec::new(),
-        start_stride: options.start_stride,
-        classes: None,
-    };
+    let mut greedy = Greedy::new(field, covering, graph, options);
     greedy.run(options);
     let mut arrangement = Arrangement::new(mesh, field.singularities(), &greedy.loops)?;
     for _ in 0..options.max_rounds {
@@ -224,7 +204,8 @@ pub fn extra_candidates(
     max_indicators: usize,
 ) -> Vec<ExtraCandidate> {
     let mesh = field.mesh();
-    let sis = SeparationIndicators::new(field);
+    let mut greedy = Greedy::new(field, covering, graph, options);
+    let sis = &greedy.sis;
     let cuts: Vec<LoopCut> = loops
         .iter()
         .map(|l| LoopCut::new(mesh, covering, l))
@@ -249,26 +230,6 @@ pub fn extra_candidates(
         .collect();
     singly.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
     singly.truncate(max_indicators);
-    let n = sis.len();
-    let mut greedy = Greedy {
-        field,
-        covering,
-        graph,
-        stats: SeparationStats {
-            indicators: n,
-            ..SeparationStats::default()
-        },
-        sis,
-        uncut: vec![false; n],
-        hopeless: vec![false; n],
-        obstacles: Obstacles::new(mesh, graph.k_ring())
-            .keep_apart(options.keep_loops_apart)
-            .along_features(field, covering),
-        loops: Vec::new(),
-        candidates: Vec::new(),
-        start_stride: options.start_stride,
-        classes: None,
-    };
     for l in loops {
         greedy.obstacles.add_loop(mesh, l);
     }
@@ -322,7 +283,37 @@ pub fn may_join(
     obstacles.admits(mesh, lp) && obstacles.admits_itself(mesh, lp)
 }
 
-impl Greedy<'_> {
+impl<'a> Greedy<'a> {
+    /// No loops yet, every SI of the field uncut.
+    fn new(
+        field: &'a CrossField,
+        covering: &'a Covering,
+        graph: &'a PropagationGraph,
+        options: &SeparationOptions,
+    ) -> Greedy<'a> {
+        let sis = SeparationIndicators::new(field);
+        let n = sis.len();
+        Greedy {
+            field,
+            covering,
+            graph,
+            stats: SeparationStats {
+                indicators: n,
+                ..SeparationStats::default()
+            },
+            sis,
+            uncut: vec![true; n],
+            hopeless: vec![false; n],
+            obstacles: Obstacles::new(field.mesh(), graph.k_ring())
+                .keep_apart(options.keep_loops_apart)
+                .along_features(field, covering),
+            loops: Vec::new(),
+            candidates: Vec::new(),
+            start_stride: options.start_stride,
+            classes: None,
+        }
+    }
+
     fn mesh(&self) -> &TriMesh {
         self.field.mesh()
     }
