@@ -508,16 +508,21 @@ impl QuadMesh {
     /// normal points against the surface (`surface`, the layout's mesh, at the quad's
     /// corners' anchor triangles).
     pub fn corners(&self, surface: &TriMesh, k: usize) -> [(f64, f64); 4] {
-        let q = self.quads[k];
-        let normal: DVec3 = q
+        let normal = self.anchor_normal_sum(surface, k);
+        quad_corners(self.quads[k].map(|v| self.positions[v as usize]), normal)
+    }
+
+    /// The sum of the unit normals of quad `k`'s corners' anchor triangles: which way
+    /// the surface faces there.
+    pub(super) fn anchor_normal_sum(&self, surface: &TriMesh, k: usize) -> DVec3 {
+        self.quads[k]
             .iter()
             .map(|&v| {
                 surface
                     .face_area_vector(self.anchors[v as usize])
                     .normalize_or_zero()
             })
-            .sum();
-        quad_corners(q.map(|v| self.positions[v as usize]), normal)
+            .sum()
     }
 
     /// The layout's two fidelity measures on the quad mesh: the length-weighted mean

@@ -168,14 +168,8 @@ fn smooth_free(
                 continue;
             }
             let p = quad.positions[v];
-            let mut target = DVec3::ZERO;
-            for &k in quads {
-                let q = quad.quads[k as usize];
-                target += q.iter().map(|&w| quad.positions[w as usize]).sum::<DVec3>();
-            }
-            target /= 4.0 * quads.len() as f64;
             let normal = surface.face_normal(quad.anchors[v]);
-            let d = target - p;
+            let d = centroid(quad, quads) - p;
             let (moved, anchor) = slides.project(
                 surface,
                 v,
@@ -199,14 +193,8 @@ fn smooth(quad: &mut QuadMesh, surface: &TriMesh, slides: &Slides, stars: &Stars
                 continue;
             }
             let p = quad.positions[v];
-            let mut target = DVec3::ZERO;
-            for &k in quads {
-                let q = quad.quads[k as usize];
-                target += q.iter().map(|&w| quad.positions[w as usize]).sum::<DVec3>() / 4.0;
-            }
-            target /= quads.len() as f64;
             let normal = surface.face_normal(quad.anchors[v]);
-            let d = target - p;
+            let d = centroid(quad, quads) - p;
             let d = d - normal * normal.dot(d);
             let (before, before_soft) = star_quality(quad, surface, quads);
             let (old_p, old_anchor) = (quad.positions[v], quad.anchors[v]);
@@ -262,8 +250,18 @@ fn smooth(quad: &mut QuadMesh, surface: &TriMesh, slides: &Slides, stars: &Stars
     }
 }
 
+/// The centroid of the centroids of `quads`: where smoothing moves their common vertex.
+fn centroid(quad: &QuadMesh, quads: &[u32]) -> DVec3 {
+    let mut sum = DVec3::ZERO;
+    for &k in quads {
+        let q = quad.quads[k as usize];
+        sum += q.iter().map(|&w| quad.positions[w as usize]).sum::<DVec3>();
+    }
+    sum / (4.0 * quads.len() as f64)
+}
+
 /// The mean length of the edges of `quads` at vertex `v`.
-fn star_edge(quad: &QuadMesh, quads: &[u32], v: usize) -> f64 {
+pub(super) fn star_edge(quad: &QuadMesh, quads: &[u32], v: usize) -> f64 {
     let (mut sum, mut n) = (0.0, 0);
     for &k in quads {
         let q = quad.quads[k as usize];

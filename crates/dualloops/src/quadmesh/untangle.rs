@@ -21,7 +21,7 @@
 use glam::{DVec2, DVec3};
 
 use super::QuadMesh;
-use super::relax::Stars;
+use super::relax::{Stars, star_edge};
 use super::slide::Slides;
 use crate::mesh::TriMesh;
 
@@ -92,7 +92,7 @@ fn untangle_vertex(
         return false;
     }
     let (p, anchor) = (quad.positions[v], quad.anchors[v]);
-    let mean_edge = mean_edge(quad, quads, v);
+    let mean_edge = star_edge(quad, quads, v);
     if mean_edge <= 0.0 || !mean_edge.is_finite() {
         return false;
     }
@@ -149,14 +149,7 @@ fn untangle_vertex(
 /// the corners), or that surface normal if the diagonals are parallel.
 fn quad_normal(quad: &QuadMesh, surface: &TriMesh, k: usize) -> DVec3 {
     let q = quad.quads[k];
-    let outward: DVec3 = q
-        .iter()
-        .map(|&w| {
-            surface
-                .face_area_vector(quad.anchors[w as usize])
-                .normalize_or_zero()
-        })
-        .sum();
+    let outward = quad.anchor_normal_sum(surface, k);
     let p = q.map(|w| quad.positions[w as usize]);
     let diagonals = (p[2] - p[0]).cross(p[3] - p[1]);
     let facing = if diagonals.dot(outward) >= 0.0 {
@@ -197,21 +190,6 @@ fn star_normal(quad: &QuadMesh, surface: &TriMesh, quads: &[u32]) -> DVec3 {
     }
     sum.try_normalize()
         .unwrap_or_else(|| quad_normal(quad, surface, quads[0] as usize))
-}
-
-/// The mean length of the edges at vertex `v`.
-fn mean_edge(quad: &QuadMesh, quads: &[u32], v: usize) -> f64 {
-    let (mut sum, mut n) = (0.0, 0);
-    for &k in quads {
-        let q = quad.quads[k as usize];
-        if let Some(i) = q.iter().position(|&w| w as usize == v) {
-            for w in [q[(i + 1) % 4], q[(i + 3) % 4]] {
-                sum += quad.positions[v].distance(quad.positions[w as usize]);
-                n += 1;
-            }
-        }
-    }
-    if n > 0 { sum / f64::from(n) } else { 0.0 }
 }
 
 /// The three corners of quad `k` that vertex `v` takes part in, as affine functions
