@@ -330,9 +330,9 @@ fn shared_mechanical_parts_follow_their_sharp_edges() {
     // Least coverage measured (fraction of feature length on arcs), with some slack,
     // and the most inverted quad corners allowed (1.5 times those measured).
     for (name, least, inverted) in [
-        ("fandisk", 0.95, 2),
-        ("joint", 0.95, 70),
-        ("block", 0.6, 50),
+        ("fandisk", 0.95, 0),
+        ("joint", 0.95, 21),
+        ("block", 0.6, 0),
         ("cube", 1.0, 0),
     ] {
         let path = dir.join(format!("{name}.obj"));

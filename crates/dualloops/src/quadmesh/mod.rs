@@ -32,7 +32,7 @@ use slide::{Slide, Slides};
 
 /// How many times vertices around corners still inverted are freed from their feature
 /// lines and the mesh relaxed again.
-const RELEASE_ROUNDS: usize = 3;
+const RELEASE_ROUNDS: usize = 8;
 
 /// Options of the quad mesh.
 #[derive(Debug, Clone, PartialEq)]

@@ -38,9 +38,24 @@ pub(super) fn relax(
     options: &QuadMeshOptions,
 ) {
     let stars = Stars::new(quad);
+    let all: Vec<u32> = (0..quad.positions.len() as u32).collect();
     let placed = (quad.positions.clone(), quad.anchors.clone());
-    smooth_free(quad, surface, slides, &stars, options.smooth_iterations);
-    smooth(quad, surface, slides, &stars, options.relax_iterations);
+    smooth_free(
+        quad,
+        surface,
+        slides,
+        &stars,
+        &all,
+        options.smooth_iterations,
+    );
+    smooth(
+        quad,
+        surface,
+        slides,
+        &stars,
+        &all,
+        options.relax_iterations,
+    );
     untangle::untangle(quad, surface, slides, &stars, options.untangle_sweeps);
     let first = inverted_corners(quad, surface);
     // Only where a few corners are left (at most one per hundred quads): where there are
@@ -59,6 +74,7 @@ pub(super) fn relax(
         surface,
         slides,
         &stars,
+        &all,
         options.smooth_iterations + options.relax_iterations,
     );
     untangle::untangle(quad, surface, slides, &stars, options.untangle_sweeps);
@@ -72,7 +88,8 @@ pub(super) fn relax(
 
 /// Where corners are still inverted after [`relax`], frees the vertices of their quads
 /// and of the quads around those from their feature lines (a quad mesh with a crease
-/// rounded off locally is better than one with an inverted quad) and untangles again.
+/// rounded off locally is better than one with an inverted quad), and relaxes and
+/// untangles those vertices again.
 pub(super) fn release_and_untangle(
     quad: &mut QuadMesh,
     surface: &TriMesh,
@@ -98,8 +115,23 @@ pub(super) fn release_and_untangle(
     for &v in &release {
         slides.release(v as usize);
     }
-    smooth_free(quad, surface, slides, &stars, options.smooth_iterations);
-    smooth(quad, surface, slides, &stars, options.relax_iterations);
+    // Only the freed vertices move: a local relaxation, cheap enough for many rounds.
+    smooth_free(
+        quad,
+        surface,
+        slides,
+        &stars,
+        &release,
+        options.smooth_iterations,
+    );
+    smooth(
+        quad,
+        surface,
+        slides,
+        &stars,
+        &release,
+        options.relax_iterations,
+    );
     untangle::untangle(quad, surface, slides, &stars, options.untangle_sweeps);
 }
 
@@ -151,18 +183,19 @@ impl Stars {
     }
 }
 
-/// Unguarded tangential smoothing: every vertex to the centroid of its quads' centroids
-/// (in its tangent plane, then onto the surface), whatever that does to its corners.
+/// Unguarded tangential smoothing: every vertex of `vertices` to the centroid of its
+/// quads' centroids (in its tangent plane, then onto the surface), whatever that does to
+/// its corners.
 fn smooth_free(
     quad: &mut QuadMesh,
     surface: &TriMesh,
     slides: &Slides,
     stars: &Stars,
+    vertices: &[u32],
     iterations: u32,
 ) {
-    let nv = quad.positions.len();
     for _ in 0..iterations {
-        for v in 0..nv {
+        for v in vertices.iter().map(|&v| v as usize) {
             let quads = stars.of(v);
             if quads.is_empty() {
                 continue;
@@ -183,11 +216,17 @@ fn smooth_free(
     }
 }
 
-/// Guarded tangential smoothing sweeps (see the module's comment).
-fn smooth(quad: &mut QuadMesh, surface: &TriMesh, slides: &Slides, stars: &Stars, iterations: u32) {
-    let nv = quad.positions.len();
+/// Guarded tangential smoothing sweeps over `vertices` (see the module's comment).
+fn smooth(
+    quad: &mut QuadMesh,
+    surface: &TriMesh,
+    slides: &Slides,
+    stars: &Stars,
+    vertices: &[u32],
+    iterations: u32,
+) {
     for _ in 0..iterations {
-        for v in 0..nv {
+        for v in vertices.iter().map(|&v| v as usize) {
             let quads = stars.of(v);
             if quads.is_empty() {
                 continue;
