@@ -150,12 +150,24 @@ pub fn add_extra_loops(
     // Drops the loops (but the last, just added) whose SIs all have other loops cutting
     // them, last first, while the layout stays valid, separates as many singularities
     // and follows the field no worse; returns the result and how many were dropped.
+    let all = vec![true; sis.len()];
     let prune = |mut r: Rated| -> Result<(Rated, usize), PipelineError> {
+        // The SIs each loop cuts (heuristic I), and how many loops cut each SI: a loop
+        // is redundant when every SI it cuts is cut at least twice.
+        let mut cuts: Vec<Vec<u32>> = r
+            .loops
+            .iter()
+            .map(|l| sis.cut_by(&LoopCut::new(field.mesh(), covering, l), &all))
+            .collect();
+        let mut count = vec![0u32; sis.len()];
+        for &i in cuts.iter().flatten() {
+            count[i as usize] += 1;
+        }
         let mut dropped = 0;
         let mut j = r.loops.len().saturating_sub(1);
         while j > 0 {
             j -= 1;
-            if !redundant(&sis, field, covering, &r.loops, j) {
+            if !cuts[j].iter().all(|&i| count[i as usize] >= 2) {
                 continue;
             }
             let mut loops = r.loops.clone();
@@ -165,6 +177,9 @@ pub fn add_extra_loops(
                 && without.deviation() <= r.deviation()
             {
                 r = without;
+                for &i in &cuts.remove(j) {
+                    count[i as usize] -= 1;
+                }
                 dropped += 1;
             }
         }
@@ -249,33 +264,4 @@ pub fn add_extra_loops(
     }
     outcome.deviation_after_deg = run.layout.arc_field_deviation_deg_mean;
     Ok(outcome)
-}
-
-/// Whether every SI that loop `j` cuts is cut by another of `loops` (heuristic I).
-fn redundant(
-    sis: &SeparationIndicators,
-    field: &crate::field::CrossField,
-    covering: &crate::covering::Covering,
-    loops: &[Loop],
-    j: usize,
-) -> bool {
-    let mesh = field.mesh();
-    let all = vec![true; sis.len()];
-    let own = sis.cut_by(&LoopCut::new(mesh, covering, &loops[j]), &all);
-    let mut left: Vec<bool> = vec![false; sis.len()];
-    for &i in &own {
-        left[i as usize] = true;
-    }
-    for (k, l) in loops.iter().enumerate() {
-        if k == j {
-            continue;
-        }
-        for i in sis.cut_by(&LoopCut::new(mesh, covering, l), &left) {
-            left[i as usize] = false;
-        }
-        if left.iter().all(|&x| !x) {
-            return true;
-        }
-    }
-    own.is_empty()
 }

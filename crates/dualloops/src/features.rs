@@ -76,9 +76,9 @@ pub enum FeatureError {
     NotARefinement {
         /// The curve.
         curve: usize,
-        /// Its two vertices.
+        /// The first of the two vertices.
         from: u32,
-        /// Its two vertices.
+        /// The second.
         to: u32,
     },
 }

@@ -101,11 +101,13 @@ impl Obstacles {
         let mesh = field.mesh();
         let features = field.features();
         let mut vertices = Vec::new();
+        let mut any = false;
         for e in features.edges() {
             if e as usize >= self.feature_edge.len() {
                 continue;
             }
             self.feature_edge[e as usize] = true;
+            any = true;
             let h = mesh.edge_halfedge(e);
             for h in [Some(h), mesh.twin(h)].into_iter().flatten() {
                 let v = mesh.tail(h);
@@ -122,7 +124,7 @@ impl Obstacles {
                 vertices.push(v);
             }
         }
-        self.has_features = !vertices.is_empty() || self.feature_edge.iter().any(|&f| f);
+        self.has_features = any;
         vertices.sort_unstable();
         vertices.dedup();
         self.mark_near(mesh, &vertices);

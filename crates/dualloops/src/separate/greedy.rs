@@ -235,6 +235,7 @@ pub fn extra_candidates(
     }
     greedy.update_classes();
     let mut found: Vec<ExtraCandidate> = Vec::new();
+    let mut keys: Vec<Vec<u32>> = Vec::new();
     for (_, i, lift) in singly {
         let path = greedy.sis.path(i);
         let starts = greedy.starts_along(&path);
@@ -244,14 +245,11 @@ pub fn extra_candidates(
         };
         let (lp, _) = greedy.cheapest_cut(greedy.search(), &accept, &starts, options.start_stride);
         let Some(lp) = lp else { continue };
+        // The same loop found from another SI (its vertex set, whatever its start).
         let mut key = lp.vertices.clone();
         key.sort_unstable();
-        let duplicate = found.iter().any(|c| {
-            let mut k = c.lp.vertices.clone();
-            k.sort_unstable();
-            k == key
-        });
-        if !duplicate {
+        if !keys.contains(&key) {
+            keys.push(key);
             found.push(ExtraCandidate { lp, indicator: i });
         }
     }
