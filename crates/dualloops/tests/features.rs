@@ -331,7 +331,7 @@ fn shared_mechanical_parts_follow_their_sharp_edges() {
     // and the most inverted quad corners allowed (1.5 times those measured).
     for (name, least, inverted) in [
         ("fandisk", 0.95, 0),
-        ("joint", 0.95, 21),
+        ("joint", 0.95, 0),
         ("block", 0.6, 0),
         ("cube", 1.0, 0),
     ] {

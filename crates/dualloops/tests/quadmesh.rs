@@ -99,6 +99,7 @@ fn relaxation_keeps_quads_valid_and_does_not_depend_on_threads() {
     let run = run(&mesh);
     let l = default_edge_length(&mesh);
     let none = QuadMeshOptions {
+        global_steps: 0,
         smooth_iterations: 0,
         relax_iterations: 0,
         untangle_sweeps: 0,
@@ -179,6 +180,7 @@ fn untangling_never_lowers_the_worst_corner_and_removes_inversions() {
     let run = run(&mesh);
     let l = default_edge_length(&mesh) / 2.0;
     let only = |sweeps: u32| QuadMeshOptions {
+        global_steps: 0,
         smooth_iterations: 0,
         relax_iterations: 0,
         untangle_sweeps: sweeps,
@@ -213,5 +215,86 @@ fn untangling_never_lowers_the_worst_corner_and_removes_inversions() {
         inverted * 4 <= raw_report.inverted_corners,
         "{inverted} of {} inverted corners left",
         raw_report.inverted_corners
+    );
+}
+
+/// The quads' Dirichlet energy: squared distances between all six corner pairs of every
+/// quad (a pair in two quads counts twice).
+fn dirichlet_energy(quads: &QuadMesh) -> f64 {
+    let mut e = 0.0;
+    for q in &quads.quads {
+        for i in 0..4 {
+            for j in i + 1..4 {
+                let (a, b) = (q[i] as usize, q[j] as usize);
+                e += quads.positions[a].distance_squared(quads.positions[b]);
+            }
+        }
+    }
+    e
+}
+
+/// The global smoothing (one sparse solve per step) against the obviously right slow
+/// way to the same energy's minimum on the surface: thousands of sweeps moving each
+/// vertex in turn to the weighted mean of its pair partners, in its tangent plane, then
+/// onto the surface. Both start from the grid as placed; the solve must land about as
+/// low, well below the start, with the combinatorics unchanged and every vertex on the
+/// surface.
+#[test]
+fn global_smoothing_reaches_the_energy_of_many_local_sweeps() {
+    let mesh = shapes::demo();
+    let run = run(&mesh);
+    let surface = &run.layout.mesh;
+    let l = default_edge_length(&mesh);
+    let only_global = |steps: u32| QuadMeshOptions {
+        global_steps: steps,
+        smooth_iterations: 0,
+        relax_iterations: 0,
+        untangle_sweeps: 0,
+        ..QuadMeshOptions::default()
+    };
+    let raw = quad_mesh(&run.layout, l, &only_global(0)).unwrap();
+    let global = quad_mesh(&run.layout, l, &only_global(20)).unwrap();
+    assert_eq!(
+        global.quads, raw.quads,
+        "smoothing changes no combinatorics"
+    );
+    let report = check_quads("demo global", &run.layout, &global);
+    assert!(report.surface_distance <= 1e-9);
+    // The slow way: Gauss–Seidel on the stationarity condition.
+    let mut slow = raw.clone();
+    let mut partners: Vec<Vec<(usize, f64)>> = vec![Vec::new(); slow.n_vertices()];
+    for q in &slow.quads {
+        for i in 0..4 {
+            for j in 0..4 {
+                if i != j {
+                    partners[q[i] as usize].push((q[j] as usize, 1.0));
+                }
+            }
+        }
+    }
+    for _ in 0..3000 {
+        for (v, partners) in partners.iter().enumerate() {
+            let (sum, weight) = partners.iter().fold((DVec3::ZERO, 0.0), |(s, w), &(u, x)| {
+                (s + x * slow.positions[u], w + x)
+            });
+            let p = slow.positions[v];
+            let normal = surface.face_normal(slow.anchors[v]);
+            let d = sum / weight - p;
+            let (q, f) =
+                closest_point_near(surface, slow.anchors[v], p + d - normal * normal.dot(d));
+            slow.positions[v] = q;
+            slow.anchors[v] = f;
+        }
+    }
+    let (e_raw, e_global, e_slow) = (
+        dirichlet_energy(&raw),
+        dirichlet_energy(&global),
+        dirichlet_energy(&slow),
+    );
+    eprintln!("energy: placed {e_raw:.4}, global {e_global:.4}, 3000 sweeps {e_slow:.4}");
+    assert!(e_global < 0.9 * e_raw, "{e_raw} → {e_global}");
+    assert!(
+        (e_global - e_slow).abs() <= 0.02 * e_slow,
+        "global {e_global} vs sweeps {e_slow}"
     );
 }

@@ -14,6 +14,7 @@
 //! harmonic map. Every vertex lies on a triangle of the layout's surface (its anchor),
 //! and stays on the surface through the relaxation.
 
+mod harmonic;
 mod patch;
 mod relax;
 mod slide;
@@ -37,7 +38,13 @@ const RELEASE_ROUNDS: usize = 8;
 /// Options of the quad mesh.
 #[derive(Debug, Clone, PartialEq)]
 pub struct QuadMeshOptions {
-    /// Unguarded smoothing sweeps over all vertices, first: each vertex to the centroid of
+    /// Global smoothing steps, first: all vertices move at once within their tangent
+    /// planes (or along their feature lines), by one sparse solve, to where the quads'
+    /// Dirichlet energy is least, and then back onto the surface. It settles long,
+    /// sheared grids that sweeps of local moves would take thousands of sweeps for.
+    /// Default: `20`.
+    pub global_steps: u32,
+    /// Unguarded smoothing sweeps over all vertices, next: each vertex to the centroid of
     /// its quads' centroids on the surface, whatever that does to its corners. It evens
     /// out the grids across arcs and nodes (only the combinatorics are fixed), undoing
     /// the shear of patches far from rectangles, which no local move can. Default: `30`.
@@ -56,6 +63,7 @@ pub struct QuadMeshOptions {
 impl Default for QuadMeshOptions {
     fn default() -> Self {
         QuadMeshOptions {
+            global_steps: 20,
             smooth_iterations: 30,
             relax_iterations: 10,
             untangle_sweeps: 200,

@@ -2,7 +2,8 @@
 //! every vertex kept on the layout's triangles (anchored to one), the combinatorics
 //! never changed.
 //!
-//! Each sweep moves every vertex in turn (Gauss–Seidel, in index order, so the result
+//! First, global smoothing steps (module `harmonic`) move all vertices at once towards
+//! the least Dirichlet energy of the quads. Then each sweep moves every vertex in turn (Gauss–Seidel, in index order, so the result
 //! does not depend on threads) towards the centroid of its quads' centroids, within its
 //! tangent plane, then to the closest point of the surface near its anchor, which becomes
 //! its new anchor. The first sweeps take every move: the grids placed patch by patch are
@@ -16,7 +17,7 @@
 use glam::DVec3;
 
 use super::slide::Slides;
-use super::{QuadMesh, QuadMeshOptions, untangle};
+use super::{QuadMesh, QuadMeshOptions, harmonic, untangle};
 use crate::mesh::TriMesh;
 
 /// Corners at least this good (sin of the corner angle) may get worse, down to it.
@@ -25,8 +26,8 @@ const MIN_JACOBIAN: f64 = 0.2;
 /// The most steps of the walk towards the closest triangle.
 const MAX_WALK: usize = 32;
 
-/// Relaxes the quad mesh on the surface as `options` say: unguarded smoothing, guarded
-/// smoothing, untangling. Where that leaves a few inverted corners, the guarded smoothing alone
+/// Relaxes the quad mesh on the surface as `options` say: global smoothing, unguarded
+/// smoothing, guarded smoothing, untangling. Where that leaves a few inverted corners, the guarded smoothing alone
 /// (as many sweeps) and the untangling are tried from the placed grid too, and the
 /// result with fewer inverted corners (then the better worst corner) is kept: on
 /// surfaces with sharp creases the unguarded smoothing can pull a region into a
@@ -40,6 +41,14 @@ pub(super) fn relax(
     let stars = Stars::new(quad);
     let all: Vec<u32> = (0..quad.positions.len() as u32).collect();
     let placed = (quad.positions.clone(), quad.anchors.clone());
+    harmonic::smooth_global(
+        quad,
+        surface,
+        slides,
+        &stars,
+        &|_| true,
+        options.global_steps,
+    );
     smooth_free(
         quad,
         surface,

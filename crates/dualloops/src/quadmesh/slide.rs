@@ -103,6 +103,46 @@ impl Slides {
         self.slide.get(v) == Some(&Slide::Fixed)
     }
 
+    /// How many directions vertex `v` may move in: 0 if fixed, 1 on a feature line, 2
+    /// elsewhere.
+    pub(super) fn freedom(&self, v: usize) -> usize {
+        match self.slide.get(v).copied().unwrap_or(Slide::Free) {
+            Slide::Fixed => 0,
+            Slide::Along(_) => 1,
+            Slide::Free | Slide::Released => 2,
+        }
+    }
+
+    /// The [`Slides::freedom`] directions vertex `v`, at `p` on triangle `anchor`, may
+    /// move in (to first order): its feature line's direction there, or the anchor's
+    /// tangent plane; unit and orthogonal, or zero where the surface is degenerate.
+    pub(super) fn directions(
+        &self,
+        surface: &TriMesh,
+        v: usize,
+        p: DVec3,
+        anchor: u32,
+    ) -> [DVec3; 2] {
+        match self.slide.get(v).copied().unwrap_or(Slide::Free) {
+            Slide::Fixed => [DVec3::ZERO; 2],
+            Slide::Along(k) => {
+                let points = &self.lines[k as usize].0;
+                match nearest_on_polyline(points, p) {
+                    Some((i, _)) => [(points[i + 1] - points[i]).normalize_or_zero(), DVec3::ZERO],
+                    None => [DVec3::ZERO; 2],
+                }
+            }
+            Slide::Free | Slide::Released => {
+                let n = surface.face_normal(anchor);
+                if n == DVec3::ZERO || !n.is_finite() {
+                    return [DVec3::ZERO; 2];
+                }
+                let t1 = n.any_orthonormal_vector();
+                [t1, n.cross(t1)]
+            }
+        }
+    }
+
     /// Where vertex `v`, now at `p` on triangle `anchor`, goes when moved towards
     /// `target`: the closest surface point near its anchor, or on its feature line, or
     /// nowhere; with its new anchor.
@@ -125,19 +165,26 @@ impl Slides {
             Slide::Released => closest_point_near(surface, anchor, target),
             Slide::Along(k) => {
                 let (points, faces) = &self.lines[k as usize];
-                let mut best = (f64::INFINITY, p, anchor);
-                for (i, w) in points.windows(2).enumerate() {
-                    let d = w[1] - w[0];
-                    let t = ((target - w[0]).dot(d) / d.length_squared().max(f64::MIN_POSITIVE))
-                        .clamp(0.0, 1.0);
-                    let q = w[0] + d * t;
-                    let dist = q.distance_squared(target);
-                    if dist < best.0 {
-                        best = (dist, q, faces[i]);
-                    }
+                match nearest_on_polyline(points, target) {
+                    Some((i, q)) => (q, faces[i]),
+                    None => (p, anchor),
                 }
-                (best.1, best.2)
             }
         }
     }
+}
+
+/// The segment of `points` nearest to `p`, and the nearest point on it.
+fn nearest_on_polyline(points: &[DVec3], p: DVec3) -> Option<(usize, DVec3)> {
+    let mut best: Option<(f64, usize, DVec3)> = None;
+    for (i, w) in points.windows(2).enumerate() {
+        let d = w[1] - w[0];
+        let t = ((p - w[0]).dot(d) / d.length_squared().max(f64::MIN_POSITIVE)).clamp(0.0, 1.0);
+        let q = w[0] + d * t;
+        let dist = q.distance_squared(p);
+        if best.is_none_or(|b| dist < b.0) {
+            best = Some((dist, i, q));
+        }
+    }
+    best.map(|(_, i, q)| (i, q))
 }
