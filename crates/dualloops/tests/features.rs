@@ -328,12 +328,13 @@ fn shared_mechanical_parts_follow_their_sharp_edges() {
         return;
     };
     // Least coverage measured (fraction of feature length on arcs), with some slack,
-    // and the most inverted quad corners allowed (1.5 times those measured).
-    for (name, least, inverted) in [
-        ("fandisk", 0.95, 0),
-        ("joint", 0.95, 0),
-        ("block", 0.6, 0),
-        ("cube", 1.0, 0),
+    // and the least corner sine of the quad mesh allowed, about half the one measured
+    // (no quad inverted or degenerate: fandisk 0.070, joint 0.040, block 0.015).
+    for (name, least, least_sine) in [
+        ("fandisk", 0.95, 0.03),
+        ("joint", 0.95, 0.02),
+        ("block", 0.6, 0.007),
+        ("cube", 1.0, 0.5),
     ] {
         let path = dir.join(format!("{name}.obj"));
         if !path.exists() {
@@ -369,11 +370,16 @@ fn shared_mechanical_parts_follow_their_sharp_edges() {
             &QuadMeshOptions::default(),
         )
         .unwrap();
-        let q = check_quad_mesh(name, &mesh, layout, &quads, inverted);
+        let q = check_quad_mesh(name, &mesh, layout, &quads, 0);
         eprintln!(
-            "  quad mesh: {} quads, {} inverted corners",
+            "  quad mesh: {} quads, least corner sine {:.3}",
             quads.quads.len(),
-            q.inverted_corners
+            q.min_corner_sine
+        );
+        assert!(
+            q.min_corner_sine >= least_sine,
+            "{name}: a quad corner's sine is {} < {least_sine}",
+            q.min_corner_sine
         );
     }
 }

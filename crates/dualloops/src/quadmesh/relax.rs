@@ -23,15 +23,33 @@ use crate::mesh::TriMesh;
 /// Corners at least this good (sin of the corner angle) may get worse, down to it.
 const MIN_JACOBIAN: f64 = 0.2;
 
+/// Corners at most this good (sin of the corner angle, about 3° from flat or folded)
+/// free the vertices around them from their feature lines: a degenerate quad is worse
+/// than a crease rounded off locally. (A patch corner of 180° at a node on a straight
+/// feature curve cannot be opened otherwise.)
+const RELEASE_JACOBIAN: f64 = 0.05;
+
 /// The most steps of the walk towards the closest triangle.
 const MAX_WALK: usize = 32;
 
+/// The phases of one way to relax the placed grid.
+#[derive(Debug, Clone, Copy)]
+struct Recipe {
+    global: bool,
+    free_sweeps: u32,
+    guarded_sweeps: u32,
+}
+
 /// Relaxes the quad mesh on the surface as `options` say: global smoothing, unguarded
-/// smoothing, guarded smoothing, untangling. Where that leaves a few inverted corners, the guarded smoothing alone
-/// (as many sweeps) and the untangling are tried from the placed grid too, and the
-/// result with fewer inverted corners (then the better worst corner) is kept: on
-/// surfaces with sharp creases the unguarded smoothing can pull a region into a
-/// configuration the local untangling cannot undo.
+/// smoothing, guarded smoothing, untangling. Where that leaves inverted corners, other
+/// recipes are tried from the placed grid, and the result with fewer inverted corners
+/// (then the better worst corner) is kept:
+/// - without the unguarded smoothing, which on long sliver patches (thin parts of
+///   botijo and elk) drags grid lines past each other after the global steps;
+/// - where only a few corners are left (at most one per hundred quads), the guarded
+///   smoothing alone (as many sweeps as both), since on surfaces with sharp creases the
+///   unguarded smoothing can pull a region into a configuration the local untangling
+///   cannot undo.
 pub(super) fn relax(
     quad: &mut QuadMesh,
     surface: &TriMesh,
@@ -41,81 +59,96 @@ pub(super) fn relax(
     let stars = Stars::new(quad);
     let all: Vec<u32> = (0..quad.positions.len() as u32).collect();
     let placed = (quad.positions.clone(), quad.anchors.clone());
-    harmonic::smooth_global(
-        quad,
-        surface,
-        slides,
-        &stars,
-        &|_| true,
-        options.global_steps,
-    );
-    smooth_free(
-        quad,
-        surface,
-        slides,
-        &stars,
-        &all,
-        options.smooth_iterations,
-    );
-    smooth(
-        quad,
-        surface,
-        slides,
-        &stars,
-        &all,
-        options.relax_iterations,
-    );
-    untangle::untangle(quad, surface, slides, &stars, options.untangle_sweeps);
-    let first = inverted_corners(quad, surface);
-    // Only where a few corners are left (at most one per hundred quads): where there are
-    // more, the layout is too coarse for the surface there, the guarded smoothing does
-    // no better, and it would cost as much as everything else.
-    if first.0 == 0 || options.smooth_iterations == 0 || first.0 * 100 > quad.quads.len() {
+    let run = |quad: &mut QuadMesh, recipe: Recipe| {
+        quad.positions.clone_from(&placed.0);
+        quad.anchors.clone_from(&placed.1);
+        quad.refused_moves = 0;
+        if recipe.global {
+            harmonic::smooth_global(
+                quad,
+                surface,
+                slides,
+                &stars,
+                &|_| true,
+                options.global_steps,
+            );
+        }
+        smooth_free(quad, surface, slides, &stars, &all, recipe.free_sweeps);
+        smooth(quad, surface, slides, &stars, &all, recipe.guarded_sweeps);
+        untangle::untangle(quad, surface, slides, &stars, options.untangle_sweeps);
+        inverted_corners(quad, surface)
+    };
+    let full = Recipe {
+        global: true,
+        free_sweeps: options.smooth_iterations,
+        guarded_sweeps: options.relax_iterations,
+    };
+    let mut best = run(quad, full);
+    if best.0 == 0 || options.smooth_iterations == 0 {
         return;
     }
-    let smoothed = (
-        std::mem::replace(&mut quad.positions, placed.0),
-        std::mem::replace(&mut quad.anchors, placed.1),
-        std::mem::take(&mut quad.refused_moves),
-    );
-    smooth(
-        quad,
-        surface,
-        slides,
-        &stars,
-        &all,
-        options.smooth_iterations + options.relax_iterations,
-    );
-    untangle::untangle(quad, surface, slides, &stars, options.untangle_sweeps);
-    let second = inverted_corners(quad, surface);
-    if first.0 < second.0 || (first.0 == second.0 && first.1 >= second.1) {
-        quad.positions = smoothed.0;
-        quad.anchors = smoothed.1;
-        quad.refused_moves = smoothed.2;
+    let mut recipes = vec![Recipe {
+        free_sweeps: 0,
+        ..full
+    }];
+    if best.0 * 100 <= quad.quads.len() {
+        recipes.push(Recipe {
+            global: false,
+            free_sweeps: 0,
+            guarded_sweeps: options.smooth_iterations + options.relax_iterations,
+        });
     }
+    let mut kept = (
+        quad.positions.clone(),
+        quad.anchors.clone(),
+        quad.refused_moves,
+    );
+    for recipe in recipes {
+        let result = run(quad, recipe);
+        if result.0 < best.0 || (result.0 == best.0 && result.1 > best.1) {
+            best = result;
+            kept = (
+                quad.positions.clone(),
+                quad.anchors.clone(),
+                quad.refused_moves,
+            );
+        }
+        if best.0 == 0 {
+            break;
+        }
+    }
+    (quad.positions, quad.anchors, quad.refused_moves) = kept;
 }
 
-/// Where corners are still inverted after [`relax`], frees the vertices of their quads
-/// and of the quads around those from their feature lines (a quad mesh with a crease
-/// rounded off locally is better than one with an inverted quad), and relaxes and
-/// untangles those vertices again.
+/// Where corners are still inverted or nearly flat ([`RELEASE_JACOBIAN`]) after
+/// [`relax`], frees the vertices of their quads and of the quads around those from their
+/// feature lines (a quad mesh with a crease rounded off locally is better than one with
+/// an inverted or degenerate quad), and relaxes and untangles those vertices again.
 pub(super) fn release_and_untangle(
     quad: &mut QuadMesh,
     surface: &TriMesh,
     slides: &mut Slides,
     options: &QuadMeshOptions,
 ) {
-    if inverted_corners(quad, surface).0 == 0 || !slides.any_constrained() {
+    if !slides.any_constrained() {
+        return;
+    }
+    let bad: Vec<usize> = (0..quad.quads.len())
+        .filter(|&k| {
+            quad.corners(surface, k)
+                .iter()
+                .any(|c| c.0 <= RELEASE_JACOBIAN)
+        })
+        .collect();
+    if bad.is_empty() {
         return;
     }
     let stars = Stars::new(quad);
     let mut release = Vec::new();
-    for k in 0..quad.quads.len() {
-        if quad.corners(surface, k).iter().any(|c| c.0 <= 0.0) {
-            for &v in &quad.quads[k] {
-                for &j in stars.of(v as usize) {
-                    release.extend_from_slice(&quad.quads[j as usize]);
-                }
+    for &k in &bad {
+        for &v in &quad.quads[k] {
+            for &j in stars.of(v as usize) {
+                release.extend_from_slice(&quad.quads[j as usize]);
             }
         }
     }
