@@ -31,10 +31,6 @@ use patch::{EdgeArcs, PatchDisc};
 pub use relax::closest_point_near;
 use slide::{Slide, Slides};
 
-/// How many times vertices around corners still inverted or nearly flat are freed from their feature
-/// lines and the mesh relaxed again.
-const RELEASE_ROUNDS: usize = 8;
-
 /// Options of the quad mesh.
 #[derive(Debug, Clone, PartialEq)]
 pub struct QuadMeshOptions {
@@ -311,10 +307,6 @@ pub fn quad_mesh(
         refused_moves: 0,
     };
     relax::relax(&mut quad, mesh, &slides, options);
-    // Each round frees more vertices around the corners still inverted or nearly flat.
-    for _ in 0..RELEASE_ROUNDS {
-        relax::release_and_untangle(&mut quad, mesh, &mut slides, options);
-    }
     Ok(quad)
 }
 

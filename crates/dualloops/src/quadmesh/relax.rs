@@ -29,6 +29,10 @@ const MIN_JACOBIAN: f64 = 0.2;
 /// feature curve cannot be opened otherwise.)
 const RELEASE_JACOBIAN: f64 = 0.05;
 
+/// How many times vertices around corners still inverted or nearly flat are freed from
+/// their feature lines and the mesh relaxed again, after each recipe.
+const RELEASE_ROUNDS: usize = 8;
+
 /// The most steps of the walk towards the closest triangle.
 const MAX_WALK: usize = 32;
 
@@ -41,9 +45,10 @@ struct Recipe {
 }
 
 /// Relaxes the quad mesh on the surface as `options` say: global smoothing, unguarded
-/// smoothing, guarded smoothing, untangling. Where that leaves inverted corners, other
-/// recipes are tried from the placed grid, and the result with fewer inverted corners
-/// (then the better worst corner) is kept:
+/// smoothing, guarded smoothing, untangling, and then rounds of freeing vertices from
+/// feature lines around bad corners ([`release_and_untangle`]). Where that leaves
+/// inverted corners, other recipes are tried from the placed grid, and the result with
+/// fewer inverted corners (then the better worst corner) is kept:
 /// - without the unguarded smoothing, which on long sliver patches (thin parts of
 ///   botijo and elk) drags grid lines past each other after the global steps;
 /// - where only a few corners are left (at most one per hundred quads), the guarded
@@ -76,6 +81,11 @@ pub(super) fn relax(
         smooth_free(quad, surface, slides, &stars, &all, recipe.free_sweeps);
         smooth(quad, surface, slides, &stars, &all, recipe.guarded_sweeps);
         untangle::untangle(quad, surface, slides, &stars, options.untangle_sweeps);
+        // Each round frees more vertices around the corners still bad.
+        let mut freed = slides.clone();
+        for _ in 0..RELEASE_ROUNDS {
+            release_and_untangle(quad, surface, &mut freed, &stars, options);
+        }
         inverted_corners(quad, surface)
     };
     let full = Recipe {
@@ -87,17 +97,20 @@ pub(super) fn relax(
     if best.0 == 0 || options.smooth_iterations == 0 {
         return;
     }
-    let mut recipes = vec![Recipe {
+    let without_free = Recipe {
         free_sweeps: 0,
         ..full
-    }];
-    if best.0 * 100 <= quad.quads.len() {
-        recipes.push(Recipe {
-            global: false,
-            free_sweeps: 0,
-            guarded_sweeps: options.smooth_iterations + options.relax_iterations,
-        });
-    }
+    };
+    let guarded_only = Recipe {
+        global: false,
+        free_sweeps: 0,
+        guarded_sweeps: options.smooth_iterations + options.relax_iterations,
+    };
+    let recipes = if best.0 * 500 <= quad.quads.len() {
+        vec![guarded_only, without_free]
+    } else {
+        vec![without_free]
+    };
     let mut kept = (
         quad.positions.clone(),
         quad.anchors.clone(),
@@ -124,10 +137,11 @@ pub(super) fn relax(
 /// [`relax`], frees the vertices of their quads and of the quads around those from their
 /// feature lines (a quad mesh with a crease rounded off locally is better than one with
 /// an inverted or degenerate quad), and relaxes and untangles those vertices again.
-pub(super) fn release_and_untangle(
+fn release_and_untangle(
     quad: &mut QuadMesh,
     surface: &TriMesh,
     slides: &mut Slides,
+    stars: &Stars,
     options: &QuadMeshOptions,
 ) {
     if !slides.any_constrained() {
@@ -143,7 +157,6 @@ pub(super) fn release_and_untangle(
     if bad.is_empty() {
         return;
     }
-    let stars = Stars::new(quad);
     let mut release = Vec::new();
     for &k in &bad {
         for &v in &quad.quads[k] {
@@ -162,7 +175,7 @@ pub(super) fn release_and_untangle(
         quad,
         surface,
         slides,
-        &stars,
+        stars,
         &release,
         options.smooth_iterations,
     );
@@ -170,11 +183,11 @@ pub(super) fn release_and_untangle(
         quad,
         surface,
         slides,
-        &stars,
+        stars,
         &release,
         options.relax_iterations,
     );
-    untangle::untangle(quad, surface, slides, &stars, options.untangle_sweeps);
+    untangle::untangle(quad, surface, slides, stars, options.untangle_sweeps);
 }
 
 /// How many quad corners are inverted (scaled Jacobian ≤ 0), and the smallest scaled
