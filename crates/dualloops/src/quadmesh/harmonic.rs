@@ -65,14 +65,13 @@ impl Pairs {
     }
 }
 
-/// `steps` global smoothing steps over the vertices `moving` says may move (the others
-/// stay where they are).
+/// `steps` global smoothing steps over all vertices (as far as their slides let them
+/// move).
 pub(super) fn smooth_global(
     quad: &mut QuadMesh,
     surface: &TriMesh,
     slides: &Slides,
     stars: &Stars,
-    moving: &dyn Fn(usize) -> bool,
     steps: u32,
 ) {
     if steps == 0 || quad.quads.is_empty() {
@@ -80,12 +79,11 @@ pub(super) fn smooth_global(
     }
     let pairs = Pairs::new(quad);
     let nv = quad.positions.len();
-    // The unknowns: up to two tangent coordinates per moving vertex, the same in every
-    // step, so that the matrix keeps its pattern and is analysed once.
+    // The unknowns: up to two tangent coordinates per vertex, the same in every step,
+    // so that the matrix keeps its pattern and is analysed once.
     let mut first = vec![0usize; nv + 1];
     for v in 0..nv {
-        let n = if moving(v) { slides.freedom(v) } else { 0 };
-        first[v + 1] = first[v] + n;
+        first[v + 1] = first[v] + slides.freedom(v);
     }
     let n = first[nv];
     if n == 0 {
@@ -108,18 +106,18 @@ pub(super) fn smooth_global(
     let Ok(analysis) = SymbolicLlt::try_new(pattern.as_ref(), faer::Side::Lower) else {
         return;
     };
+    // The diagonal does not depend on the frames: each unknown's own weight, damped.
     let mut values = vec![0.0; entries.len()];
+    for v in 0..nv {
+        for i in dof(v) {
+            values[i] = pairs.weight[v] * (1.0 + DAMPING);
+        }
+    }
     for _ in 0..steps {
         let basis: Vec<[DVec3; 2]> = (0..nv)
-            .map(|v| {
-                if first[v + 1] > first[v] {
-                    slides.directions(surface, v, quad.positions[v], quad.anchors[v])
-                } else {
-                    [DVec3::ZERO; 2]
-                }
-            })
+            .map(|v| slides.directions(surface, v, quad.positions[v], quad.anchors[v]))
             .collect();
-        // The energy's gradient at the current positions, and the system's values.
+        // The energy's gradient at the current positions, and the pairs' blocks.
         let mut gradient = vec![DVec3::ZERO; nv];
         let mut k = n;
         for &(a, b, w) in &pairs.pairs {
@@ -137,7 +135,6 @@ pub(super) fn smooth_global(
         let mut rhs = faer::Col::<f64>::zeros(n);
         for v in 0..nv {
             for (i, t) in dof(v).zip(&basis[v]) {
-                values[i] = pairs.weight[v] * (1.0 + DAMPING);
                 rhs[i] = -t.dot(gradient[v]);
             }
         }

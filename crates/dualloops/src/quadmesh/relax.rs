@@ -3,10 +3,10 @@
 //! never changed.
 //!
 //! First, global smoothing steps (module `harmonic`) move all vertices at once towards
-//! the least Dirichlet energy of the quads. Then each sweep moves every vertex in turn (Gauss–Seidel, in index order, so the result
-//! does not depend on threads) towards the centroid of its quads' centroids, within its
-//! tangent plane, then to the closest point of the surface near its anchor, which becomes
-//! its new anchor. The first sweeps take every move: the grids placed patch by patch are
+//! the least Dirichlet energy of the quads. Then each sweep moves every vertex in turn
+//! (Gauss–Seidel, in index order, so the result does not depend on threads) towards
+//! the centroid of its quads' centroids, within its tangent plane, then to the closest
+//! point of the surface near its anchor, which becomes its new anchor. The first sweeps take every move: the grids placed patch by patch are
 //! sheared where a patch is far from a rectangle (a corner of almost 180° at a node),
 //! and only moving arc points and nodes with the rest, through corners inverted on the
 //! way, evens them out. The next sweeps refuse a move that would bring a quad corner
@@ -48,13 +48,15 @@ struct Recipe {
 /// smoothing, guarded smoothing, untangling, and then rounds of freeing vertices from
 /// feature lines around bad corners ([`release_and_untangle`]). Where that leaves
 /// inverted corners, other recipes are tried from the placed grid, and the result with
-/// fewer inverted corners (then the better worst corner) is kept:
-/// - without the unguarded smoothing, which on long sliver patches (thin parts of
-///   botijo and elk) drags grid lines past each other after the global steps;
-/// - where only a few corners are left (at most one per hundred quads), the guarded
-///   smoothing alone (as many sweeps as both), since on surfaces with sharp creases the
-///   unguarded smoothing can pull a region into a configuration the local untangling
-///   cannot undo.
+/// fewer inverted corners (then the better worst corner) is kept. Each recipe is judged
+/// after its own release rounds.
+/// - Where only a few corners are left (at most one per 500 quads), first the guarded
+///   smoothing alone (as many sweeps as both smoothings): on surfaces with sharp creases
+///   the unguarded smoothing can pull a region into a configuration the local
+///   untangling cannot undo (casting without features: 13 inverted corners, 2 so).
+/// - Then the global steps without the unguarded smoothing, which on long sliver
+///   patches (thin parts of botijo and elk) drags grid lines past each other (elk: 292
+///   inverted corners, 139 so).
 pub(super) fn relax(
     quad: &mut QuadMesh,
     surface: &TriMesh,
@@ -69,14 +71,7 @@ pub(super) fn relax(
         quad.anchors.clone_from(&placed.1);
         quad.refused_moves = 0;
         if recipe.global {
-            harmonic::smooth_global(
-                quad,
-                surface,
-                slides,
-                &stars,
-                &|_| true,
-                options.global_steps,
-            );
+            harmonic::smooth_global(quad, surface, slides, &stars, options.global_steps);
         }
         smooth_free(quad, surface, slides, &stars, &all, recipe.free_sweeps);
         smooth(quad, surface, slides, &stars, &all, recipe.guarded_sweeps);
