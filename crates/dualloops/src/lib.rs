@@ -32,6 +32,7 @@ pub mod arrange;
 pub mod covering;
 pub mod crossing;
 pub mod curvature;
+mod disjoint;
 pub mod extra;
 pub mod features;
 pub mod field;

@@ -10,9 +10,11 @@
 //! its own where its arc can cross it. In each region the arcs are traced from the node
 //! (the singular vertex, or a central vertex of a regular region) to a vertex in the
 //! middle of each boundary segment, as field-aligned shortest paths that stay inside
-//! the region. The paths form a tree, so they never cross; cutting the region along
-//! them leaves one sector per corner, and the patch of an intersection is the union of
-//! the four sectors around it. Patches are exact sets of the refined triangles.
+//! the region. The paths are disjoint but for the node where the region has room for
+//! that (traced one by one, or else all at once as a min-cost flow, module `disjoint`),
+//! or else branches of one shortest-path tree; either way they never cross. Cutting the
+//! region along them leaves one sector per corner, and the patch of an intersection is
+//! the union of the four sectors around it. Patches are exact sets of the refined triangles.
 //!
 //! Along feature curves (paper section 6) the arcs are not plain geodesics: a feature
 //! edge costs a fraction of its length ([`LayoutOptions::feature_weight`]), a regular
@@ -26,6 +28,7 @@ use thiserror::Error;
 
 use crate::DVec3;
 use crate::arrange::{ArrangeError, Arrangement, Intersection, Segment};
+use crate::disjoint;
 use crate::features::{FeatureError, Features};
 use crate::field::CrossField;
 use crate::mesh::{MeshError, TriMesh};
@@ -1207,8 +1210,10 @@ impl Embedder<'_> {
     /// crossing vertex and the wedge half-edge used. Traced one after another, nearest
     /// first, each avoiding the vertices of those before, so that they are disjoint but
     /// for the node (disjoint paths from one point to the rim of a disc never cross and
-    /// leave it in the rim's order). If that fails, all come from one shortest-path tree
-    /// (never crossing, but sharing their first edges); the flag says which.
+    /// leave it in the rim's order). If every order fails, a min-cost flow finds
+    /// disjoint ones wherever the region has room for them ([`Embedder::flow_spokes`]).
+    /// Failing that too, all come from one shortest-path tree (never crossing, but
+    /// sharing their first edges); the flag says whether they are disjoint.
     fn region_spokes(
         &self,
         node: u32,
@@ -1247,7 +1252,81 @@ impl Embedder<'_> {
                 }
             }
         }
+        if let Some(paths) = self.flow_spokes(node, r, targets, vertex_region) {
+            return (paths, true);
+        }
         (tree_paths, false)
+    }
+
+    /// Disjoint arc halves of least total cost, all at once (module `disjoint`): found
+    /// wherever the region has room for them, where tracing them one by one can block
+    /// itself.
+    fn flow_spokes(
+        &self,
+        node: u32,
+        r: u32,
+        targets: &[(u32, Side, u32, Vec<u32>)],
+        vertex_region: &[u32],
+    ) -> Option<Vec<Option<Spoke>>> {
+        let mesh = self.mesh;
+        // The region's vertices reachable from the node, numbered in the order found.
+        let mut local: std::collections::HashMap<u32, u32> = std::collections::HashMap::new();
+        let mut vertices = vec![node];
+        local.insert(node, 0);
+        let mut i = 0;
+        while i < vertices.len() {
+            let v = vertices[i];
+            i += 1;
+            for w in mesh.one_ring(v) {
+                if vertex_region[w as usize] == r && !local.contains_key(&w) {
+                    local.insert(w, vertices.len() as u32);
+                    vertices.push(w);
+                }
+            }
+        }
+        let adjacency: Vec<Vec<(u32, f64)>> = vertices
+            .iter()
+            .map(|&v| {
+                mesh.outgoing(v)
+                    .filter_map(|h| {
+                        let w = local.get(&mesh.head(h))?;
+                        Some((*w, self.edge_weight[mesh.edge(h) as usize]))
+                    })
+                    .collect()
+            })
+            .collect();
+        let entries: Vec<Vec<(u32, f64)>> = targets
+            .iter()
+            .map(|t| {
+                t.3.iter()
+                    .filter_map(|&h| {
+                        let u = local.get(&mesh.head(h))?;
+                        Some((*u, self.edge_weight[mesh.edge(h) as usize]))
+                    })
+                    .collect()
+            })
+            .collect();
+        // The wedge edges kept, per target, to name the entry the flow took.
+        let kept: Vec<Vec<u32>> = targets
+            .iter()
+            .map(|t| {
+                t.3.iter()
+                    .copied()
+                    .filter(|&h| local.contains_key(&mesh.head(h)))
+                    .collect()
+            })
+            .collect();
+        let paths = disjoint::disjoint_paths(&adjacency, 0, &entries)?;
+        Some(
+            paths
+                .into_iter()
+                .zip(&kept)
+                .map(|((path, entry), wedge)| {
+                    let path = path.iter().map(|&v| vertices[v as usize]).collect();
+                    Some((path, wedge[entry]))
+                })
+                .collect(),
+        )
     }
 
     /// One attempt at disjoint arc halves, from target `first` on counter-clockwise:
