@@ -10,9 +10,6 @@
 //! a few steps absorb. That matters on long, thin patches (slivers between nearly
 //! parallel loops), whose grids as placed are sheared along their whole length.
 
-use faer::linalg::solvers::Solve;
-use faer::sparse::linalg::solvers::{Llt, SymbolicLlt};
-use faer::sparse::{Pair, SparseColMat, SymbolicSparseColMat};
 use glam::DVec3;
 
 use super::QuadMesh;
@@ -80,7 +77,7 @@ pub(super) fn smooth_global(
     let pairs = Pairs::new(quad);
     let nv = quad.positions.len();
     // The unknowns: up to two tangent coordinates per vertex, the same in every step,
-    // so that the matrix keeps its pattern and is analysed once.
+    // so that the matrix keeps its pattern.
     let mut first = vec![0usize; nv + 1];
     for v in 0..nv {
         first[v + 1] = first[v] + slides.freedom(v);
@@ -90,36 +87,32 @@ pub(super) fn smooth_global(
         return;
     }
     let dof = |v: usize| first[v]..first[v + 1];
-    // The entries of the lower triangle, in the order their values are computed below:
-    // the diagonal, then each pair's block.
-    let mut entries: Vec<Pair<usize, usize>> = (0..n).map(|i| Pair::new(i, i)).collect();
+    // The matrix: its diagonal, then each pair's block (row, column, in the lower
+    // triangle), in the order their values are computed below.
+    let mut diagonal = vec![0.0; n];
+    for v in 0..nv {
+        for i in dof(v) {
+            // Each unknown's own weight, damped: it does not depend on the frames.
+            diagonal[i] = pairs.weight[v] * (1.0 + DAMPING);
+        }
+    }
+    let mut blocks: Vec<(u32, u32)> = Vec::new();
     for &(a, b, _) in &pairs.pairs {
         for i in dof(a as usize) {
             for j in dof(b as usize) {
-                entries.push(Pair::new(i.max(j), i.min(j)));
+                blocks.push((i as u32, j as u32));
             }
         }
     }
-    let Ok((pattern, order)) = SymbolicSparseColMat::try_new_from_indices(n, n, &entries) else {
-        return;
-    };
-    let Ok(analysis) = SymbolicLlt::try_new(pattern.as_ref(), faer::Side::Lower) else {
-        return;
-    };
-    // The diagonal does not depend on the frames: each unknown's own weight, damped.
-    let mut values = vec![0.0; entries.len()];
-    for v in 0..nv {
-        for i in dof(v) {
-            values[i] = pairs.weight[v] * (1.0 + DAMPING);
-        }
-    }
+    let mut values = vec![0.0; blocks.len()];
+    let mut cg = Cg::new(n);
     for _ in 0..steps {
         let basis: Vec<[DVec3; 2]> = (0..nv)
             .map(|v| slides.directions(surface, v, quad.positions[v], quad.anchors[v]))
             .collect();
         // The energy's gradient at the current positions, and the pairs' blocks.
         let mut gradient = vec![DVec3::ZERO; nv];
-        let mut k = n;
+        let mut k = 0;
         for &(a, b, w) in &pairs.pairs {
             let (a, b) = (a as usize, b as usize);
             let d = quad.positions[a] - quad.positions[b];
@@ -132,27 +125,19 @@ pub(super) fn smooth_global(
                 }
             }
         }
-        let mut rhs = faer::Col::<f64>::zeros(n);
+        let mut rhs = vec![0.0; n];
         for v in 0..nv {
             for (i, t) in dof(v).zip(&basis[v]) {
                 rhs[i] = -t.dot(gradient[v]);
             }
         }
-        let Ok(matrix) = SparseColMat::new_from_argsort(pattern.clone(), &order, &values) else {
-            return;
-        };
-        let Ok(llt) =
-            Llt::try_new_with_symbolic(analysis.clone(), matrix.as_ref(), faer::Side::Lower)
-        else {
-            return;
-        };
-        llt.solve_in_place(rhs.as_mut());
+        let x = cg.solve(&diagonal, &blocks, &values, &rhs);
         // Every step is measured against the positions before any of them moves.
         let moves: Vec<DVec3> = (0..nv)
             .map(|v| {
                 let mut step = DVec3::ZERO;
                 for (i, t) in dof(v).zip(&basis[v]) {
-                    step += rhs[i] * *t;
+                    step += x[i] * *t;
                 }
                 let limit = MAX_STEP * star_edge(quad, stars.of(v), v);
                 if step.is_finite() && step.length() > limit {
@@ -170,5 +155,99 @@ pub(super) fn smooth_global(
             quad.positions[v] = moved;
             quad.anchors[v] = anchor;
         }
+    }
+}
+
+/// How far the conjugate gradients go: until the residual is this fraction of the
+/// right-hand side's.
+const CG_TOLERANCE: f64 = 1e-8;
+
+/// The most conjugate-gradient iterations per step. The damping bounds the system's
+/// condition number by about (2 + DAMPING) / DAMPING, so far fewer are needed.
+const CG_MAX_ITERATIONS: usize = 500;
+
+/// Jacobi-preconditioned conjugate gradients for the symmetric system of a step, its
+/// lower triangle given as a diagonal and off-diagonal entries; vectors kept between
+/// steps. The damping keeps the system well conditioned, so a few dozen iterations
+/// solve it, where a sparse Cholesky factorisation of the same matrix in every step
+/// costs far more on large meshes. The products run in a fixed order: the result does
+/// not depend on threads.
+struct Cg {
+    x: Vec<f64>,
+    r: Vec<f64>,
+    z: Vec<f64>,
+    p: Vec<f64>,
+    ap: Vec<f64>,
+}
+
+impl Cg {
+    fn new(n: usize) -> Cg {
+        Cg {
+            x: vec![0.0; n],
+            r: vec![0.0; n],
+            z: vec![0.0; n],
+            p: vec![0.0; n],
+            ap: vec![0.0; n],
+        }
+    }
+
+    /// The solution of A x = `rhs`, A the symmetric matrix with `diagonal` and the
+    /// entries `values` at `blocks` (row, column) and their mirror images.
+    fn solve(
+        &mut self,
+        diagonal: &[f64],
+        blocks: &[(u32, u32)],
+        values: &[f64],
+        rhs: &[f64],
+    ) -> &[f64] {
+        let multiply = |x: &[f64], y: &mut [f64]| {
+            for ((y, d), x) in y.iter_mut().zip(diagonal).zip(x) {
+                *y = d * x;
+            }
+            for (&(i, j), &v) in blocks.iter().zip(values) {
+                let (i, j) = (i as usize, j as usize);
+                y[i] += v * x[j];
+                y[j] += v * x[i];
+            }
+        };
+        let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(a, b)| a * b).sum::<f64>();
+        self.x.fill(0.0);
+        self.r.copy_from_slice(rhs);
+        let goal = CG_TOLERANCE * CG_TOLERANCE * dot(rhs, rhs);
+        for ((z, r), d) in self.z.iter_mut().zip(&self.r).zip(diagonal) {
+            *z = r / d;
+        }
+        self.p.copy_from_slice(&self.z);
+        let mut rz = dot(&self.r, &self.z);
+        for _ in 0..CG_MAX_ITERATIONS {
+            if dot(&self.r, &self.r) <= goal {
+                break;
+            }
+            multiply(&self.p, &mut self.ap);
+            let pap = dot(&self.p, &self.ap);
+            if pap.is_nan() || pap <= 0.0 {
+                break;
+            }
+            let alpha = rz / pap;
+            for ((x, r), (p, ap)) in self
+                .x
+                .iter_mut()
+                .zip(self.r.iter_mut())
+                .zip(self.p.iter().zip(&self.ap))
+            {
+                *x += alpha * p;
+                *r -= alpha * ap;
+            }
+            for ((z, r), d) in self.z.iter_mut().zip(&self.r).zip(diagonal) {
+                *z = r / d;
+            }
+            let rz_next = dot(&self.r, &self.z);
+            let beta = rz_next / rz;
+            rz = rz_next;
+            for (p, z) in self.p.iter_mut().zip(&self.z) {
+                *p = z + beta * *p;
+            }
+        }
+        &self.x
     }
 }

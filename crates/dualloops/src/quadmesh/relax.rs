@@ -47,9 +47,12 @@ struct Recipe {
 /// Relaxes the quad mesh on the surface as `options` say: global smoothing, unguarded
 /// smoothing, guarded smoothing, untangling, and then rounds of freeing vertices from
 /// feature lines around bad corners ([`release_and_untangle`]). Where that leaves
-/// inverted corners, other recipes are tried from the placed grid, and the result with
+/// inverted or nearly flat corners, other recipes are tried from the placed grid, and the result with
 /// fewer inverted corners (then the better worst corner) is kept. Each recipe is judged
 /// after its own release rounds.
+/// - Where no corner is inverted but some are nearly flat ([`RELEASE_JACOBIAN`]), the
+///   global steps without the unguarded smoothing: rockerarm_5k's least corner sine
+///   goes from 0.006 to 0.155 so, block's from 0.001 to 0.016.
 /// - Where only a few corners are left (at most one per 500 quads), first the guarded
 ///   smoothing alone (as many sweeps as both smoothings): on surfaces with sharp creases
 ///   the unguarded smoothing can pull a region into a configuration the local
@@ -89,7 +92,9 @@ pub(super) fn relax(
         guarded_sweeps: options.relax_iterations,
     };
     let mut best = run(quad, full);
-    if best.0 == 0 || options.smooth_iterations == 0 {
+    // Done when no corner is inverted or nearly flat.
+    let good = |r: (usize, f64)| r.0 == 0 && r.1 > RELEASE_JACOBIAN;
+    if good(best) || options.smooth_iterations == 0 {
         return;
     }
     let without_free = Recipe {
@@ -101,7 +106,9 @@ pub(super) fn relax(
         free_sweeps: 0,
         guarded_sweeps: options.smooth_iterations + options.relax_iterations,
     };
-    let recipes = if best.0 * 500 <= quad.quads.len() {
+    let recipes = if best.0 == 0 {
+        vec![without_free]
+    } else if best.0 * 500 <= quad.quads.len() {
         vec![guarded_only, without_free]
     } else {
         vec![without_free]
@@ -121,7 +128,7 @@ pub(super) fn relax(
                 quad.refused_moves,
             );
         }
-        if best.0 == 0 {
+        if good(best) {
             break;
         }
     }
