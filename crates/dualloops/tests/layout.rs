@@ -210,3 +210,53 @@ fn the_pipeline_subdivides_a_surface_too_coarse_for_its_loops() {
     assert_eq!(run.subdivisions, 0);
     assert!(!run.layout.checks.valid);
 }
+
+/// The nodes two of whose arcs leave along the same first edge: the arcs of a region
+/// come from one shortest-path tree there (they share their path up to where they
+/// part) instead of being disjoint.
+fn nodes_with_shared_arcs(layout: &Layout) -> usize {
+    let mut second: Vec<Vec<u32>> = vec![Vec::new(); layout.nodes.len()];
+    for arc in &layout.arcs {
+        let p = &arc.path;
+        if p.len() < 2 {
+            continue;
+        }
+        second[arc.nodes[0] as usize].push(p[1]);
+        second[arc.nodes[1] as usize].push(p[p.len() - 2]);
+    }
+    for s in &mut second {
+        s.sort_unstable();
+    }
+    second
+        .iter()
+        .filter(|s| s.windows(2).any(|w| w[0] == w[1]))
+        .count()
+}
+
+/// Disjoint arcs wherever a region has room for them: tracing them one by one (without
+/// the min-cost flow) left 10 of bumpy_cube's 90 nodes with arcs sharing their first
+/// edges; with it, 2 of bumpy_cube's and 1 of rockerarm's 102 are left (nodes whose
+/// vertex has fewer neighbours in the region than it has arcs, or regions of a few
+/// vertices).
+#[test]
+fn arcs_are_disjoint_where_regions_have_room() {
+    let Some(dir) = common::meshes_dir() else {
+        return;
+    };
+    for (name, most) in [("bumpy_cube", 4), ("rockerarm", 3)] {
+        let mesh = dualloops::mesh::io::load(&dir.join(format!("{name}.obj")))
+            .unwrap()
+            .mesh;
+        let layout = layout_of(&mesh);
+        assert!(layout.checks.valid, "{name}: {:?}", layout.checks.problems);
+        let shared = nodes_with_shared_arcs(&layout);
+        eprintln!(
+            "{name}: {shared} of {} nodes with shared arcs",
+            layout.nodes.len()
+        );
+        assert!(
+            shared <= most,
+            "{name}: {shared} nodes with shared arcs > {most}"
+        );
+    }
+}
