@@ -14,7 +14,8 @@
 //! that (traced one by one, or else all at once as a min-cost flow, module `disjoint`),
 //! or else branches of one shortest-path tree; either way they never cross. Cutting the
 //! region along them leaves one sector per corner, and the patch of an intersection is
-//! the union of the four sectors around it. Patches are exact sets of the refined triangles.
+//! the union of the four sectors around it. Patches are exact sets of the refined
+//! triangles.
 //!
 //! Along feature curves (paper section 6) the arcs are not plain geodesics: a feature
 //! edge costs a fraction of its length ([`LayoutOptions::feature_weight`]), a regular
@@ -1295,27 +1296,19 @@ impl Embedder<'_> {
                     .collect()
             })
             .collect();
-        let entries: Vec<Vec<(u32, f64)>> = targets
+        // Per target, the entries from the region (vertex, cost), and the wedge edges
+        // they are, to name the one the flow took.
+        let (entries, kept): (Vec<Vec<_>>, Vec<Vec<u32>>) = targets
             .iter()
             .map(|t| {
                 t.3.iter()
                     .filter_map(|&h| {
                         let u = local.get(&mesh.head(h))?;
-                        Some((*u, self.edge_weight[mesh.edge(h) as usize]))
+                        Some(((*u, self.edge_weight[mesh.edge(h) as usize]), h))
                     })
-                    .collect()
+                    .unzip()
             })
-            .collect();
-        // The wedge edges kept, per target, to name the entry the flow took.
-        let kept: Vec<Vec<u32>> = targets
-            .iter()
-            .map(|t| {
-                t.3.iter()
-                    .copied()
-                    .filter(|&h| local.contains_key(&mesh.head(h)))
-                    .collect()
-            })
-            .collect();
+            .unzip();
         let paths = disjoint::disjoint_paths(&adjacency, 0, &entries)?;
         Some(
             paths

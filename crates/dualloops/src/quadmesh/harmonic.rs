@@ -211,12 +211,15 @@ impl Cg {
             }
         };
         let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(a, b)| a * b).sum::<f64>();
+        let precondition = |r: &[f64], z: &mut [f64]| {
+            for ((z, r), d) in z.iter_mut().zip(r).zip(diagonal) {
+                *z = r / d;
+            }
+        };
         self.x.fill(0.0);
         self.r.copy_from_slice(rhs);
         let goal = CG_TOLERANCE * CG_TOLERANCE * dot(rhs, rhs);
-        for ((z, r), d) in self.z.iter_mut().zip(&self.r).zip(diagonal) {
-            *z = r / d;
-        }
+        precondition(&self.r, &mut self.z);
         self.p.copy_from_slice(&self.z);
         let mut rz = dot(&self.r, &self.z);
         for _ in 0..CG_MAX_ITERATIONS {
@@ -238,9 +241,7 @@ impl Cg {
                 *x += alpha * p;
                 *r -= alpha * ap;
             }
-            for ((z, r), d) in self.z.iter_mut().zip(&self.r).zip(diagonal) {
-                *z = r / d;
-            }
+            precondition(&self.r, &mut self.z);
             let rz_next = dot(&self.r, &self.z);
             let beta = rz_next / rz;
             rz = rz_next;

@@ -6,8 +6,8 @@
 //! the least Dirichlet energy of the quads. Then each sweep moves every vertex in turn
 //! (Gauss–Seidel, in index order, so the result does not depend on threads) towards
 //! the centroid of its quads' centroids, within its tangent plane, then to the closest
-//! point of the surface near its anchor, which becomes its new anchor. The first sweeps take every move: the grids placed patch by patch are
-//! sheared where a patch is far from a rectangle (a corner of almost 180° at a node),
+//! point of the surface near its anchor, which becomes its new anchor. The first
+//! sweeps take every move: the grids placed patch by patch are sheared where a patch is far from a rectangle (a corner of almost 180° at a node),
 //! and only moving arc points and nodes with the rest, through corners inverted on the
 //! way, evens them out. The next sweeps refuse a move that would bring a quad corner
 //! around the vertex below the worse of its current scaled Jacobian and
@@ -47,8 +47,8 @@ struct Recipe {
 /// Relaxes the quad mesh on the surface as `options` say: global smoothing, unguarded
 /// smoothing, guarded smoothing, untangling, and then rounds of freeing vertices from
 /// feature lines around bad corners ([`release_and_untangle`]). Where that leaves
-/// inverted or nearly flat corners, other recipes are tried from the placed grid, and the result with
-/// fewer inverted corners (then the better worst corner) is kept. Each recipe is judged
+/// inverted or nearly flat corners, other recipes are tried from the placed grid, and
+/// the result with fewer inverted corners (then the better worst corner) is kept. Each recipe is judged
 /// after its own release rounds.
 /// - Where no corner is inverted but some are nearly flat ([`RELEASE_JACOBIAN`]), the
 ///   global steps without the unguarded smoothing: rockerarm_5k's least corner sine
@@ -106,9 +106,7 @@ pub(super) fn relax(
         free_sweeps: 0,
         guarded_sweeps: options.smooth_iterations + options.relax_iterations,
     };
-    let recipes = if best.0 == 0 {
-        vec![without_free]
-    } else if best.0 * 500 <= quad.quads.len() {
+    let recipes = if best.0 > 0 && best.0 * 500 <= quad.quads.len() {
         vec![guarded_only, without_free]
     } else {
         vec![without_free]
