@@ -103,6 +103,7 @@ fn relaxation_keeps_quads_valid_and_does_not_depend_on_threads() {
         smooth_iterations: 0,
         relax_iterations: 0,
         untangle_sweeps: 0,
+        foldover_rounds: 0,
         ..QuadMeshOptions::default()
     };
     let raw = quad_mesh(&run.layout, l, &none).unwrap();
@@ -170,6 +171,19 @@ fn closest_point_walk_matches_brute_force() {
     }
 }
 
+/// No smoothing at all: only `sweeps` sweeps of the local untangling and `rounds`
+/// rounds of the variational one.
+fn untangling_only(sweeps: u32, rounds: u32) -> QuadMeshOptions {
+    QuadMeshOptions {
+        global_steps: 0,
+        smooth_iterations: 0,
+        relax_iterations: 0,
+        untangle_sweeps: sweeps,
+        foldover_rounds: rounds,
+        ..QuadMeshOptions::default()
+    }
+}
+
 /// The untangling alone, on the grid as placed (whose patches far from rectangles shear
 /// it into inverted corners): it never makes the worst corner worse (each move is kept
 /// only if no corner around the vertex drops below the worst one), and it removes most
@@ -179,13 +193,7 @@ fn untangling_never_lowers_the_worst_corner_and_removes_inversions() {
     let mesh = shapes::demo();
     let run = run(&mesh);
     let l = default_edge_length(&mesh) / 2.0;
-    let only = |sweeps: u32| QuadMeshOptions {
-        global_steps: 0,
-        smooth_iterations: 0,
-        relax_iterations: 0,
-        untangle_sweeps: sweeps,
-        ..QuadMeshOptions::default()
-    };
+    let only = |sweeps: u32| untangling_only(sweeps, 0);
     let raw = quad_mesh(&run.layout, l, &only(0)).unwrap();
     let raw_report = check_quads("demo raw", &run.layout, &raw);
     assert!(
@@ -216,6 +224,35 @@ fn untangling_never_lowers_the_worst_corner_and_removes_inversions() {
         "{inverted} of {} inverted corners left",
         raw_report.inverted_corners
     );
+}
+
+/// The variational untangling alone (nothing else of the relaxation) opens every
+/// inverted corner of the placed grid on the demo surface at half the edge length, keeps
+/// the combinatorics, and keeps every vertex on the surface.
+#[test]
+fn variational_untangling_alone_opens_the_placed_grid() {
+    let mesh = shapes::demo();
+    let run = run(&mesh);
+    let l = default_edge_length(&mesh) / 2.0;
+    let only = |rounds: u32| untangling_only(0, rounds);
+    let raw = quad_mesh(&run.layout, l, &only(0)).unwrap();
+    let raw_report = check_quads("demo raw", &run.layout, &raw);
+    assert!(
+        raw_report.inverted_corners > 0,
+        "the test needs a tangled grid"
+    );
+    let untangled = quad_mesh(&run.layout, l, &only(40)).unwrap();
+    assert_eq!(
+        untangled.quads, raw.quads,
+        "untangling changes no combinatorics"
+    );
+    let report = check_quads("demo untangled", &run.layout, &untangled);
+    assert_eq!(
+        report.inverted_corners, 0,
+        "{} of {} inverted corners left",
+        report.inverted_corners, raw_report.inverted_corners
+    );
+    assert!(report.surface_distance <= 1e-9);
 }
 
 /// The quads' Dirichlet energy: squared distances between all six corner pairs of every
@@ -250,6 +287,7 @@ fn global_smoothing_reaches_the_energy_of_many_local_sweeps() {
         smooth_iterations: 0,
         relax_iterations: 0,
         untangle_sweeps: 0,
+        foldover_rounds: 0,
         ..QuadMeshOptions::default()
     };
     let raw = quad_mesh(&run.layout, l, &only_global(0)).unwrap();

@@ -14,6 +14,7 @@
 //! harmonic map. Every vertex lies on a triangle of the layout's surface (its anchor),
 //! and stays on the surface through the relaxation.
 
+mod foldover;
 mod harmonic;
 mod patch;
 mod relax;
@@ -51,6 +52,11 @@ pub struct QuadMeshOptions {
     /// Untangling sweeps, last, at most: vertices with a bad corner move to where their
     /// worst corner is best, and then their neighbours. Default: `200`.
     pub untangle_sweeps: u32,
+    /// Rounds of the variational untangling, after everything else and only where
+    /// corners are still inverted: all vertices within a few rings of them move at
+    /// once, by L-BFGS on an energy that is finite for inverted corners and a barrier
+    /// once they are open. `0` turns it off. Default: `40`.
+    pub foldover_rounds: u32,
     /// The fewest segments per loop. Default: `1`. (Loops whose arcs would otherwise
     /// give two quad edges between the same two vertices get more.)
     pub min_resolution: u32,
@@ -63,6 +69,7 @@ impl Default for QuadMeshOptions {
             smooth_iterations: 30,
             relax_iterations: 10,
             untangle_sweeps: 200,
+            foldover_rounds: 40,
             min_resolution: 1,
         }
     }

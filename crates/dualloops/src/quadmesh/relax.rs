@@ -11,13 +11,15 @@
 //! and only moving arc points and nodes with the rest, through corners inverted on the
 //! way, evens them out. The next sweeps refuse a move that would bring a quad corner
 //! around the vertex below the worse of its current scaled Jacobian and
-//! [`MIN_JACOBIAN`]. Last, the untangling (module `untangle`) moves the vertices of the
-//! corners still bad to where their worst corner is best.
+//! [`MIN_JACOBIAN`]. Then the untangling (module `untangle`) moves the vertices of the
+//! corners still bad to where their worst corner is best. Last, where corners are still
+//! inverted, the variational untangling (module `foldover`) moves all vertices around
+//! them at once.
 
 use glam::DVec3;
 
 use super::slide::Slides;
-use super::{QuadMesh, QuadMeshOptions, harmonic, untangle};
+use super::{QuadMesh, QuadMeshOptions, foldover, harmonic, untangle};
 use crate::mesh::TriMesh;
 
 /// Corners at least this good (sin of the corner angle) may get worse, down to it.
@@ -46,10 +48,11 @@ struct Recipe {
 
 /// Relaxes the quad mesh on the surface as `options` say: global smoothing, unguarded
 /// smoothing, guarded smoothing, untangling, and then rounds of freeing vertices from
-/// feature lines around bad corners ([`release_and_untangle`]). Where that leaves
-/// inverted or nearly flat corners, other recipes are tried from the placed grid, and
-/// the result with fewer inverted corners (then the better worst corner) is kept. Each recipe is judged
-/// after its own release rounds.
+/// feature lines around bad corners ([`release_and_untangle`]), and the variational
+/// untangling where corners are still inverted ([`foldover::untangle`]). Where that
+/// leaves inverted or nearly flat corners, other recipes are tried from the placed
+/// grid, and the result with fewer inverted corners (then the better worst corner) is
+/// kept. Each recipe is judged after its own release rounds and untangling.
 /// - Where no corner is inverted but some are nearly flat ([`RELEASE_JACOBIAN`]), the
 ///   global steps without the unguarded smoothing: rockerarm_5k's least corner sine
 ///   goes from 0.006 to 0.155 so, block's from 0.001 to 0.016.
@@ -83,6 +86,10 @@ pub(super) fn relax(
         let mut freed = slides.clone();
         for _ in 0..RELEASE_ROUNDS {
             release_and_untangle(quad, surface, &mut freed, &stars, options);
+        }
+        // What the local moves cannot undo, all the vertices around it at once.
+        if options.foldover_rounds > 0 && inverted_corners(quad, surface).0 > 0 {
+            foldover::untangle(quad, surface, &freed, &stars, options.foldover_rounds);
         }
         inverted_corners(quad, surface)
     };

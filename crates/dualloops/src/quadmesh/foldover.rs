@@ -1,0 +1,621 @@
+//! Variational untangling of the corners that the local untangling leaves inverted,
+//! after Garanzha, Kaporin, Kudryavtseva, Protais, Ray and Sokolov, "Foldover-free maps
+//! in 50 lines of code" (SIGGRAPH 2021).
+//!
+//! The local untangling (module `untangle`) never lets the worst corner get worse, so it
+//! is stuck where a fold can only be undone by many vertices moving together: a long
+//! sliver patch whose two sides were placed on top of each other. Here every vertex
+//! near the inverted corners moves at once, to a minimum of an energy that is finite for
+//! inverted corners too. Each quad corner is a triangle (the corner vertex and its two
+//! neighbours) compared with a right isosceles one whose legs are the quad's mean edge
+//! length (so that long and short quads weigh alike); with J the 2×2 map between them
+//! (in the quad's tangent plane) and D = det J,
+//!
+//! E = Σ ((1 − θ) tr(JᵀJ) + θ (D² + 1)) / χ(D, ε),  χ(D, ε) = (D + √(ε² + D²)) / 2.
+//!
+//! χ is positive for every D and tends to max(D, 0) as ε → 0, so for large ε the energy
+//! is smooth across folds and its minimum has them opened, and as ε shrinks it becomes a
+//! barrier that keeps them open while the corners become square. ε follows the paper's
+//! rule from the least D and the energy's decrease in each round. Each round minimises E
+//! by L-BFGS (`argmin`), the vertices moving in fixed tangent directions (their tangent
+//! plane, or their feature line), and then projects them back onto the surface.
+//!
+//! A quad corner's D > 0 is the same test as its scaled Jacobian > 0 when measured about
+//! the quad's normal; the result is kept only if it has fewer inverted corners by the
+//! true measure ([`QuadMesh::corners`]) than before.
+//!
+//! Limits: the tangent planes model the surface only near each vertex, so a round's
+//! moves are capped and its minimum is approached, not reached. On elk it leaves 86 of
+//! 217 inverted corners, on botijo 408 of 662, in patches that are degenerate in the
+//! layout itself (opposite sides of very different lengths).
+
+use argmin::core::{CostFunction, Error, Executor, Gradient, State};
+use argmin::solver::linesearch::MoreThuenteLineSearch;
+use argmin::solver::quasinewton::LBFGS;
+use glam::DVec3;
+
+use super::QuadMesh;
+use super::relax::Stars;
+use super::slide::Slides;
+use crate::mesh::TriMesh;
+
+/// How many rings of quads around the inverted corners move (the rest stay fixed).
+const RINGS: usize = 8;
+
+/// The most L-BFGS iterations per round.
+const ITERATIONS: u64 = 10;
+
+/// L-BFGS's memory: how many past steps shape its model of the Hessian.
+const MEMORY: usize = 7;
+
+/// How far (in mean edge lengths) a vertex may move in one round.
+const STEP: f64 = 0.5;
+
+/// The weight θ of the area term against the shape term.
+const THETA: f64 = 1.0 / 128.0;
+
+/// Moves the vertices near inverted corners (within [`RINGS`] rings of quads) to where
+/// the energy of the module comment is least, in at most `rounds` rounds (a
+/// minimisation at one ε, then a projection onto the surface); whether that left fewer
+/// inverted corners (otherwise nothing moves).
+pub(super) fn untangle(
+    quad: &mut QuadMesh,
+    surface: &TriMesh,
+    slides: &Slides,
+    stars: &Stars,
+    rounds: u32,
+) -> bool {
+    let nv = quad.positions.len();
+    // Rings of vertices around the inverted corners' quads.
+    let mut ring = vec![usize::MAX; nv];
+    let mut front: Vec<u32> = Vec::new();
+    for k in 0..quad.quads.len() {
+        if quad.corners(surface, k).iter().any(|c| c.0 <= 0.0) {
+            for &v in &quad.quads[k] {
+                if ring[v as usize] == usize::MAX {
+                    ring[v as usize] = 0;
+                    front.push(v);
+                }
+            }
+        }
+    }
+    if front.is_empty() {
+        return false;
+    }
+    for r in 1..=RINGS {
+        let mut next = Vec::new();
+        for &v in &front {
+            for &k in stars.of(v as usize) {
+                for &w in &quad.quads[k as usize] {
+                    if ring[w as usize] == usize::MAX {
+                        ring[w as usize] = r;
+                        next.push(w);
+                    }
+                }
+            }
+        }
+        front = next;
+    }
+    // The outermost ring stays fixed, so the region meets the rest of the mesh as it is.
+    let movable: Vec<bool> = (0..nv)
+        .map(|v| ring[v] < RINGS && slides.freedom(v) > 0)
+        .collect();
+    let mut elements: Vec<u32> = (0..quad.quads.len() as u32)
+        .filter(|&k| quad.quads[k as usize].iter().any(|&v| movable[v as usize]))
+        .collect();
+    elements.sort_unstable();
+    let mut local = vec![u32::MAX; nv];
+    let mut vertices: Vec<u32> = Vec::new();
+    for &k in &elements {
+        for &v in &quad.quads[k as usize] {
+            if local[v as usize] == u32::MAX {
+                local[v as usize] = vertices.len() as u32;
+                vertices.push(v);
+            }
+        }
+    }
+    // Each quad's reference corner has the quad's mean edge length (at least a tenth of
+    // the region's), so that long and short quads weigh alike.
+    let mean_edge = |k: u32| {
+        let q = quad.quads[k as usize];
+        (0..4)
+            .map(|i| {
+                quad.positions[q[i] as usize].distance(quad.positions[q[(i + 1) % 4] as usize])
+            })
+            .sum::<f64>()
+            / 4.0
+    };
+    let sizes: Vec<f64> = elements.iter().map(|&k| mean_edge(k)).collect();
+    let h = sizes.iter().sum::<f64>() / sizes.len().max(1) as f64;
+    if h <= 0.0 || !h.is_finite() {
+        return false;
+    }
+    let region = Region {
+        sizes: sizes.iter().map(|&s| s.max(0.1 * h)).collect(),
+        elements,
+        vertices,
+        movable,
+        local,
+    };
+    let Region {
+        elements, vertices, ..
+    } = &region;
+    let count = |quad: &QuadMesh| {
+        let (mut inverted, mut min) = (0usize, f64::INFINITY);
+        for &k in elements {
+            for c in quad.corners(surface, k as usize) {
+                inverted += usize::from(c.0 <= 0.0);
+                min = min.min(c.0);
+            }
+        }
+        (inverted, min)
+    };
+    let start = count(quad);
+    let saved = (quad.positions.clone(), quad.anchors.clone());
+    let mut best = (start, saved.clone());
+    let mut eps: Option<f64> = None;
+    for _ in 0..rounds {
+        let mut problem = Corners::new(quad, surface, slides, &region);
+        if problem.n_params == 0 {
+            break;
+        }
+        let d_min = problem.least_det();
+        let e = *eps.get_or_insert_with(|| (1e-12 + 0.04 * d_min.min(0.0).powi(2)).sqrt());
+        problem.eps = e;
+        let x0 = vec![0.0; problem.n_params];
+        let e_before = problem.energy(&x0, None);
+        let solver = LBFGS::new(MoreThuenteLineSearch::new(), MEMORY);
+        let Ok(result) = Executor::new(&problem, solver)
+            .configure(|state| state.param(x0.clone()).max_iters(ITERATIONS))
+            .run()
+        else {
+            break;
+        };
+        let Some(mut x) = result.state().get_best_param().cloned() else {
+            break;
+        };
+        // The tangent planes are a model of the surface only near the vertices: no
+        // vertex goes further than STEP mean edge lengths per round.
+        let longest = problem.longest_move(&x);
+        if longest > STEP * h {
+            let t = STEP * h / longest;
+            x.iter_mut().for_each(|xi| *xi *= t);
+        }
+        let e_after = problem.energy(&x, None);
+        // Onto the surface, from where each vertex was at the round's start.
+        let moved = problem.positions(&x);
+        for (l, &v) in vertices.iter().enumerate() {
+            let v = v as usize;
+            if problem.offset[l].1 == 0 {
+                continue;
+            }
+            let (p, anchor) = (quad.positions[v], quad.anchors[v]);
+            let (to, to_anchor) = slides.project(surface, v, p, anchor, moved[l]);
+            quad.positions[v] = to;
+            quad.anchors[v] = to_anchor;
+        }
+        let now = count(quad);
+        if now.0 < best.0.0 || (now.0 == best.0.0 && now.1 > best.0.1) {
+            best = (now, (quad.positions.clone(), quad.anchors.clone()));
+        }
+        // The paper's rule for ε: shrink it as fast as the energy went down, but keep
+        // χ of the least D above a fraction of what it was.
+        let d_min = problem.least_det_at(&x);
+        let sigma = if e_before > 0.0 && e_after.is_finite() {
+            (1.0 - e_after / e_before).max(0.1)
+        } else {
+            0.1
+        };
+        let mu = (1.0 - sigma) * chi(d_min, e);
+        // Each round only approaches its minimum (its moves are capped), so while some
+        // corner is still folded ε at most halves: a barrier that grows faster than the
+        // folds open stalls the line search.
+        let rule = if d_min < mu {
+            2.0 * (mu * (mu - d_min)).sqrt()
+        } else {
+            1e-10
+        };
+        eps = Some(if d_min < 0.0 { rule.max(0.5 * e) } else { rule });
+        if now.0 == 0 && d_min > 0.0 && (e_before - e_after).abs() <= 1e-4 * e_after.abs() {
+            break;
+        }
+    }
+    let improved = best.0.0 < start.0 || (best.0.0 == start.0 && best.0.1 > start.1);
+    let (positions, anchors) = if improved { best.1 } else { saved };
+    quad.positions = positions;
+    quad.anchors = anchors;
+    improved
+}
+
+/// χ(D, ε) = (D + √(ε² + D²)) / 2, written without cancellation for D < 0.
+fn chi(d: f64, eps: f64) -> f64 {
+    let s = (eps * eps + d * d).sqrt();
+    if d >= 0.0 {
+        0.5 * (d + s)
+    } else {
+        0.5 * eps * eps / (s - d)
+    }
+}
+
+/// dχ/dD = (1 + D / √(ε² + D²)) / 2, without cancellation for D < 0.
+fn chi_slope(d: f64, eps: f64) -> f64 {
+    let s = (eps * eps + d * d).sqrt();
+    if s == 0.0 {
+        return 0.5;
+    }
+    if d >= 0.0 {
+        0.5 * (1.0 + d / s)
+    } else {
+        0.5 * eps * eps / (s * (s - d))
+    }
+}
+
+/// The vertices that move and the quads around them.
+struct Region {
+    /// The quads with a vertex that moves.
+    elements: Vec<u32>,
+    /// Per element, the legs of its reference corner.
+    sizes: Vec<f64>,
+    /// The elements' vertices.
+    vertices: Vec<u32>,
+    /// Per vertex of the quad mesh, whether it moves.
+    movable: Vec<bool>,
+    /// Per vertex of the quad mesh, its index in `vertices` (or `u32::MAX`).
+    local: Vec<u32>,
+}
+
+/// The energy of one round: the region's quads in their tangent planes, the movable
+/// vertices displaced along fixed directions by the parameters.
+struct Corners {
+    /// Positions of the region's vertices at the round's start.
+    base: Vec<DVec3>,
+    /// Per vertex: its first parameter, how many it has (0, 1 or 2), its directions.
+    offset: Vec<(usize, usize, [DVec3; 2])>,
+    /// The quads, in local vertex indices, with the unit normal their corners are
+    /// measured about (turned to face the surface) and 1 / h², h the legs of their
+    /// reference corner.
+    quads: Vec<([u32; 4], DVec3, f64)>,
+    n_params: usize,
+    eps: f64,
+}
+
+impl Corners {
+    fn new(quad: &QuadMesh, surface: &TriMesh, slides: &Slides, region: &Region) -> Corners {
+        let Region {
+            elements,
+            sizes,
+            vertices,
+            movable,
+            local,
+        } = region;
+        let mut offset = Vec::with_capacity(vertices.len());
+        let mut n_params = 0;
+        for &v in vertices {
+            let v = v as usize;
+            let dirs = slides.directions(surface, v, quad.positions[v], quad.anchors[v]);
+            let n = if movable[v] {
+                dirs.iter().filter(|d| **d != DVec3::ZERO).count()
+            } else {
+                0
+            };
+            offset.push((n_params, n, dirs));
+            n_params += n;
+        }
+        let quads = elements
+            .iter()
+            .zip(sizes)
+            .map(|(&k, &size)| {
+                let q = quad.quads[k as usize];
+                let p = q.map(|v| quad.positions[v as usize]);
+                let outward = quad.anchor_normal_sum(surface, k as usize);
+                let diagonals = (p[2] - p[0]).cross(p[3] - p[1]);
+                let facing = if diagonals.dot(outward) >= 0.0 {
+                    diagonals
+                } else {
+                    -diagonals
+                };
+                // Folded quads' diagonals may face anywhere: the surface decides.
+                let normal = if facing.normalize_or_zero().dot(outward.normalize_or_zero()) > 0.5 {
+                    facing.normalize_or_zero()
+                } else {
+                    outward.normalize_or_zero()
+                };
+                (q.map(|v| local[v as usize]), normal, 1.0 / (size * size))
+            })
+            .collect();
+        Corners {
+            base: vertices
+                .iter()
+                .map(|&v| quad.positions[v as usize])
+                .collect(),
+            offset,
+            quads,
+            n_params,
+            eps: 1.0,
+        }
+    }
+
+    /// The vertices' positions for parameters `x`.
+    fn positions(&self, x: &[f64]) -> Vec<DVec3> {
+        self.base
+            .iter()
+            .zip(&self.offset)
+            .map(|(&p, &(o, n, d))| match n {
+                0 => p,
+                1 => p + x[o] * d[0],
+                _ => p + x[o] * d[0] + x[o + 1] * d[1],
+            })
+            .collect()
+    }
+
+    /// Every corner at positions `p`, through `f(quad, corner, a, b, D, normal, 1 / h²)`
+    /// with `a` and `b` its edge vectors.
+    fn each_corner(
+        &self,
+        p: &[DVec3],
+        mut f: impl FnMut([u32; 4], usize, DVec3, DVec3, f64, DVec3, f64),
+    ) {
+        for &(q, n, s) in &self.quads {
+            for i in 0..4 {
+                let p0 = p[q[i] as usize];
+                let a = p[q[(i + 1) % 4] as usize] - p0;
+                let b = p[q[(i + 3) % 4] as usize] - p0;
+                f(q, i, a, b, a.cross(b).dot(n) * s, n, s);
+            }
+        }
+    }
+
+    /// The longest displacement of a vertex at parameters `x`.
+    fn longest_move(&self, x: &[f64]) -> f64 {
+        self.positions(x)
+            .iter()
+            .zip(&self.base)
+            .map(|(p, q)| p.distance(*q))
+            .fold(0.0, f64::max)
+    }
+
+    fn least_det_at(&self, x: &[f64]) -> f64 {
+        let p = self.positions(x);
+        let mut min = f64::INFINITY;
+        self.each_corner(&p, |_, _, _, _, d, _, _| min = min.min(d));
+        min
+    }
+
+    fn least_det(&self) -> f64 {
+        self.least_det_at(&vec![0.0; self.n_params])
+    }
+
+    /// The energy at `x`, and its gradient into `grad` if given.
+    fn energy(&self, x: &[f64], mut grad: Option<&mut Vec<f64>>) -> f64 {
+        let p = self.positions(x);
+        let mut gp = grad.as_ref().map(|_| vec![DVec3::ZERO; p.len()]);
+        let eps = self.eps;
+        let mut total = 0.0;
+        self.each_corner(&p, |q, i, a, b, d, n, s| {
+            let (at, bt) = (a - n * n.dot(a), b - n * n.dot(b));
+            let tr = (at.length_squared() + bt.length_squared()) * s;
+            let c = chi(d, eps);
+            let num = (1.0 - THETA) * tr + THETA * (d * d + 1.0);
+            total += num / c;
+            if let Some(gp) = gp.as_mut() {
+                let de_dd = (2.0 * THETA * d * c - num * chi_slope(d, eps)) / (c * c);
+                let de_dtr = (1.0 - THETA) / c;
+                let ga = de_dd * s * b.cross(n) + de_dtr * 2.0 * s * at;
+                let gb = de_dd * s * n.cross(a) + de_dtr * 2.0 * s * bt;
+                gp[q[(i + 1) % 4] as usize] += ga;
+                gp[q[(i + 3) % 4] as usize] += gb;
+                gp[q[i] as usize] -= ga + gb;
+            }
+        });
+        if let (Some(grad), Some(gp)) = (grad.as_mut(), gp) {
+            grad.clear();
+            grad.resize(self.n_params, 0.0);
+            for (&(o, n, d), g) in self.offset.iter().zip(&gp) {
+                for j in 0..n {
+                    grad[o + j] = d[j].dot(*g);
+                }
+            }
+        }
+        total
+    }
+}
+
+impl CostFunction for &Corners {
+    type Param = Vec<f64>;
+    type Output = f64;
+
+    fn cost(&self, x: &Self::Param) -> Result<f64, Error> {
+        Ok(self.energy(x, None))
+    }
+}
+
+impl Gradient for &Corners {
+    type Param = Vec<f64>;
+    type Gradient = Vec<f64>;
+
+    fn gradient(&self, x: &Self::Param) -> Result<Vec<f64>, Error> {
+        let mut g = Vec::new();
+        self.energy(x, Some(&mut g));
+        Ok(g)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// χ and its slope, written without cancellation, agree with the plain formula and
+    /// with a central difference.
+    #[test]
+    fn chi_is_stable_and_its_slope_is_right() {
+        for &eps in &[1e-6, 1e-2, 1.0] {
+            for &d in &[-3.0f64, -0.5, -1e-3, 0.0, 1e-3, 0.5, 3.0] {
+                let plain = 0.5 * (d + (eps * eps + d * d).sqrt());
+                assert!((chi(d, eps) - plain).abs() <= 1e-12 * (1.0 + plain.abs()));
+                assert!(chi(d, eps) > 0.0);
+                let h = 1e-6 * (1.0 + d.abs());
+                let numeric = (chi(d + h, eps) - chi(d - h, eps)) / (2.0 * h);
+                assert!(
+                    (chi_slope(d, eps) - numeric).abs() <= 1e-5 * (1.0 + numeric.abs()),
+                    "eps {eps} d {d}: {} vs {numeric}",
+                    chi_slope(d, eps)
+                );
+            }
+        }
+        // Far into a fold the plain formula cancels to zero; ours stays positive.
+        assert!(chi(-1.0, 1e-10) > 0.0);
+    }
+
+    /// The energy's gradient matches central differences on a folded 3 × 3 grid of
+    /// vertices (4 quads, one corner pulled across its neighbours), the middle row free
+    /// in the plane, one vertex on a line, the rest fixed.
+    #[test]
+    fn gradient_matches_central_differences() {
+        let mut base = Vec::new();
+        for j in 0..3 {
+            for i in 0..3 {
+                base.push(DVec3::new(i as f64, j as f64, 0.1 * (i * j) as f64));
+            }
+        }
+        base[4] = DVec3::new(2.3, 1.6, 0.2); // the centre, past the far corner: folded
+        let (ex, ey) = (DVec3::X, DVec3::Y);
+        let mut offset = Vec::new();
+        let mut n_params = 0;
+        for v in 0..9 {
+            let n = match v {
+                3..=5 => 2,
+                7 => 1,
+                _ => 0,
+            };
+            offset.push((n_params, n, [ex, (ey + 0.3 * DVec3::Z).normalize()]));
+            n_params += n;
+        }
+        let quads = [[0, 1, 4, 3], [1, 2, 5, 4], [3, 4, 7, 6], [4, 5, 8, 7]]
+            .map(|q| (q, DVec3::new(0.1, -0.2, 1.0).normalize(), 1.0 / 1.1))
+            .to_vec();
+        for &eps in &[1.0, 1e-2] {
+            let problem = Corners {
+                base: base.clone(),
+                offset: offset.clone(),
+                quads: quads.clone(),
+                n_params,
+                eps,
+            };
+            assert!(problem.least_det() < 0.0, "the grid is folded");
+            let x: Vec<f64> = (0..n_params).map(|i| 0.05 * (i as f64 - 3.0)).collect();
+            let mut grad = Vec::new();
+            problem.energy(&x, Some(&mut grad));
+            assert_eq!(grad.len(), n_params);
+            for i in 0..n_params {
+                let h = 1e-6;
+                let (mut up, mut down) = (x.clone(), x.clone());
+                up[i] += h;
+                down[i] -= h;
+                let numeric = (problem.energy(&up, None) - problem.energy(&down, None)) / (2.0 * h);
+                assert!(
+                    (grad[i] - numeric).abs() <= 1e-5 * (1.0 + numeric.abs()),
+                    "eps {eps}, parameter {i}: {} vs {numeric}",
+                    grad[i]
+                );
+            }
+        }
+    }
+
+    /// A 7 × 7 grid of quads on a flat square, the grid's rim fixed and its middle 3 × 3
+    /// vertices turned half a turn about the centre (a tangle of inverted corners): the
+    /// untangling leaves no inverted corner and does not move the rim.
+    #[test]
+    fn untangles_a_twisted_grid() {
+        use super::super::slide::Slide;
+        use crate::features::Features;
+        let n = 7u32;
+        let mut points = Vec::new();
+        let mut triangles = Vec::new();
+        for j in 0..=n {
+            for i in 0..=n {
+                points.push(DVec3::new(i as f64, j as f64, 0.0));
+            }
+        }
+        let at = |i: u32, j: u32| j * (n + 1) + i;
+        for j in 0..n {
+            for i in 0..n {
+                triangles.push([at(i, j), at(i + 1, j), at(i + 1, j + 1)]);
+                triangles.push([at(i, j), at(i + 1, j + 1), at(i, j + 1)]);
+            }
+        }
+        let surface = TriMesh::new(points.clone(), triangles).expect("a valid grid");
+        let quads: Vec<[u32; 4]> = (0..n)
+            .flat_map(|j| {
+                (0..n).map(move |i| [at(i, j), at(i + 1, j), at(i + 1, j + 1), at(i, j + 1)])
+            })
+            .collect();
+        let anchors: Vec<u32> = (0..=n)
+            .flat_map(|j| (0..=n).map(move |i| 2 * (j.min(n - 1) * n + i.min(n - 1))))
+            .collect();
+        let mut positions = points;
+        let centre = DVec3::new(3.5, 3.5, 0.0);
+        for j in 3..=5 {
+            for i in 3..=5 {
+                let v = at(i, j) as usize;
+                positions[v] = 2.0 * centre - positions[v] + DVec3::new(0.1, 0.05, 0.0);
+            }
+        }
+        let mut quad = QuadMesh {
+            positions,
+            anchors,
+            quads,
+            quad_patch: vec![0; (n * n) as usize],
+            nodes: 0,
+            loop_resolution: Vec::new(),
+            edge_length: 1.0,
+            tutte_patches: 0,
+            refused_moves: 0,
+        };
+        // Anchors where the points are.
+        for v in 0..quad.positions.len() {
+            let (p, f) = super::super::relax::closest_point_near(
+                &surface,
+                quad.anchors[v],
+                quad.positions[v],
+            );
+            quad.positions[v] = p;
+            quad.anchors[v] = f;
+        }
+        let mut slides = Slides::free(
+            quad.positions.len(),
+            &surface,
+            &Features::none(&surface),
+            &[],
+        );
+        let rim: Vec<usize> = (0..=n)
+            .flat_map(|j| (0..=n).map(move |i| (i, j)))
+            .filter(|&(i, j)| i == 0 || j == 0 || i == n || j == n)
+            .map(|(i, j)| at(i, j) as usize)
+            .collect();
+        for &v in &rim {
+            slides.set(v, Slide::Fixed);
+        }
+        let stars = Stars::new(&quad);
+        let inverted = |quad: &QuadMesh| {
+            (0..quad.quads.len())
+                .flat_map(|k| quad.corners(&surface, k))
+                .filter(|c| c.0 <= 0.0)
+                .count()
+        };
+        assert!(
+            inverted(&quad) >= 8,
+            "the twist inverts corners: {}",
+            inverted(&quad)
+        );
+        let before = quad.positions.clone();
+        // The case this module is for: the local untangling alone is stuck.
+        let mut local = quad.clone();
+        super::super::untangle::untangle(&mut local, &surface, &slides, &stars, 200);
+        assert!(inverted(&local) > 0);
+        assert!(untangle(&mut quad, &surface, &slides, &stars, 40));
+        assert_eq!(inverted(&quad), 0);
+        for &v in &rim {
+            assert_eq!(quad.positions[v], before[v]);
+        }
+    }
+}
