@@ -70,7 +70,7 @@ pub(super) fn untangle(
     let mut ring = vec![usize::MAX; nv];
     let mut front: Vec<u32> = Vec::new();
     for k in 0..quad.quads.len() {
-        if quad.corners(surface, k).iter().any(|c| c.0 <= 0.0) {
+        if quad.jacobians(surface, k).iter().any(|&j| j <= 0.0) {
             for &v in &quad.quads[k] {
                 if ring[v as usize] == usize::MAX {
                     ring[v as usize] = 0;
@@ -143,9 +143,9 @@ pub(super) fn untangle(
     let count = |quad: &QuadMesh| {
         let (mut inverted, mut min) = (0usize, f64::INFINITY);
         for &k in elements {
-            for c in quad.corners(surface, k as usize) {
-                inverted += usize::from(c.0 <= 0.0);
-                min = min.min(c.0);
+            for j in quad.jacobians(surface, k as usize) {
+                inverted += usize::from(j <= 0.0);
+                min = min.min(j);
             }
         }
         (inverted, min)

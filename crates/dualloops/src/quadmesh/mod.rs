@@ -519,6 +519,18 @@ impl QuadMesh {
         quad_corners(self.quads[k].map(|v| self.positions[v as usize]), normal)
     }
 
+    /// The scaled Jacobians of quad `k`'s corners, as [`QuadMesh::corners`] has them,
+    /// without the angles.
+    pub(super) fn jacobians(&self, surface: &TriMesh, k: usize) -> [f64; 4] {
+        let normal = self.anchor_normal_sum(surface, k);
+        corner_measures(
+            self.quads[k].map(|v| self.positions[v as usize]),
+            normal,
+            false,
+        )
+        .map(|c| c.0)
+    }
+
     /// The sum of the unit normals of quad `k`'s corners' anchor triangles: which way
     /// the surface faces there.
     pub(super) fn anchor_normal_sum(&self, surface: &TriMesh, k: usize) -> DVec3 {
@@ -611,6 +623,12 @@ impl QuadMesh {
 /// The quad counts as inverted, all its Jacobians negated, when that normal points
 /// against `surface_normal`, the surface's normal at its corners.
 pub(super) fn quad_corners(p: [DVec3; 4], surface_normal: DVec3) -> [(f64, f64); 4] {
+    corner_measures(p, surface_normal, true)
+}
+
+/// [`quad_corners`], with the angles only if `angles` (else 0): the untangling counts
+/// inverted corners often and needs no angle.
+fn corner_measures(p: [DVec3; 4], surface_normal: DVec3, angles: bool) -> [(f64, f64); 4] {
     let n = (p[2] - p[0]).cross(p[3] - p[1]);
     let len = n.length();
     if len <= 0.0 || !len.is_finite() {
@@ -630,6 +648,9 @@ pub(super) fn quad_corners(p: [DVec3; 4], surface_normal: DVec3) -> [(f64, f64);
             return (-1.0, 0.0);
         }
         let jac = a.cross(b).dot(n) / (la * lb);
+        if !angles {
+            return (sign * jac, 0.0);
+        }
         let angle = jac.atan2(a.dot(b) / (la * lb)).to_degrees();
         let angle = if angle < 0.0 { angle + 360.0 } else { angle };
         (sign * jac, angle)

@@ -202,7 +202,7 @@ fn release_and_untangle(
 fn inverted_corners(quad: &QuadMesh, surface: &TriMesh) -> (usize, f64) {
     let (mut count, mut min) = (0, f64::INFINITY);
     for k in 0..quad.quads.len() {
-        for (jac, _) in quad.corners(surface, k) {
+        for jac in quad.jacobians(surface, k) {
             count += usize::from(jac <= 0.0);
             min = min.min(jac);
         }
