@@ -35,8 +35,9 @@ use argmin::solver::quasinewton::LBFGS;
 use glam::DVec3;
 
 use super::QuadMesh;
-use super::relax::Stars;
+use super::relax::{Stars, inverted_among};
 use super::slide::Slides;
+use super::untangle::quad_normal;
 use crate::mesh::TriMesh;
 
 /// How many rings of quads around the inverted corners move (the rest stay fixed).
@@ -100,10 +101,9 @@ pub(super) fn untangle(
     let movable: Vec<bool> = (0..nv)
         .map(|v| ring[v] < RINGS && slides.freedom(v) > 0)
         .collect();
-    let mut elements: Vec<u32> = (0..quad.quads.len() as u32)
+    let elements: Vec<u32> = (0..quad.quads.len() as u32)
         .filter(|&k| quad.quads[k as usize].iter().any(|&v| movable[v as usize]))
         .collect();
-    elements.sort_unstable();
     let mut local = vec![u32::MAX; nv];
     let mut vertices: Vec<u32> = Vec::new();
     for &k in &elements {
@@ -140,16 +140,8 @@ pub(super) fn untangle(
     let Region {
         elements, vertices, ..
     } = &region;
-    let count = |quad: &QuadMesh| {
-        let (mut inverted, mut min) = (0usize, f64::INFINITY);
-        for &k in elements {
-            for j in quad.jacobians(surface, k as usize) {
-                inverted += usize::from(j <= 0.0);
-                min = min.min(j);
-            }
-        }
-        (inverted, min)
-    };
+    let count =
+        |quad: &QuadMesh| inverted_among(quad, surface, elements.iter().map(|&k| k as usize));
     let start = count(quad);
     let saved = (quad.positions.clone(), quad.anchors.clone());
     let mut best = (start, saved.clone());
@@ -306,19 +298,15 @@ impl Corners {
             .zip(sizes)
             .map(|(&k, &size)| {
                 let q = quad.quads[k as usize];
-                let p = q.map(|v| quad.positions[v as usize]);
-                let outward = quad.anchor_normal_sum(surface, k as usize);
-                let diagonals = (p[2] - p[0]).cross(p[3] - p[1]);
-                let facing = if diagonals.dot(outward) >= 0.0 {
-                    diagonals
-                } else {
-                    -diagonals
-                };
+                let outward = quad
+                    .anchor_normal_sum(surface, k as usize)
+                    .normalize_or_zero();
+                let facing = quad_normal(quad, surface, k as usize);
                 // Folded quads' diagonals may face anywhere: the surface decides.
-                let normal = if facing.normalize_or_zero().dot(outward.normalize_or_zero()) > 0.5 {
-                    facing.normalize_or_zero()
+                let normal = if facing.dot(outward) > 0.5 {
+                    facing
                 } else {
-                    outward.normalize_or_zero()
+                    outward
                 };
                 (q.map(|v| local[v as usize]), normal, 1.0 / (size * size))
             })

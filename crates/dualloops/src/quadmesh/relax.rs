@@ -7,9 +7,9 @@
 //! (Gauss–Seidel, in index order, so the result does not depend on threads) towards
 //! the centroid of its quads' centroids, within its tangent plane, then to the closest
 //! point of the surface near its anchor, which becomes its new anchor. The first
-//! sweeps take every move: the grids placed patch by patch are sheared where a patch is far from a rectangle (a corner of almost 180° at a node),
-//! and only moving arc points and nodes with the rest, through corners inverted on the
-//! way, evens them out. The next sweeps refuse a move that would bring a quad corner
+//! sweeps take every move: the grids placed patch by patch are sheared where a patch is
+//! far from a rectangle (a corner of almost 180° at a node), and only moving arc points
+//! and nodes with the rest, through corners inverted on the way, evens them out. The next sweeps refuse a move that would bring a quad corner
 //! around the vertex below the worse of its current scaled Jacobian and
 //! [`MIN_JACOBIAN`]. Then the untangling (module `untangle`) moves the vertices of the
 //! corners still bad to where their worst corner is best. Last, where corners are still
@@ -200,8 +200,17 @@ fn release_and_untangle(
 /// How many quad corners are inverted (scaled Jacobian ≤ 0), and the smallest scaled
 /// Jacobian.
 fn inverted_corners(quad: &QuadMesh, surface: &TriMesh) -> (usize, f64) {
+    inverted_among(quad, surface, 0..quad.quads.len())
+}
+
+/// [`inverted_corners`] among the corners of `quads` only.
+pub(super) fn inverted_among(
+    quad: &QuadMesh,
+    surface: &TriMesh,
+    quads: impl IntoIterator<Item = usize>,
+) -> (usize, f64) {
     let (mut count, mut min) = (0, f64::INFINITY);
-    for k in 0..quad.quads.len() {
+    for k in quads {
         for jac in quad.jacobians(surface, k) {
             count += usize::from(jac <= 0.0);
             min = min.min(jac);

@@ -147,7 +147,7 @@ fn untangle_vertex(
 /// its diagonals, turned to face the surface's normal at its corners (on a crease the
 /// diagonals' normal lies between the two sides, where one side's normal would misjudge
 /// the corners), or that surface normal if the diagonals are parallel.
-fn quad_normal(quad: &QuadMesh, surface: &TriMesh, k: usize) -> DVec3 {
+pub(super) fn quad_normal(quad: &QuadMesh, surface: &TriMesh, k: usize) -> DVec3 {
     let q = quad.quads[k];
     let outward = quad.anchor_normal_sum(surface, k);
     let p = q.map(|w| quad.positions[w as usize]);
