@@ -17,34 +17,58 @@
 //! is smooth across folds and its minimum has them opened, and as ε shrinks it becomes a
 //! barrier that keeps them open while the corners become square. ε follows the paper's
 //! rule from the least D and the energy's decrease in each round. Each round minimises E
-//! by L-BFGS (`argmin`), the vertices moving in fixed tangent directions (their tangent
-//! plane, or their feature line), and then projects them back onto the surface.
+//! by L-BFGS (`argmin`).
+//!
+//! Two ways to move the vertices:
+//! - In a chart ([`untangle_in_charts`], first): each connected region of moving
+//!   vertices moves in a flattening of the surface under it ([`Chart`]: least squares
+//!   conformal, so that corners keep their angles), where E is exact, and is mapped back
+//!   onto the surface exactly. Where a region's surface is no disc (it reaches round a
+//!   handle or round a part thinner than its quads), the regions around the corners
+//!   still inverted are tried again with fewer rings (8, then 4, then 2).
+//! - In tangent planes ([`untangle`], for what is left): the vertices move in fixed
+//!   tangent directions (their tangent plane, or their feature line) and are projected
+//!   back onto the surface. The tangent planes model the surface only near each vertex,
+//!   so a round's moves are capped and its minimum is approached, not reached.
 //!
 //! A quad corner's D > 0 is the same test as its scaled Jacobian > 0 when measured about
-//! the quad's normal; the result is kept only if it has fewer inverted corners by the
-//! true measure ([`QuadMesh::corners`]) than before.
+//! the quad's normal; in a chart it is the test in the flattening. The result is kept
+//! only if it has fewer inverted corners by the true measure ([`QuadMesh::corners`])
+//! than before.
 //!
-//! Limits: the tangent planes model the surface only near each vertex, so a round's
-//! moves are capped and its minimum is approached, not reached. On elk it leaves 86 of
-//! 217 inverted corners, on botijo 408 of 662, in patches that are degenerate in the
-//! layout itself (opposite sides of very different lengths).
+//! Limits: on elk 69 of 217 inverted corners are left, on botijo 423 of 662. They are in
+//! patches that are degenerate in the layout itself (opposite sides of very different
+//! lengths), whose regions are no disc or cannot be opened with their outer ring fixed,
+//! and in quads bent round thin parts, which are open in the flattening but not as
+//! measured about the quad's normal in space.
 
 use argmin::core::{CostFunction, Error, Executor, Gradient, State};
 use argmin::solver::linesearch::MoreThuenteLineSearch;
 use argmin::solver::quasinewton::LBFGS;
-use glam::DVec3;
+use std::collections::HashMap;
+
+use glam::{DVec2, DVec3};
 
 use super::QuadMesh;
+use super::chart::Chart;
 use super::relax::{Stars, inverted_among};
 use super::slide::Slides;
 use super::untangle::quad_normal;
 use crate::mesh::TriMesh;
+use crate::union_find::UnionFind;
 
 /// How many rings of quads around the inverted corners move (the rest stay fixed).
 const RINGS: usize = 8;
 
 /// The most L-BFGS iterations per round.
 const ITERATIONS: u64 = 10;
+
+/// How far a chart reaches around each vertex, in lengths of the longest edge of its
+/// quads: room to move in.
+const REACH: f64 = 1.0;
+
+/// The most L-BFGS iterations per round in a chart (where moves need no cap).
+const CHART_ITERATIONS: u64 = 100;
 
 /// L-BFGS's memory: how many past steps shape its model of the Hessian.
 const MEMORY: usize = 7;
@@ -67,36 +91,9 @@ pub(super) fn untangle(
     rounds: u32,
 ) -> bool {
     let nv = quad.positions.len();
-    // Rings of vertices around the inverted corners' quads.
-    let mut ring = vec![usize::MAX; nv];
-    let mut front: Vec<u32> = Vec::new();
-    for k in 0..quad.quads.len() {
-        if quad.jacobians(surface, k).iter().any(|&j| j <= 0.0) {
-            for &v in &quad.quads[k] {
-                if ring[v as usize] == usize::MAX {
-                    ring[v as usize] = 0;
-                    front.push(v);
-                }
-            }
-        }
-    }
-    if front.is_empty() {
+    let Some(ring) = rings(quad, surface, stars, RINGS) else {
         return false;
-    }
-    for r in 1..=RINGS {
-        let mut next = Vec::new();
-        for &v in &front {
-            for &k in stars.of(v as usize) {
-                for &w in &quad.quads[k as usize] {
-                    if ring[w as usize] == usize::MAX {
-                        ring[w as usize] = r;
-                        next.push(w);
-                    }
-                }
-            }
-        }
-        front = next;
-    }
+    };
     // The outermost ring stays fixed, so the region meets the rest of the mesh as it is.
     let movable: Vec<bool> = (0..nv)
         .map(|v| ring[v] < RINGS && slides.freedom(v) > 0)
@@ -154,16 +151,8 @@ pub(super) fn untangle(
         let d_min = problem.least_det();
         let e = *eps.get_or_insert_with(|| (1e-12 + 0.04 * d_min.min(0.0).powi(2)).sqrt());
         problem.eps = e;
-        let x0 = vec![0.0; problem.n_params];
-        let e_before = problem.energy(&x0, None);
-        let solver = LBFGS::new(MoreThuenteLineSearch::new(), MEMORY);
-        let Ok(result) = Executor::new(&problem, solver)
-            .configure(|state| state.param(x0.clone()).max_iters(ITERATIONS))
-            .run()
-        else {
-            break;
-        };
-        let Some(mut x) = result.state().get_best_param().cloned() else {
+        let e_before = problem.energy(&vec![0.0; problem.n_params], None);
+        let Some(mut x) = problem.minimise(ITERATIONS) else {
             break;
         };
         // The tangent planes are a model of the surface only near the vertices: no
@@ -187,36 +176,285 @@ pub(super) fn untangle(
             quad.anchors[v] = to_anchor;
         }
         let now = count(quad);
-        if now.0 < best.0.0 || (now.0 == best.0.0 && now.1 > best.0.1) {
+        if better(now, best.0) {
             best = (now, (quad.positions.clone(), quad.anchors.clone()));
         }
-        // The paper's rule for ε: shrink it as fast as the energy went down, but keep
-        // χ of the least D above a fraction of what it was.
         let d_min = problem.least_det_at(&x);
-        let sigma = if e_before > 0.0 && e_after.is_finite() {
-            (1.0 - e_after / e_before).max(0.1)
-        } else {
-            0.1
-        };
-        let mu = (1.0 - sigma) * chi(d_min, e);
-        // Each round only approaches its minimum (its moves are capped), so while some
-        // corner is still folded ε at most halves: a barrier that grows faster than the
-        // folds open stalls the line search.
-        let rule = if d_min < mu {
-            2.0 * (mu * (mu - d_min)).sqrt()
-        } else {
-            1e-10
-        };
-        eps = Some(if d_min < 0.0 { rule.max(0.5 * e) } else { rule });
+        eps = Some(next_eps(e, d_min, e_before, e_after));
         if now.0 == 0 && d_min > 0.0 && (e_before - e_after).abs() <= 1e-4 * e_after.abs() {
             break;
         }
     }
-    let improved = best.0.0 < start.0 || (best.0.0 == start.0 && best.0.1 > start.1);
+    let improved = better(best.0, start);
     let (positions, anchors) = if improved { best.1 } else { saved };
     quad.positions = positions;
     quad.anchors = anchors;
     improved
+}
+
+/// Like [`untangle`], but each connected region of moving vertices moves in a chart of
+/// the surface under it ([`Chart`]), where the energy is exact and the result lies on
+/// the surface without a projection. Where a region's surface is no disc, the regions
+/// of fewer rings around the corners still inverted are tried (the rest is left for
+/// [`untangle`]). Only free vertices move (those on feature lines stay). Each
+/// region's result is kept only if it has fewer inverted corners by the true measure
+/// (or as many, with a better worst one). Returns whether any region was kept.
+pub(super) fn untangle_in_charts(
+    quad: &mut QuadMesh,
+    surface: &TriMesh,
+    slides: &Slides,
+    stars: &Stars,
+    rounds: u32,
+) -> bool {
+    let nv = quad.positions.len();
+    let mut kept = false;
+    // Where a region's surface is no disc (it reaches round a handle, or a part of the
+    // shape thinner than its quads), smaller regions around the corners still inverted.
+    for depth in [RINGS, RINGS / 2, RINGS / 4] {
+        let Some(ring) = rings(quad, surface, stars, depth) else {
+            break;
+        };
+        let movable: Vec<bool> = (0..nv)
+            .map(|v| ring[v] < depth && slides.freedom(v) == 2)
+            .collect();
+        for elements in regions(quad, &movable) {
+            kept |= untangle_region_in_chart(quad, surface, &movable, &elements, rounds);
+        }
+    }
+    kept
+}
+
+/// The quads of each region of `movable` vertices joined through their quads: the quads
+/// with a vertex in the region.
+fn regions(quad: &QuadMesh, movable: &[bool]) -> Vec<Vec<u32>> {
+    let mut joined = UnionFind::new(quad.positions.len());
+    for q in &quad.quads {
+        let mut moving = q.iter().filter(|&&v| movable[v as usize]);
+        if let Some(&first) = moving.next() {
+            for &v in moving {
+                joined.union(first, v);
+            }
+        }
+    }
+    let mut regions: Vec<Vec<u32>> = Vec::new();
+    let mut region_of: HashMap<u32, usize> = HashMap::new();
+    for k in 0..quad.quads.len() as u32 {
+        let q = quad.quads[k as usize];
+        if let Some(&v) = q.iter().find(|&&v| movable[v as usize]) {
+            let root = joined.find(v);
+            let r = *region_of.entry(root).or_insert_with(|| {
+                regions.push(Vec::new());
+                regions.len() - 1
+            });
+            regions[r].push(k);
+        }
+    }
+    regions
+}
+
+/// [`untangle_in_charts`] for one region: its quads `elements`, whose `movable` vertices
+/// move.
+fn untangle_region_in_chart(
+    quad: &mut QuadMesh,
+    surface: &TriMesh,
+    movable: &[bool],
+    elements: &[u32],
+    rounds: u32,
+) -> bool {
+    let mut local: HashMap<u32, u32> = HashMap::new();
+    let mut vertices: Vec<u32> = Vec::new();
+    for &k in elements {
+        for &v in &quad.quads[k as usize] {
+            local.entry(v).or_insert_with(|| {
+                vertices.push(v);
+                vertices.len() as u32 - 1
+            });
+        }
+    }
+    let edge =
+        |q: [u32; 4], i: usize, p: &dyn Fn(u32) -> DVec3| p(q[i]).distance(p(q[(i + 1) % 4]));
+    // Each vertex's surface around it, as far as its quads' longest edge reaches.
+    let mut reach = vec![0.0f64; vertices.len()];
+    for &k in elements {
+        let q = quad.quads[k as usize];
+        let at = |v: u32| quad.positions[v as usize];
+        let longest = (0..4).map(|i| edge(q, i, &at)).fold(0.0, f64::max);
+        for v in q {
+            let r = &mut reach[local[&v] as usize];
+            *r = r.max(REACH * longest);
+        }
+    }
+    let seeds: Vec<(DVec3, u32, f64)> = vertices
+        .iter()
+        .zip(&reach)
+        .map(|(&v, &r)| (quad.positions[v as usize], quad.anchors[v as usize], r))
+        .collect();
+    let Some(chart) = Chart::around(surface, &seeds) else {
+        return false;
+    };
+    let Some(uv) = seeds
+        .iter()
+        .map(|&(p, f, _)| chart.to_uv(surface, p, f))
+        .collect::<Option<Vec<DVec2>>>()
+    else {
+        return false;
+    };
+    let flat = |l: u32| uv[l as usize].extend(0.0);
+    let quads: Vec<[u32; 4]> = elements
+        .iter()
+        .map(|&k| quad.quads[k as usize].map(|v| local[&v]))
+        .collect();
+    let sizes: Vec<f64> = quads
+        .iter()
+        .map(|&q| (0..4).map(|i| edge(q, i, &flat)).sum::<f64>() / 4.0)
+        .collect();
+    let h = sizes.iter().sum::<f64>() / sizes.len().max(1) as f64;
+    if h <= 0.0 || !h.is_finite() {
+        return false;
+    }
+    let mut n_params = 0;
+    let offset = vertices
+        .iter()
+        .map(|&v| {
+            let o = n_params;
+            let n = if movable[v as usize] { 2 } else { 0 };
+            n_params += n;
+            (o, n, [DVec3::X, DVec3::Y])
+        })
+        .collect();
+    let mut problem = Corners {
+        base: (0..vertices.len() as u32).map(flat).collect(),
+        offset,
+        quads: quads
+            .iter()
+            .zip(&sizes)
+            .map(|(&q, &size)| (q, DVec3::Z, 1.0 / size.max(0.1 * h).powi(2)))
+            .collect(),
+        n_params,
+        eps: 1.0,
+    };
+    let inverse = chart.inverse(surface);
+    let count =
+        |quad: &QuadMesh| inverted_among(quad, surface, elements.iter().map(|&k| k as usize));
+    let start = count(quad);
+    let saved: Vec<(DVec3, u32)> = seeds.iter().map(|&(p, f, _)| (p, f)).collect();
+    let mut best = (start, saved.clone());
+    let mut eps = (1e-12 + 0.04 * problem.least_det().min(0.0).powi(2)).sqrt();
+    for _ in 0..rounds {
+        problem.eps = eps;
+        let e_before = problem.energy(&vec![0.0; problem.n_params], None);
+        let Some(mut x) = problem.minimise(CHART_ITERATIONS) else {
+            break;
+        };
+        // Back onto the surface. Every vertex must stay in the chart: where one would
+        // leave it, the step is shortened.
+        let mut placed = None;
+        for _ in 0..8 {
+            placed = problem
+                .positions(&x)
+                .iter()
+                .map(|p| inverse.locate_within(p.truncate()))
+                .collect::<Option<Vec<(DVec3, u32)>>>();
+            if placed.is_some() {
+                break;
+            }
+            x.iter_mut().for_each(|xi| *xi *= 0.5);
+        }
+        let Some(placed) = placed else {
+            break;
+        };
+        let e_after = problem.energy(&x, None);
+        let d_min = problem.least_det_at(&x);
+        problem.base = problem.positions(&x);
+        for (&v, &(p, f)) in vertices.iter().zip(&placed) {
+            quad.positions[v as usize] = p;
+            quad.anchors[v as usize] = f;
+        }
+        let now = count(quad);
+        if better(now, best.0) {
+            best = (now, placed);
+        }
+        let converged = (e_before - e_after).abs() <= 1e-6 * e_after.abs();
+        eps = next_eps(eps, d_min, e_before, e_after);
+        if d_min > 0.0 && converged {
+            break;
+        }
+    }
+    let improved = better(best.0, start);
+    let chosen = if improved { best.1 } else { saved };
+    for (&v, &(p, f)) in vertices.iter().zip(&chosen) {
+        quad.positions[v as usize] = p;
+        quad.anchors[v as usize] = f;
+    }
+    improved
+}
+
+/// Whether `a` is better than `b`, both (inverted corners, least scaled Jacobian):
+/// fewer inverted corners, or as many and a better worst one.
+fn better(a: (usize, f64), b: (usize, f64)) -> bool {
+    a.0 < b.0 || (a.0 == b.0 && a.1 > b.1)
+}
+
+/// Per quad vertex, in how many rings of quads around the inverted corners it lies (0
+/// for the inverted corners' quads' vertices, up to `depth`; `usize::MAX` further out);
+/// None if no corner is inverted.
+fn rings(quad: &QuadMesh, surface: &TriMesh, stars: &Stars, depth: usize) -> Option<Vec<usize>> {
+    let nv = quad.positions.len();
+    let mut ring = vec![usize::MAX; nv];
+    let mut front: Vec<u32> = Vec::new();
+    for k in 0..quad.quads.len() {
+        if quad.jacobians(surface, k).iter().any(|&j| j <= 0.0) {
+            for &v in &quad.quads[k] {
+                if ring[v as usize] == usize::MAX {
+                    ring[v as usize] = 0;
+                    front.push(v);
+                }
+            }
+        }
+    }
+    if front.is_empty() {
+        return None;
+    }
+    for r in 1..=depth {
+        let mut next = Vec::new();
+        for &v in &front {
+            for &k in stars.of(v as usize) {
+                for &w in &quad.quads[k as usize] {
+                    if ring[w as usize] == usize::MAX {
+                        ring[w as usize] = r;
+                        next.push(w);
+                    }
+                }
+            }
+        }
+        front = next;
+    }
+    Some(ring)
+}
+
+/// The paper's rule for the next ε after a round at `eps` that took the energy from
+/// `before` to `after` and left `d_min` the least D: shrink it as fast as the energy went
+/// down, but keep χ of the least D above a fraction of what it was. Each round only
+/// approaches its minimum (its moves are capped), so while some corner is still folded ε
+/// at most halves: a barrier that grows faster than the folds open stalls the line
+/// search.
+fn next_eps(eps: f64, d_min: f64, before: f64, after: f64) -> f64 {
+    let sigma = if before > 0.0 && after.is_finite() {
+        (1.0 - after / before).max(0.1)
+    } else {
+        0.1
+    };
+    let mu = (1.0 - sigma) * chi(d_min, eps);
+    let rule = if d_min < mu {
+        2.0 * (mu * (mu - d_min)).sqrt()
+    } else {
+        1e-10
+    };
+    if d_min < 0.0 {
+        rule.max(0.5 * eps)
+    } else {
+        rule
+    }
 }
 
 /// χ(D, ε) = (D + √(ε² + D²)) / 2, written without cancellation for D < 0.
@@ -321,6 +559,17 @@ impl Corners {
             n_params,
             eps: 1.0,
         }
+    }
+
+    /// The parameters where L-BFGS, started at zero (the round's start), got the energy
+    /// least in at most `iterations` iterations; None if it failed.
+    fn minimise(&self, iterations: u64) -> Option<Vec<f64>> {
+        let solver = LBFGS::new(MoreThuenteLineSearch::new(), MEMORY);
+        let result = Executor::new(self, solver)
+            .configure(|state| state.param(vec![0.0; self.n_params]).max_iters(iterations))
+            .run()
+            .ok()?;
+        result.state().get_best_param().cloned()
     }
 
     /// The vertices' positions for parameters `x`.
@@ -509,19 +758,19 @@ mod tests {
         }
     }
 
-    /// A 7 × 7 grid of quads on a flat square, the grid's rim fixed and its middle 3 × 3
-    /// vertices turned half a turn about the centre (a tangle of inverted corners): the
-    /// untangling leaves no inverted corner and does not move the rim.
-    #[test]
-    fn untangles_a_twisted_grid() {
+    /// A 7 × 7 grid of quads on a square bent by `bend` (z = bend · x²), the grid's
+    /// rim fixed and its middle 3 × 3 vertices turned half a turn about the centre (a
+    /// tangle of inverted corners): the surface, the quads, their slides and the rim.
+    fn twisted_grid(bend: f64) -> (TriMesh, QuadMesh, Slides, Vec<usize>) {
         use super::super::slide::Slide;
         use crate::features::Features;
         let n = 7u32;
+        let lift = |x: f64, y: f64| DVec3::new(x, y, bend * (x - 3.5).powi(2));
         let mut points = Vec::new();
         let mut triangles = Vec::new();
         for j in 0..=n {
             for i in 0..=n {
-                points.push(DVec3::new(i as f64, j as f64, 0.0));
+                points.push(lift(i as f64, j as f64));
             }
         }
         let at = |i: u32, j: u32| j * (n + 1) + i;
@@ -541,11 +790,11 @@ mod tests {
             .flat_map(|j| (0..=n).map(move |i| 2 * (j.min(n - 1) * n + i.min(n - 1))))
             .collect();
         let mut positions = points;
-        let centre = DVec3::new(3.5, 3.5, 0.0);
         for j in 3..=5 {
             for i in 3..=5 {
                 let v = at(i, j) as usize;
-                positions[v] = 2.0 * centre - positions[v] + DVec3::new(0.1, 0.05, 0.0);
+                let p = positions[v];
+                positions[v] = lift(7.0 - p.x + 0.1, 7.0 - p.y + 0.05);
             }
         }
         let mut quad = QuadMesh {
@@ -583,27 +832,58 @@ mod tests {
         for &v in &rim {
             slides.set(v, Slide::Fixed);
         }
-        let stars = Stars::new(&quad);
-        let inverted = |quad: &QuadMesh| {
-            (0..quad.quads.len())
-                .flat_map(|k| quad.corners(&surface, k))
-                .filter(|c| c.0 <= 0.0)
-                .count()
-        };
+        (surface, quad, slides, rim)
+    }
+
+    fn inverted(quad: &QuadMesh, surface: &TriMesh) -> usize {
+        (0..quad.quads.len())
+            .flat_map(|k| quad.corners(surface, k))
+            .filter(|c| c.0 <= 0.0)
+            .count()
+    }
+
+    /// The twisted grid on a flat square: the local untangling leaves corners inverted,
+    /// the variational one none, and it does not move the rim.
+    #[test]
+    fn untangles_a_twisted_grid() {
+        let (surface, mut quad, slides, rim) = twisted_grid(0.0);
         assert!(
-            inverted(&quad) >= 8,
+            inverted(&quad, &surface) >= 8,
             "the twist inverts corners: {}",
-            inverted(&quad)
+            inverted(&quad, &surface)
         );
         let before = quad.positions.clone();
+        let stars = Stars::new(&quad);
         // The case this module is for: the local untangling alone is stuck.
         let mut local = quad.clone();
         super::super::untangle::untangle(&mut local, &surface, &slides, &stars, 200);
-        assert!(inverted(&local) > 0);
+        assert!(inverted(&local, &surface) > 0);
         assert!(untangle(&mut quad, &surface, &slides, &stars, 40));
-        assert_eq!(inverted(&quad), 0);
+        assert_eq!(inverted(&quad, &surface), 0);
         for &v in &rim {
             assert_eq!(quad.positions[v], before[v]);
+        }
+    }
+
+    /// The twisted grid on flat and bent squares: the untangling in a chart leaves no
+    /// corner inverted, does not move the rim, and leaves every vertex on the surface
+    /// (on its anchor triangle).
+    #[test]
+    fn untangles_a_twisted_grid_in_a_chart() {
+        for bend in [0.0, 0.15] {
+            let (surface, mut quad, slides, rim) = twisted_grid(bend);
+            assert!(inverted(&quad, &surface) >= 8, "bend {bend}");
+            let before = quad.positions.clone();
+            let stars = Stars::new(&quad);
+            assert!(untangle_in_charts(&mut quad, &surface, &slides, &stars, 40));
+            assert_eq!(inverted(&quad, &surface), 0, "bend {bend}");
+            for &v in &rim {
+                assert_eq!(quad.positions[v], before[v]);
+            }
+            for (p, &f) in quad.positions.iter().zip(&quad.anchors) {
+                let (q, _) = super::super::relax::closest_point_near(&surface, f, *p);
+                assert!(q.distance(*p) < 1e-9, "bend {bend}: {p} is off the surface");
+            }
         }
     }
 }

@@ -14,6 +14,7 @@
 //! harmonic map. Every vertex lies on a triangle of the layout's surface (its anchor),
 //! and stays on the surface through the relaxation.
 
+mod chart;
 mod foldover;
 mod harmonic;
 mod patch;
@@ -55,7 +56,8 @@ pub struct QuadMeshOptions {
     /// Rounds of the variational untangling, after everything else and only where
     /// corners are still inverted: all vertices within a few rings of them move at
     /// once, by L-BFGS on an energy that is finite for inverted corners and a barrier
-    /// once they are open. `0` turns it off. Default: `40`.
+    /// once they are open, in a flattening of the surface under them where that is a
+    /// disc, else in their tangent planes. `0` turns it off. Default: `40`.
     pub foldover_rounds: u32,
     /// The fewest segments per loop. Default: `1`. (Loops whose arcs would otherwise
     /// give two quad edges between the same two vertices get more.)

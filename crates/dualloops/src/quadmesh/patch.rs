@@ -337,63 +337,12 @@ impl PatchDisc {
         p: u32,
     ) -> Result<Vec<DVec2>, QuadMeshError> {
         let pos = |l: u32| mesh.position(self.vertex[l as usize]);
-        let mut diag = vec![0.0f64; n_interior];
-        let mut triplets: Vec<Triplet<usize, usize, f64>> = Vec::new();
-        let mut rhs = vec![DVec2::ZERO; n_interior];
-        for t in &self.triangles {
-            for i in 0..3 {
-                let (a, b, c) = (t[i], t[(i + 1) % 3], t[(i + 2) % 3]);
-                // The weight of edge b–c, from the angle at a.
-                let w = if cotangent {
-                    let (u, v) = (pos(b) - pos(a), pos(c) - pos(a));
-                    let cross = u.cross(v).length();
-                    if cross <= 0.0 {
-                        0.0
-                    } else {
-                        0.5 * u.dot(v) / cross
-                    }
-                } else {
-                    // Each interior edge is in two triangles: ½ from each.
-                    0.5
-                };
-                for (x, y) in [(b, c), (c, b)] {
-                    let xi = interior[x as usize];
-                    if xi == NONE {
-                        continue;
-                    }
-                    diag[xi as usize] += w;
-                    let yi = interior[y as usize];
-                    if yi == NONE {
-                        rhs[xi as usize] += w * uv[y as usize];
-                    } else if xi < yi {
-                        triplets.push(Triplet::new(xi as usize, yi as usize, -w));
-                        triplets.push(Triplet::new(yi as usize, xi as usize, -w));
-                    }
-                }
+        harmonic_uv(&pos, &self.triangles, uv, interior, n_interior, cotangent).map_err(|why| {
+            QuadMeshError::Solve {
+                patch: p as usize,
+                why,
             }
-        }
-        for (i, &d) in diag.iter().enumerate() {
-            triplets.push(Triplet::new(i, i, d));
-        }
-        let fail = |e: String| QuadMeshError::Solve {
-            patch: p as usize,
-            why: e,
-        };
-        let matrix =
-            SparseColMat::<usize, f64>::try_new_from_triplets(n_interior, n_interior, &triplets)
-                .map_err(|e| fail(format!("{e:?}")))?;
-        let llt = matrix
-            .sp_cholesky(faer::Side::Lower)
-            .map_err(|e| fail(format!("{e:?}")))?;
-        let mut x = faer::Col::<f64>::from_fn(n_interior, |i| rhs[i].x);
-        let mut y = faer::Col::<f64>::from_fn(n_interior, |i| rhs[i].y);
-        llt.solve_in_place(x.as_mut());
-        llt.solve_in_place(y.as_mut());
-        let out: Vec<DVec2> = (0..n_interior).map(|i| DVec2::new(x[i], y[i])).collect();
-        if out.iter().any(|q| !q.is_finite()) {
-            return Err(fail("the solution is not finite".into()));
-        }
-        Ok(out)
+        })
     }
 
     /// Whether some triangle has non-positive area in the map, though not all three of
@@ -414,7 +363,11 @@ impl PatchDisc {
 
 /// The harmonic map of one patch, with a bucket grid to invert it.
 pub(super) struct PatchMap<'a> {
-    disc: &'a PatchDisc,
+    /// The disc's surface vertex per local vertex, its local triangles and their
+    /// surface triangles (as in [`PatchDisc`]).
+    vertex: &'a [u32],
+    triangles: &'a [[u32; 3]],
+    faces: &'a [u32],
     mesh: &'a TriMesh,
     uv: Vec<DVec2>,
     buckets: Vec<Vec<u32>>,
@@ -430,9 +383,23 @@ fn bucket(x: f64, r: usize) -> usize {
 
 impl<'a> PatchMap<'a> {
     fn new(disc: &'a PatchDisc, mesh: &'a TriMesh, uv: Vec<DVec2>, folded: bool) -> Self {
-        let r = ((disc.triangles.len() as f64).sqrt().ceil() as usize).clamp(1, 256);
+        let mut map = PatchMap::over(mesh, &disc.vertex, &disc.triangles, &disc.faces, uv);
+        map.folded = folded;
+        map
+    }
+
+    /// The map of a disc of `triangles` (local vertices of surface vertices `vertex`, on
+    /// surface triangles `faces`) to `uv` in the unit square.
+    pub(super) fn over(
+        mesh: &'a TriMesh,
+        vertex: &'a [u32],
+        triangles: &'a [[u32; 3]],
+        faces: &'a [u32],
+        uv: Vec<DVec2>,
+    ) -> Self {
+        let r = ((triangles.len() as f64).sqrt().ceil() as usize).clamp(1, 256);
         let mut buckets = vec![Vec::new(); r * r];
-        for (i, t) in disc.triangles.iter().enumerate() {
+        for (i, t) in triangles.iter().enumerate() {
             let q = t.map(|l| uv[l as usize]);
             let lo = q[0].min(q[1]).min(q[2]);
             let hi = q[0].max(q[1]).max(q[2]);
@@ -443,51 +410,77 @@ impl<'a> PatchMap<'a> {
             }
         }
         PatchMap {
-            disc,
+            vertex,
+            triangles,
+            faces,
             mesh,
             uv,
             buckets,
             resolution: r,
-            folded,
+            folded: false,
         }
     }
 
     /// The point of the surface the map sends to `q` in the square, and its triangle.
     pub(super) fn locate(&self, q: DVec2) -> (DVec3, u32) {
-        let r = self.resolution;
-        let triangles = &self.disc.triangles;
-        let pos = |l: u32| self.mesh.position(self.disc.vertex[l as usize]);
-        let in_bucket = &self.buckets[bucket(q.y, r) * r + bucket(q.x, r)];
-        let best = |ids: &mut dyn Iterator<Item = u32>| {
-            let mut best: Option<(f64, u32, [f64; 3])> = None;
-            for i in ids {
-                if let Some(b) = self.barycentric(i, q) {
-                    let m = b[0].min(b[1]).min(b[2]);
-                    if best.is_none_or(|(bm, _, _)| m > bm) {
-                        best = Some((m, i, b));
-                    }
-                }
-            }
-            best
-        };
-        let found = match best(&mut in_bucket.iter().copied()) {
+        let found = match self.nearest(q, false) {
             Some(b) if b.0 >= -1e-9 => Some(b),
-            _ => best(&mut (0..triangles.len() as u32)),
+            _ => self.nearest(q, true),
         };
         let Some((_, i, b)) = found else {
             // Every triangle is flat in the map: take the first corner.
-            return (pos(triangles[0][0]), self.disc.faces[0]);
+            return (
+                self.mesh
+                    .position(self.vertex[self.triangles[0][0] as usize]),
+                self.faces[0],
+            );
         };
-        // Clamped to the triangle, so that the point lies on the surface.
+        self.point(i, b)
+    }
+
+    /// Like [`PatchMap::locate`], but only where `q` lies in the map's image (within
+    /// rounding): None outside it.
+    pub(super) fn locate_within(&self, q: DVec2) -> Option<(DVec3, u32)> {
+        let (m, i, b) = self.nearest(q, false)?;
+        (m >= -1e-9).then(|| self.point(i, b))
+    }
+
+    /// The triangle (among those in `q`'s bucket, or among all) that holds `q` best (its
+    /// least barycentric coordinate greatest), with that coordinate and all three.
+    fn nearest(&self, q: DVec2, everywhere: bool) -> Option<(f64, u32, [f64; 3])> {
+        let r = self.resolution;
+        let in_bucket = &self.buckets[bucket(q.y, r) * r + bucket(q.x, r)];
+        let all = 0..self.triangles.len() as u32;
+        let ids: &mut dyn Iterator<Item = u32> = if everywhere {
+            &mut all.into_iter()
+        } else {
+            &mut in_bucket.iter().copied()
+        };
+        let mut best: Option<(f64, u32, [f64; 3])> = None;
+        for i in ids {
+            if let Some(b) = self.barycentric(i, q) {
+                let m = b[0].min(b[1]).min(b[2]);
+                if best.is_none_or(|(bm, _, _)| m > bm) {
+                    best = Some((m, i, b));
+                }
+            }
+        }
+        best
+    }
+
+    /// The surface point at barycentric coordinates `b` in triangle `i` (clamped to the
+    /// triangle, so that the point lies on the surface), and its surface triangle.
+    fn point(&self, i: u32, b: [f64; 3]) -> (DVec3, u32) {
+        let pos = |l: u32| self.mesh.position(self.vertex[l as usize]);
         let b = b.map(|x| x.max(0.0));
         let sum = b[0] + b[1] + b[2];
-        let t = triangles[i as usize];
+        let t = self.triangles[i as usize];
         let p = (b[0] * pos(t[0]) + b[1] * pos(t[1]) + b[2] * pos(t[2])) / sum;
-        (p, self.disc.faces[i as usize])
+        (p, self.faces[i as usize])
     }
 
     fn barycentric(&self, i: u32, q: DVec2) -> Option<[f64; 3]> {
-        let t = self.disc.triangles[i as usize];
+        let t = self.triangles[i as usize];
         let [a, b, c] = t.map(|l| self.uv[l as usize]);
         let area = (b - a).perp_dot(c - a);
         if area.abs() <= 1e-300 {
@@ -497,4 +490,70 @@ impl<'a> PatchMap<'a> {
         let wb = (c - q).perp_dot(a - q) / area;
         Some([wa, wb, 1.0 - wa - wb])
     }
+}
+
+/// Solves the Laplace equation on `triangles` (local vertices at `pos`) for the interior
+/// vertices (`interior[l]` their unknown's index, or `NONE` on the boundary), with
+/// cotangent or uniform weights, the boundary fixed at `uv`.
+pub(super) fn harmonic_uv(
+    pos: &dyn Fn(u32) -> DVec3,
+    triangles: &[[u32; 3]],
+    uv: &[DVec2],
+    interior: &[u32],
+    n_interior: usize,
+    cotangent: bool,
+) -> Result<Vec<DVec2>, String> {
+    let mut diag = vec![0.0f64; n_interior];
+    let mut triplets: Vec<Triplet<usize, usize, f64>> = Vec::new();
+    let mut rhs = vec![DVec2::ZERO; n_interior];
+    for t in triangles {
+        for i in 0..3 {
+            let (a, b, c) = (t[i], t[(i + 1) % 3], t[(i + 2) % 3]);
+            // The weight of edge b–c, from the angle at a.
+            let w = if cotangent {
+                let (u, v) = (pos(b) - pos(a), pos(c) - pos(a));
+                let cross = u.cross(v).length();
+                if cross <= 0.0 {
+                    0.0
+                } else {
+                    0.5 * u.dot(v) / cross
+                }
+            } else {
+                // Each interior edge is in two triangles: ½ from each.
+                0.5
+            };
+            for (x, y) in [(b, c), (c, b)] {
+                let xi = interior[x as usize];
+                if xi == NONE {
+                    continue;
+                }
+                diag[xi as usize] += w;
+                let yi = interior[y as usize];
+                if yi == NONE {
+                    rhs[xi as usize] += w * uv[y as usize];
+                } else if xi < yi {
+                    triplets.push(Triplet::new(xi as usize, yi as usize, -w));
+                    triplets.push(Triplet::new(yi as usize, xi as usize, -w));
+                }
+            }
+        }
+    }
+    for (i, &d) in diag.iter().enumerate() {
+        triplets.push(Triplet::new(i, i, d));
+    }
+    let matrix =
+        SparseColMat::<usize, f64>::try_new_from_triplets(n_interior, n_interior, &triplets)
+            .map_err(|e| format!("{e:?}"))?;
+    let llt = matrix
+        .sp_cholesky(faer::Side::Lower)
+        .map_err(|e| format!("{e:?}"))?;
+    let mut x = faer::Col::<f64>::from_fn(n_interior, |i| rhs[i].x);
+    let mut y = faer::Col::<f64>::from_fn(n_interior, |i| rhs[i].y);
+    llt.solve_in_place(x.as_mut());
+    llt.solve_in_place(y.as_mut());
+    let out: Vec<DVec2> = (0..n_interior).map(|i| DVec2::new(x[i], y[i])).collect();
+    if out.iter().any(|q| !q.is_finite()) {
+        return Err("the solution is not finite".into());
+    }
+    Ok(out)
 }

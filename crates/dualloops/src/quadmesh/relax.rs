@@ -9,12 +9,13 @@
 //! point of the surface near its anchor, which becomes its new anchor. The first
 //! sweeps take every move: the grids placed patch by patch are sheared where a patch is
 //! far from a rectangle (a corner of almost 180° at a node), and only moving arc points
-//! and nodes with the rest, through corners inverted on the way, evens them out. The next sweeps refuse a move that would bring a quad corner
-//! around the vertex below the worse of its current scaled Jacobian and
-//! [`MIN_JACOBIAN`]. Then the untangling (module `untangle`) moves the vertices of the
-//! corners still bad to where their worst corner is best. Last, where corners are still
-//! inverted, the variational untangling (module `foldover`) moves all vertices around
-//! them at once.
+//! and nodes with the rest, through corners inverted on the way, evens them out. The
+//! next sweeps refuse a move that would bring a quad corner around the vertex below
+//! the worse of its current scaled Jacobian and [`MIN_JACOBIAN`]. Then the untangling
+//! (module `untangle`) moves the vertices of the corners still bad to where their worst
+//! corner is best. Last, where corners are still inverted, the variational untangling
+//! (module `foldover`) moves all vertices around them at once: in a flattening of the
+//! surface under them where that is a disc, else in their tangent planes.
 
 use glam::DVec3;
 
@@ -49,7 +50,8 @@ struct Recipe {
 /// Relaxes the quad mesh on the surface as `options` say: global smoothing, unguarded
 /// smoothing, guarded smoothing, untangling, and then rounds of freeing vertices from
 /// feature lines around bad corners ([`release_and_untangle`]), and the variational
-/// untangling where corners are still inverted ([`foldover::untangle`]). Where that
+/// untangling where corners are still inverted ([`foldover::untangle_in_charts`], then
+/// [`foldover::untangle`]). Where that
 /// leaves inverted or nearly flat corners, other recipes are tried from the placed
 /// grid, and the result with fewer inverted corners (then the better worst corner) is
 /// kept. Each recipe is judged after its own release rounds and untangling.
@@ -89,7 +91,10 @@ pub(super) fn relax(
         }
         // What the local moves cannot undo, all the vertices around it at once.
         if options.foldover_rounds > 0 && inverted_corners(quad, surface).0 > 0 {
-            foldover::untangle(quad, surface, &freed, &stars, options.foldover_rounds);
+            foldover::untangle_in_charts(quad, surface, &freed, &stars, options.foldover_rounds);
+            if inverted_corners(quad, surface).0 > 0 {
+                foldover::untangle(quad, surface, &freed, &stars, options.foldover_rounds);
+            }
         }
         inverted_corners(quad, surface)
     };

@@ -1,0 +1,442 @@
+//! A chart of the surface: a disc of its triangles around some points, flattened onto
+//! the disc inscribed in the unit square (boundary by arc length on the circle, inside
+//! harmonic, or Tutte's embedding where the cotangent map folds a triangle), with the
+//! maps both ways. Quad vertices moved in a chart land exactly on the surface when
+//! mapped back, which moves in tangent planes projected afterwards do not.
+
+use std::collections::HashMap;
+
+use faer::linalg::solvers::Solve;
+use faer::sparse::{SparseColMat, Triplet};
+use glam::{DVec2, DVec3};
+
+use super::patch::{PatchMap, harmonic_uv};
+use crate::mesh::TriMesh;
+
+const NONE: u32 = u32::MAX;
+
+/// A flattened disc of surface triangles.
+pub(super) struct Chart {
+    /// The surface vertex of each local vertex.
+    vertex: Vec<u32>,
+    /// Local triangles, counter-clockwise as on the surface.
+    triangles: Vec<[u32; 3]>,
+    /// The surface triangle of each local one.
+    faces: Vec<u32>,
+    /// Each local vertex's place in the unit square.
+    uv: Vec<DVec2>,
+    /// The local triangle of each surface triangle in the chart.
+    local: HashMap<u32, u32>,
+}
+
+impl Chart {
+    /// The chart of the surface around each `(point, triangle, radius)` seed (triangles
+    /// whose centroid is within the radius, reached from the seed's triangle), with
+    /// the holes that leaves filled in (every other piece of the surface but the
+    /// largest), if that is a disc holding every seed's triangle; None otherwise.
+    pub(super) fn around(surface: &TriMesh, seeds: &[(DVec3, u32, f64)]) -> Option<Chart> {
+        let nf = surface.n_faces();
+        let first = seeds.first()?.1;
+        if seeds.iter().any(|s| s.1 as usize >= nf) {
+            return None;
+        }
+        let mut inside = vec![false; nf];
+        let mut seen = vec![NONE; nf];
+        let mut stack = Vec::new();
+        for (k, &(p, f, radius)) in seeds.iter().enumerate() {
+            stack.push(f);
+            seen[f as usize] = k as u32;
+            while let Some(g) = stack.pop() {
+                inside[g as usize] = true;
+                for h in 3 * g..3 * g + 3 {
+                    let Some(t) = surface.twin(h) else { continue };
+                    let n = surface.face(t);
+                    if seen[n as usize] != k as u32
+                        && surface.face_centroid(n).distance(p) <= radius
+                    {
+                        seen[n as usize] = k as u32;
+                        stack.push(n);
+                    }
+                }
+            }
+        }
+        // The pieces of the surface: the one of the first seed, and the rest.
+        let pieces = |inside: &[bool], within: bool| {
+            let mut label = vec![NONE; nf];
+            let mut sizes: Vec<usize> = Vec::new();
+            for s in 0..nf {
+                if inside[s] != within || label[s] != NONE {
+                    continue;
+                }
+                let id = sizes.len() as u32;
+                let mut size = 0;
+                label[s] = id;
+                let mut stack = vec![s as u32];
+                while let Some(g) = stack.pop() {
+                    size += 1;
+                    for h in 3 * g..3 * g + 3 {
+                        let Some(t) = surface.twin(h) else { continue };
+                        let n = surface.face(t) as usize;
+                        if inside[n] == within && label[n] == NONE {
+                            label[n] = id;
+                            stack.push(n as u32);
+                        }
+                    }
+                }
+                sizes.push(size);
+            }
+            (label, sizes)
+        };
+        let (label, _) = pieces(&inside, true);
+        let own = label[first as usize];
+        if seeds.iter().any(|s| label[s.1 as usize] != own) {
+            return None;
+        }
+        for (f, l) in label.iter().enumerate() {
+            inside[f] = *l == own;
+        }
+        let (holes, sizes) = pieces(&inside, false);
+        let outside = (0..sizes.len()).max_by_key(|&i| (sizes[i], usize::MAX - i));
+        for f in 0..nf {
+            if holes[f] != NONE && Some(holes[f] as usize) != outside {
+                inside[f] = true;
+            }
+        }
+        Chart::flatten(surface, &inside)
+    }
+
+    /// The chart of the triangles marked `inside`, if they form a disc whose boundary
+    /// passes each of its vertices once.
+    fn flatten(surface: &TriMesh, inside: &[bool]) -> Option<Chart> {
+        let faces: Vec<u32> = (0..inside.len() as u32)
+            .filter(|&f| inside[f as usize])
+            .collect();
+        let mut local_vertex: HashMap<u32, u32> = HashMap::new();
+        let mut vertex = Vec::new();
+        let triangles: Vec<[u32; 3]> = faces
+            .iter()
+            .map(|&f| {
+                surface.triangle(f).map(|v| {
+                    *local_vertex.entry(v).or_insert_with(|| {
+                        vertex.push(v);
+                        vertex.len() as u32 - 1
+                    })
+                })
+            })
+            .collect();
+        // The boundary: half-edges whose other side is not in the chart, one leaving
+        // each boundary vertex (two would make the disc pinched there).
+        let mut leaving: HashMap<u32, u32> = HashMap::new();
+        for &f in &faces {
+            for h in 3 * f..3 * f + 3 {
+                if surface
+                    .twin(h)
+                    .is_none_or(|t| !inside[surface.face(t) as usize])
+                    && leaving.insert(surface.tail(h), h).is_some()
+                {
+                    return None;
+                }
+            }
+        }
+        let boundary = leaving.len();
+        let edges = (3 * faces.len() + boundary) / 2;
+        if boundary < 3 || vertex.len() + faces.len() != edges + 1 {
+            return None;
+        }
+        let start = *leaving.values().min()?;
+        let mut cycle = vec![start];
+        let mut h = start;
+        loop {
+            h = *leaving.get(&surface.head(h))?;
+            if h == start {
+                break;
+            }
+            cycle.push(h);
+            if cycle.len() > boundary {
+                return None;
+            }
+        }
+        if cycle.len() != boundary {
+            return None; // more than one boundary loop
+        }
+        let nv = vertex.len();
+        let mut uv = vec![DVec2::ZERO; nv];
+        let mut interior = vec![0u32; nv];
+        let mut cum = Vec::with_capacity(boundary + 1);
+        cum.push(0.0);
+        for &h in &cycle {
+            let len = surface.halfedge_vector(h).length();
+            cum.push(cum.last().copied().unwrap_or(0.0) + len);
+        }
+        let total = cum[boundary].max(f64::MIN_POSITIVE);
+        for (k, &h) in cycle.iter().enumerate() {
+            let l = local_vertex[&surface.tail(h)] as usize;
+            let a = std::f64::consts::TAU * cum[k] / total;
+            uv[l] = DVec2::new(0.5 + 0.5 * a.cos(), 0.5 + 0.5 * a.sin());
+            interior[l] = NONE;
+        }
+        let mut n_interior = 0u32;
+        for i in interior.iter_mut().filter(|i| **i != NONE) {
+            *i = n_interior;
+            n_interior += 1;
+        }
+        if n_interior > 0 {
+            let pos = |l: u32| surface.position(vertex[l as usize]);
+            let n = n_interior as usize;
+            let fill = |cotangent: bool, uv: &mut [DVec2]| -> Option<()> {
+                let solved = harmonic_uv(&pos, &triangles, uv, &interior, n, cotangent).ok()?;
+                for l in 0..nv {
+                    if interior[l] != NONE {
+                        uv[l] = solved[interior[l] as usize];
+                    }
+                }
+                Some(())
+            };
+            let mut cotan = uv.clone();
+            fill(true, &mut cotan)?;
+            if folds(&triangles, &cotan) {
+                fill(false, &mut uv)?;
+            } else {
+                uv = cotan;
+            }
+        }
+        // Conformal where that folds nothing: corners keep their angles, which the
+        // harmonic map onto a circle does not for a long region.
+        let pos = |l: u32| surface.position(vertex[l as usize]);
+        let far = (cycle.len() / 2).min(cycle.len() - 1);
+        let pins = [
+            local_vertex[&surface.tail(cycle[0])],
+            local_vertex[&surface.tail(cycle[far])],
+        ];
+        if let Some(conformal) = least_squares_conformal(&pos, &triangles, nv, pins)
+            && !folds(&triangles, &conformal)
+        {
+            uv = into_unit_square(conformal);
+        }
+        let local = faces
+            .iter()
+            .enumerate()
+            .map(|(i, &f)| (f, i as u32))
+            .collect();
+        Some(Chart {
+            vertex,
+            triangles,
+            faces,
+            uv,
+            local,
+        })
+    }
+
+    /// The map from the chart back onto the surface.
+    pub(super) fn inverse<'a>(&'a self, surface: &'a TriMesh) -> PatchMap<'a> {
+        PatchMap::over(
+            surface,
+            &self.vertex,
+            &self.triangles,
+            &self.faces,
+            self.uv.clone(),
+        )
+    }
+
+    /// Where point `p` of surface triangle `f` lies in the chart (`p` taken to the
+    /// triangle's plane and clamped to it), if `f` is in the chart.
+    pub(super) fn to_uv(&self, surface: &TriMesh, p: DVec3, f: u32) -> Option<DVec2> {
+        let i = *self.local.get(&f)?;
+        let [a, b, c] = surface.triangle_positions(f);
+        let (e1, e2, d) = (b - a, c - a, p - a);
+        let (d11, d12, d22) = (e1.dot(e1), e1.dot(e2), e2.dot(e2));
+        let det = d11 * d22 - d12 * d12;
+        if det <= 0.0 || !det.is_finite() {
+            return None;
+        }
+        let (x, y) = (d.dot(e1), d.dot(e2));
+        let u = ((d22 * x - d12 * y) / det).max(0.0);
+        let w = ((d11 * y - d12 * x) / det).max(0.0);
+        let (u, w) = if u + w > 1.0 {
+            (u / (u + w), w / (u + w))
+        } else {
+            (u, w)
+        };
+        let t = self.triangles[i as usize].map(|l| self.uv[l as usize]);
+        Some(t[0] * (1.0 - u - w) + t[1] * u + t[2] * w)
+    }
+}
+
+/// The least squares conformal map (Lévy et al. 2002) of `triangles` (`nv` local
+/// vertices at `pos`), with `pins[0]` at (0, 0) and `pins[1]` at (1, 0); None if the
+/// solve fails.
+fn least_squares_conformal(
+    pos: &dyn Fn(u32) -> DVec3,
+    triangles: &[[u32; 3]],
+    nv: usize,
+    pins: [u32; 2],
+) -> Option<Vec<DVec2>> {
+    if pins[0] == pins[1] {
+        return None;
+    }
+    // Unknowns: u then v of every vertex but the pins.
+    let mut index = vec![NONE; nv];
+    let mut n = 0usize;
+    for (l, i) in index.iter_mut().enumerate() {
+        if !pins.contains(&(l as u32)) {
+            *i = n as u32;
+            n += 1;
+        }
+    }
+    let pinned = |l: u32| {
+        if l == pins[1] { DVec2::X } else { DVec2::ZERO }
+    };
+    let mut triplets: Vec<Triplet<usize, usize, f64>> = Vec::new();
+    let mut rhs = vec![0.0; 2 * n];
+    for t in triangles {
+        let [p0, p1, p2] = t.map(pos);
+        let normal = (p1 - p0).cross(p2 - p0);
+        let double_area = normal.length();
+        if double_area <= 0.0 || !double_area.is_finite() {
+            continue;
+        }
+        // The triangle in its own plane, counter-clockwise.
+        let x = (p1 - p0).normalize();
+        let y = (normal / double_area).cross(x);
+        let flat = [p0, p1, p2].map(|p| DVec2::new((p - p0).dot(x), (p - p0).dot(y)));
+        let c = 1.0 / (2.0 * (0.5 * double_area).sqrt());
+        // The Cauchy–Riemann residuals u_x − v_y and u_y + v_x, each row's
+        // coefficients per corner for (u, v): ∇λ_j = perp(e_j) / 2A, e_j the edge
+        // opposite corner j.
+        let mut rows = [[(0u32, 0.0, 0.0); 3]; 2];
+        for j in 0..3 {
+            let e = flat[(j + 2) % 3] - flat[(j + 1) % 3];
+            rows[0][j] = (t[j], -e.y * c, -e.x * c);
+            rows[1][j] = (t[j], e.x * c, -e.y * c);
+        }
+        for row in &rows {
+            // Entries as (unknown, coefficient); the pinned part goes to the right.
+            let mut entries: Vec<(usize, f64)> = Vec::with_capacity(6);
+            let mut constant = 0.0;
+            for &(l, cu, cv) in row {
+                let i = index[l as usize];
+                if i == NONE {
+                    let p = pinned(l);
+                    constant += cu * p.x + cv * p.y;
+                } else {
+                    entries.push((i as usize, cu));
+                    entries.push((n + i as usize, cv));
+                }
+            }
+            for &(a, ca) in &entries {
+                rhs[a] -= ca * constant;
+                for &(b, cb) in &entries {
+                    triplets.push(Triplet::new(a, b, ca * cb));
+                }
+            }
+        }
+    }
+    let matrix = SparseColMat::<usize, f64>::try_new_from_triplets(2 * n, 2 * n, &triplets).ok()?;
+    let llt = matrix.sp_cholesky(faer::Side::Lower).ok()?;
+    let mut x = faer::Col::<f64>::from_fn(2 * n, |i| rhs[i]);
+    llt.solve_in_place(x.as_mut());
+    let uv: Vec<DVec2> = (0..nv as u32)
+        .map(|l| match index[l as usize] {
+            NONE => pinned(l),
+            i => DVec2::new(x[i as usize], x[n + i as usize]),
+        })
+        .collect();
+    uv.iter().all(|p| p.is_finite()).then_some(uv)
+}
+
+/// `uv` moved and scaled alike in both directions into the unit square.
+fn into_unit_square(uv: Vec<DVec2>) -> Vec<DVec2> {
+    let lo = uv.iter().fold(DVec2::INFINITY, |a, &b| a.min(b));
+    let hi = uv.iter().fold(DVec2::NEG_INFINITY, |a, &b| a.max(b));
+    let size = (hi - lo).max_element();
+    if size <= 0.0 || !size.is_finite() {
+        return uv;
+    }
+    uv.into_iter().map(|p| (p - lo) / size).collect()
+}
+
+/// Whether some triangle has non-positive area at `uv`.
+fn folds(triangles: &[[u32; 3]], uv: &[DVec2]) -> bool {
+    triangles.iter().any(|t| {
+        let [a, b, c] = t.map(|l| uv[l as usize]);
+        (b - a).perp_dot(c - a) <= 0.0
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::shapes;
+
+    /// On a sphere, the chart around a point is a disc, every triangle keeps its
+    /// orientation, and points go to the chart and back to where they were.
+    #[test]
+    fn a_chart_maps_points_there_and_back() {
+        let mesh = shapes::icosphere(1.0, 3);
+        let f = 0u32;
+        let p = mesh.face_centroid(f);
+        let chart = Chart::around(&mesh, &[(p, f, 0.6)]).expect("a disc");
+        assert!(chart.faces.len() > 10 && chart.faces.len() < mesh.n_faces());
+        assert!(!folds(&chart.triangles, &chart.uv));
+        let back = chart.inverse(&mesh);
+        for &g in chart.faces.iter().step_by(7) {
+            let [a, b, c] = mesh.triangle_positions(g);
+            let q = 0.2 * a + 0.3 * b + 0.5 * c;
+            let uv = chart.to_uv(&mesh, q, g).expect("in the chart");
+            let (r, h) = back.locate_within(uv).expect("inside");
+            assert!(r.distance(q) < 1e-9, "{r} vs {q}");
+            assert_eq!(h, g);
+        }
+        assert!(back.locate_within(DVec2::new(0.01, 0.01)).is_none());
+    }
+
+    /// A chart as large as a closed surface would not be a disc: its complement fills in
+    /// as a hole, and the whole sphere is no disc.
+    #[test]
+    fn no_chart_of_a_whole_closed_surface() {
+        let mesh = shapes::icosphere(1.0, 2);
+        let p = mesh.face_centroid(0);
+        assert!(Chart::around(&mesh, &[(p, 0, 10.0)]).is_none());
+    }
+
+    /// On a flat surface the chart is conformal, so a similarity: every distance in it
+    /// is the same multiple of the distance on the surface.
+    #[test]
+    fn a_flat_chart_is_a_similarity() {
+        let n = 12u32;
+        let at = |i: u32, j: u32| j * (n + 1) + i;
+        let mut points = Vec::new();
+        for j in 0..=n {
+            for i in 0..=n {
+                // A skewed, rotated grid in a tilted plane.
+                let (x, y) = (i as f64 + 0.3 * j as f64, 0.8 * j as f64);
+                points.push(DVec3::new(x, 0.6 * y, 0.8 * y) + DVec3::new(0.0, 0.0, 0.1 * x));
+            }
+        }
+        let mut triangles = Vec::new();
+        for j in 0..n {
+            for i in 0..n {
+                triangles.push([at(i, j), at(i + 1, j), at(i + 1, j + 1)]);
+                triangles.push([at(i, j), at(i + 1, j + 1), at(i, j + 1)]);
+            }
+        }
+        let mesh = TriMesh::new(points, triangles).expect("a grid");
+        let f = 2 * (6 * n + 6);
+        let chart = Chart::around(&mesh, &[(mesh.face_centroid(f), f, 4.0)]).expect("a disc");
+        let pairs: Vec<(u32, u32)> = (0..chart.vertex.len() as u32)
+            .step_by(5)
+            .map(|l| (l, (l * 7 + 3) % chart.vertex.len() as u32))
+            .filter(|(a, b)| a != b)
+            .collect();
+        let ratio = |(a, b): (u32, u32)| {
+            let d3 = mesh
+                .position(chart.vertex[a as usize])
+                .distance(mesh.position(chart.vertex[b as usize]));
+            chart.uv[a as usize].distance(chart.uv[b as usize]) / d3
+        };
+        let r0 = ratio(pairs[0]);
+        for &p in &pairs {
+            assert!((ratio(p) / r0 - 1.0).abs() < 1e-6, "{} vs {r0}", ratio(p));
+        }
+    }
+}
