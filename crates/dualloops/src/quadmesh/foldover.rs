@@ -24,8 +24,9 @@
 //!   vertices moves in a flattening of the surface under it ([`Chart`]: least squares
 //!   conformal, so that corners keep their angles), where E is exact, and is mapped back
 //!   onto the surface exactly. Where a region's surface is no disc (it reaches round a
-//!   handle or round a part thinner than its quads), the regions around the corners
-//!   still inverted are tried again with fewer rings (8, then 4, then 2).
+//!   handle or round a part thinner than its quads), it is halved (up to 3 times), and
+//!   the regions around the corners still inverted are tried again with fewer rings (8,
+//!   then 4, then 2). A region stops after 10 rounds without a better result.
 //! - In tangent planes ([`untangle`], for what is left): the vertices move in fixed
 //!   tangent directions (their tangent plane, or their feature line) and are projected
 //!   back onto the surface. The tangent planes model the surface only near each vertex,
@@ -36,11 +37,13 @@
 //! only if it has fewer inverted corners by the true measure ([`QuadMesh::corners`])
 //! than before.
 //!
-//! Limits: on elk 69 of 217 inverted corners are left, on botijo 423 of 662. They are in
+//! The two ways alternate ([`super::relax`]), since each opens folds the other cannot.
+//!
+//! Limits: on elk 30 of 217 inverted corners are left, on botijo 109 of 662. They are in
 //! patches that are degenerate in the layout itself (opposite sides of very different
-//! lengths), whose regions are no disc or cannot be opened with their outer ring fixed,
-//! and in quads bent round thin parts, which are open in the flattening but not as
-//! measured about the quad's normal in space.
+//! lengths), whose regions cannot be opened with their outer ring fixed, and in quads
+//! bent round thin parts, which are open in the flattening but not as measured about
+//! the quad's normal in space.
 
 use argmin::core::{CostFunction, Error, Executor, Gradient, State};
 use argmin::solver::linesearch::MoreThuenteLineSearch;
@@ -62,6 +65,12 @@ const RINGS: usize = 8;
 
 /// The most L-BFGS iterations per round.
 const ITERATIONS: u64 = 10;
+
+/// A region's rounds in a chart stop after this many without a better result.
+const PATIENCE: u32 = 10;
+
+/// How many times a region whose surface is no disc is halved, at most.
+const SPLITS: u32 = 3;
 
 /// How far a chart reaches around each vertex, in lengths of the longest edge of its
 /// quads: room to move in.
@@ -218,7 +227,7 @@ pub(super) fn untangle_in_charts(
             .map(|v| ring[v] < depth && slides.freedom(v) == 2)
             .collect();
         for elements in regions(quad, &movable) {
-            kept |= untangle_region_in_chart(quad, surface, &movable, &elements, rounds);
+            kept |= untangle_region_or_parts(quad, surface, &movable, &elements, rounds, SPLITS);
         }
     }
     kept
@@ -252,15 +261,88 @@ fn regions(quad: &QuadMesh, movable: &[bool]) -> Vec<Vec<u32>> {
     regions
 }
 
+/// [`untangle_region_in_chart`], or where the surface under the region is no disc (a
+/// region round a thin part of the shape), its two halves in turn, each with the other
+/// fixed (at most `splits` times halved). The halves are the region's moving vertices
+/// nearer to and further from its first one, in quad rings: of a region round a tube,
+/// two arcs.
+fn untangle_region_or_parts(
+    quad: &mut QuadMesh,
+    surface: &TriMesh,
+    movable: &[bool],
+    elements: &[u32],
+    rounds: u32,
+    splits: u32,
+) -> bool {
+    if let Some(kept) = untangle_region_in_chart(quad, surface, movable, elements, rounds) {
+        return kept;
+    }
+    if splits == 0 {
+        return false;
+    }
+    // Quad rings from the region's first moving vertex.
+    let mut near: HashMap<u32, Vec<u32>> = HashMap::new();
+    for &k in elements {
+        let q = quad.quads[k as usize];
+        for &v in &q {
+            near.entry(v)
+                .or_default()
+                .extend(q.iter().filter(|&&w| w != v));
+        }
+    }
+    let Some(&start) = elements
+        .iter()
+        .flat_map(|&k| quad.quads[k as usize])
+        .filter(|&v| movable[v as usize])
+        .collect::<Vec<u32>>()
+        .iter()
+        .min()
+    else {
+        return false;
+    };
+    let mut distance: HashMap<u32, usize> = HashMap::from([(start, 0)]);
+    let mut order = vec![start];
+    let mut i = 0;
+    while i < order.len() {
+        let v = order[i];
+        i += 1;
+        let d = distance[&v];
+        for &w in near.get(&v).map_or(&[][..], |n| n.as_slice()) {
+            if movable[w as usize] && !distance.contains_key(&w) {
+                distance.insert(w, d + 1);
+                order.push(w);
+            }
+        }
+    }
+    if order.len() < 2 {
+        return false;
+    }
+    let median = distance[&order[order.len() / 2]];
+    let mut kept = false;
+    for nearer in [true, false] {
+        let mut half = vec![false; movable.len()];
+        for (&v, &d) in &distance {
+            half[v as usize] = (d < median) == nearer;
+        }
+        let part: Vec<u32> = elements
+            .iter()
+            .copied()
+            .filter(|&k| quad.quads[k as usize].iter().any(|&v| half[v as usize]))
+            .collect();
+        kept |= untangle_region_or_parts(quad, surface, &half, &part, rounds, splits - 1);
+    }
+    kept
+}
+
 /// [`untangle_in_charts`] for one region: its quads `elements`, whose `movable` vertices
-/// move.
+/// move. Whether that was kept; None if the surface under the region is no disc.
 fn untangle_region_in_chart(
     quad: &mut QuadMesh,
     surface: &TriMesh,
     movable: &[bool],
     elements: &[u32],
     rounds: u32,
-) -> bool {
+) -> Option<bool> {
     let mut local: HashMap<u32, u32> = HashMap::new();
     let mut vertices: Vec<u32> = Vec::new();
     for &k in elements {
@@ -289,16 +371,11 @@ fn untangle_region_in_chart(
         .zip(&reach)
         .map(|(&v, &r)| (quad.positions[v as usize], quad.anchors[v as usize], r))
         .collect();
-    let Some(chart) = Chart::around(surface, &seeds) else {
-        return false;
-    };
-    let Some(uv) = seeds
+    let chart = Chart::around(surface, &seeds)?;
+    let uv = seeds
         .iter()
         .map(|&(p, f, _)| chart.to_uv(surface, p, f))
-        .collect::<Option<Vec<DVec2>>>()
-    else {
-        return false;
-    };
+        .collect::<Option<Vec<DVec2>>>()?;
     let flat = |l: u32| uv[l as usize].extend(0.0);
     let quads: Vec<[u32; 4]> = elements
         .iter()
@@ -310,7 +387,7 @@ fn untangle_region_in_chart(
         .collect();
     let h = sizes.iter().sum::<f64>() / sizes.len().max(1) as f64;
     if h <= 0.0 || !h.is_finite() {
-        return false;
+        return Some(false);
     }
     let mut n_params = 0;
     let offset = vertices
@@ -340,6 +417,7 @@ fn untangle_region_in_chart(
     let saved: Vec<(DVec3, u32)> = seeds.iter().map(|&(p, f, _)| (p, f)).collect();
     let mut best = (start, saved.clone());
     let mut eps = (1e-12 + 0.04 * problem.least_det().min(0.0).powi(2)).sqrt();
+    let mut since_best = 0;
     for _ in 0..rounds {
         problem.eps = eps;
         let e_before = problem.energy(&vec![0.0; problem.n_params], None);
@@ -373,10 +451,13 @@ fn untangle_region_in_chart(
         let now = count(quad);
         if better(now, best.0) {
             best = (now, placed);
+            since_best = 0;
+        } else {
+            since_best += 1;
         }
         let converged = (e_before - e_after).abs() <= 1e-6 * e_after.abs();
         eps = next_eps(eps, d_min, e_before, e_after);
-        if d_min > 0.0 && converged {
+        if (d_min > 0.0 && converged) || since_best >= PATIENCE {
             break;
         }
     }
@@ -386,7 +467,7 @@ fn untangle_region_in_chart(
         quad.positions[v as usize] = p;
         quad.anchors[v as usize] = f;
     }
-    improved
+    Some(improved)
 }
 
 /// Whether `a` is better than `b`, both (inverted corners, least scaled Jacobian):

@@ -26,6 +26,9 @@ use crate::mesh::TriMesh;
 /// Corners at least this good (sin of the corner angle) may get worse, down to it.
 const MIN_JACOBIAN: f64 = 0.2;
 
+/// The most passes of the variational untangling (charts, then tangent planes).
+const FOLDOVER_PASSES: usize = 3;
+
 /// Corners at most this good (sin of the corner angle, about 3° from flat or folded)
 /// free the vertices around them from their feature lines: a degenerate quad is worse
 /// than a crease rounded off locally. (A patch corner of 180° at a node on a straight
@@ -50,8 +53,7 @@ struct Recipe {
 /// Relaxes the quad mesh on the surface as `options` say: global smoothing, unguarded
 /// smoothing, guarded smoothing, untangling, and then rounds of freeing vertices from
 /// feature lines around bad corners ([`release_and_untangle`]), and the variational
-/// untangling where corners are still inverted ([`foldover::untangle_in_charts`], then
-/// [`foldover::untangle`]). Where that
+/// untangling where corners are still inverted ([`foldover_passes`]). Where that
 /// leaves inverted or nearly flat corners, other recipes are tried from the placed
 /// grid, and the result with fewer inverted corners (then the better worst corner) is
 /// kept. Each recipe is judged after its own release rounds and untangling.
@@ -90,11 +92,8 @@ pub(super) fn relax(
             release_and_untangle(quad, surface, &mut freed, &stars, options);
         }
         // What the local moves cannot undo, all the vertices around it at once.
-        if options.foldover_rounds > 0 && inverted_corners(quad, surface).0 > 0 {
-            foldover::untangle_in_charts(quad, surface, &freed, &stars, options.foldover_rounds);
-            if inverted_corners(quad, surface).0 > 0 {
-                foldover::untangle(quad, surface, &freed, &stars, options.foldover_rounds);
-            }
+        if options.foldover_rounds > 0 {
+            foldover_passes(quad, surface, &freed, &stars, options.foldover_rounds);
         }
         inverted_corners(quad, surface)
     };
@@ -200,6 +199,35 @@ fn release_and_untangle(
         options.relax_iterations,
     );
     untangle::untangle(quad, surface, slides, stars, options.untangle_sweeps);
+}
+
+/// The variational untangling where corners are inverted: in charts, then in tangent
+/// planes for what is left, and so on while a pass removes inverted corners (at most
+/// [`FOLDOVER_PASSES`] passes of both). Each way moves vertices the other cannot: the
+/// charts where the surface under a region is a disc, exactly; the tangent planes
+/// anywhere, approximately.
+fn foldover_passes(
+    quad: &mut QuadMesh,
+    surface: &TriMesh,
+    slides: &Slides,
+    stars: &Stars,
+    rounds: u32,
+) {
+    let mut count = inverted_corners(quad, surface).0;
+    for _ in 0..FOLDOVER_PASSES {
+        if count == 0 {
+            return;
+        }
+        let before = count;
+        foldover::untangle_in_charts(quad, surface, slides, stars, rounds);
+        if inverted_corners(quad, surface).0 > 0 {
+            foldover::untangle(quad, surface, slides, stars, rounds);
+        }
+        count = inverted_corners(quad, surface).0;
+        if count >= before {
+            return;
+        }
+    }
 }
 
 /// How many quad corners are inverted (scaled Jacobian ≤ 0), and the smallest scaled
