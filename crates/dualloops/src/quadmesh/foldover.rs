@@ -39,7 +39,7 @@
 //!
 //! The two ways alternate ([`super::relax`]), since each opens folds the other cannot.
 //!
-//! Limits: on elk 30 of 217 inverted corners are left, on botijo 109 of 662. They are in
+//! Limits: on elk 34 of 217 inverted corners are left, on botijo 106 of 662. They are in
 //! patches that are degenerate in the layout itself (opposite sides of very different
 //! lengths), whose regions cannot be opened with their outer ring fixed, and in quads
 //! bent round thin parts, which are open in the flattening but not as measured about
@@ -428,10 +428,18 @@ fn untangle_region_in_chart(
         // leave it, the step is shortened.
         let mut placed = None;
         for _ in 0..8 {
+            // The vertices that do not move keep their places exactly.
             placed = problem
                 .positions(&x)
                 .iter()
-                .map(|p| inverse.locate_within(p.truncate()))
+                .zip(vertices.iter().zip(&saved))
+                .map(|(p, (&v, &kept))| {
+                    if movable[v as usize] {
+                        inverse.locate_within(p.truncate())
+                    } else {
+                        Some(kept)
+                    }
+                })
                 .collect::<Option<Vec<(DVec3, u32)>>>();
             if placed.is_some() {
                 break;
@@ -965,6 +973,95 @@ mod tests {
                 let (q, _) = super::super::relax::closest_point_near(&surface, f, *p);
                 assert!(q.distance(*p) < 1e-9, "bend {bend}: {p} is off the surface");
             }
+        }
+    }
+
+    /// A grid round an open cylinder, its rims fixed and five vertices of its middle row
+    /// mirrored about the middle one: the region of 8 rings around the inverted corners
+    /// runs all the way round, so the surface under it is an annulus, no disc. Its halves
+    /// are discs, and the untangling in them opens the corners, every vertex staying on
+    /// the surface and the rims in place.
+    #[test]
+    fn untangles_round_a_cylinder_in_halves() {
+        use super::super::slide::Slide;
+        use crate::features::Features;
+        let (around, rows) = (16u32, 8u32);
+        let step = std::f64::consts::TAU / f64::from(around);
+        let point = |t: f64, z: f64| DVec3::new(t.cos(), t.sin(), z);
+        let at = |i: u32, j: u32| j * around + i % around;
+        let mut points = Vec::new();
+        for j in 0..=rows {
+            for i in 0..around {
+                points.push(point(f64::from(i) * step, f64::from(j) * 0.4));
+            }
+        }
+        let mut triangles = Vec::new();
+        let mut quads = Vec::new();
+        for j in 0..rows {
+            for i in 0..around {
+                let [a, b, c, d] = [at(i, j), at(i + 1, j), at(i + 1, j + 1), at(i, j + 1)];
+                triangles.push([a, b, c]);
+                triangles.push([a, c, d]);
+                quads.push([a, b, c, d]);
+            }
+        }
+        let surface = TriMesh::new(points.clone(), triangles).expect("a cylinder");
+        // Each vertex anchored on a triangle of the cell above it (below, on the top rim).
+        let anchor =
+            |i: u32, j: u32| 2 * (j.min(rows - 1) * around + i % around) + u32::from(j == rows);
+        let mut positions = points;
+        let mut anchors: Vec<u32> = (0..=rows)
+            .flat_map(|j| (0..around).map(move |i| anchor(i, j)))
+            .collect();
+        for i in 6..=10 {
+            let v = at(i, 4) as usize;
+            positions[v] = point(f64::from(16 - i) * step, 1.6);
+            anchors[v] = anchor(16 - i, 4);
+        }
+        let mut quad = QuadMesh {
+            positions,
+            anchors,
+            quads,
+            quad_patch: vec![0; (around * rows) as usize],
+            nodes: 0,
+            loop_resolution: Vec::new(),
+            edge_length: 0.4,
+            tutte_patches: 0,
+            refused_moves: 0,
+        };
+        for v in 0..quad.positions.len() {
+            let (p, f) = super::super::relax::closest_point_near(
+                &surface,
+                quad.anchors[v],
+                quad.positions[v],
+            );
+            quad.positions[v] = p;
+            quad.anchors[v] = f;
+        }
+        let mut slides = Slides::free(
+            quad.positions.len(),
+            &surface,
+            &Features::none(&surface),
+            &[],
+        );
+        let rims: Vec<usize> = (0..around)
+            .flat_map(|i| [at(i, 0) as usize, at(i, rows) as usize])
+            .collect();
+        for &v in &rims {
+            slides.set(v, Slide::Fixed);
+        }
+        let before = inverted(&quad, &surface);
+        assert!(before >= 8, "the mirror inverts corners: {before}");
+        let kept = quad.positions.clone();
+        let stars = Stars::new(&quad);
+        assert!(untangle_in_charts(&mut quad, &surface, &slides, &stars, 40));
+        assert_eq!(inverted(&quad, &surface), 0, "{before} before");
+        for &v in &rims {
+            assert_eq!(quad.positions[v], kept[v]);
+        }
+        for (p, &f) in quad.positions.iter().zip(&quad.anchors) {
+            let (q, _) = super::super::relax::closest_point_near(&surface, f, *p);
+            assert!(q.distance(*p) < 1e-9, "{p} is off the surface");
         }
     }
 }
