@@ -847,12 +847,48 @@ mod tests {
         }
     }
 
+    /// A quad mesh of `quads` on `surface`, its points moved onto the surface near their
+    /// `anchors`, with every vertex free but those of `fixed`.
+    fn placed_on(
+        surface: &TriMesh,
+        positions: Vec<DVec3>,
+        anchors: Vec<u32>,
+        quads: Vec<[u32; 4]>,
+        fixed: &[usize],
+    ) -> (QuadMesh, Slides) {
+        use super::super::slide::Slide;
+        use crate::features::Features;
+        let mut quad = QuadMesh {
+            positions,
+            anchors,
+            quad_patch: vec![0; quads.len()],
+            quads,
+            nodes: 0,
+            loop_resolution: Vec::new(),
+            edge_length: 1.0,
+            tutte_patches: 0,
+            refused_moves: 0,
+        };
+        for v in 0..quad.positions.len() {
+            let (p, f) = super::super::relax::closest_point_near(
+                surface,
+                quad.anchors[v],
+                quad.positions[v],
+            );
+            quad.positions[v] = p;
+            quad.anchors[v] = f;
+        }
+        let mut slides = Slides::free(quad.positions.len(), surface, &Features::none(surface), &[]);
+        for &v in fixed {
+            slides.set(v, Slide::Fixed);
+        }
+        (quad, slides)
+    }
+
     /// A 7 × 7 grid of quads on a square bent by `bend` (z = bend · x²), the grid's
     /// rim fixed and its middle 3 × 3 vertices turned half a turn about the centre (a
     /// tangle of inverted corners): the surface, the quads, their slides and the rim.
     fn twisted_grid(bend: f64) -> (TriMesh, QuadMesh, Slides, Vec<usize>) {
-        use super::super::slide::Slide;
-        use crate::features::Features;
         let n = 7u32;
         let lift = |x: f64, y: f64| DVec3::new(x, y, bend * (x - 3.5).powi(2));
         let mut points = Vec::new();
@@ -886,41 +922,12 @@ mod tests {
                 positions[v] = lift(7.0 - p.x + 0.1, 7.0 - p.y + 0.05);
             }
         }
-        let mut quad = QuadMesh {
-            positions,
-            anchors,
-            quads,
-            quad_patch: vec![0; (n * n) as usize],
-            nodes: 0,
-            loop_resolution: Vec::new(),
-            edge_length: 1.0,
-            tutte_patches: 0,
-            refused_moves: 0,
-        };
-        // Anchors where the points are.
-        for v in 0..quad.positions.len() {
-            let (p, f) = super::super::relax::closest_point_near(
-                &surface,
-                quad.anchors[v],
-                quad.positions[v],
-            );
-            quad.positions[v] = p;
-            quad.anchors[v] = f;
-        }
-        let mut slides = Slides::free(
-            quad.positions.len(),
-            &surface,
-            &Features::none(&surface),
-            &[],
-        );
         let rim: Vec<usize> = (0..=n)
             .flat_map(|j| (0..=n).map(move |i| (i, j)))
             .filter(|&(i, j)| i == 0 || j == 0 || i == n || j == n)
             .map(|(i, j)| at(i, j) as usize)
             .collect();
-        for &v in &rim {
-            slides.set(v, Slide::Fixed);
-        }
+        let (quad, slides) = placed_on(&surface, positions, anchors, quads, &rim);
         (surface, quad, slides, rim)
     }
 
@@ -983,8 +990,6 @@ mod tests {
     /// the surface and the rims in place.
     #[test]
     fn untangles_round_a_cylinder_in_halves() {
-        use super::super::slide::Slide;
-        use crate::features::Features;
         let (around, rows) = (16u32, 8u32);
         let step = std::f64::consts::TAU / f64::from(around);
         let point = |t: f64, z: f64| DVec3::new(t.cos(), t.sin(), z);
@@ -1018,38 +1023,10 @@ mod tests {
             positions[v] = point(f64::from(16 - i) * step, 1.6);
             anchors[v] = anchor(16 - i, 4);
         }
-        let mut quad = QuadMesh {
-            positions,
-            anchors,
-            quads,
-            quad_patch: vec![0; (around * rows) as usize],
-            nodes: 0,
-            loop_resolution: Vec::new(),
-            edge_length: 0.4,
-            tutte_patches: 0,
-            refused_moves: 0,
-        };
-        for v in 0..quad.positions.len() {
-            let (p, f) = super::super::relax::closest_point_near(
-                &surface,
-                quad.anchors[v],
-                quad.positions[v],
-            );
-            quad.positions[v] = p;
-            quad.anchors[v] = f;
-        }
-        let mut slides = Slides::free(
-            quad.positions.len(),
-            &surface,
-            &Features::none(&surface),
-            &[],
-        );
         let rims: Vec<usize> = (0..around)
             .flat_map(|i| [at(i, 0) as usize, at(i, rows) as usize])
             .collect();
-        for &v in &rims {
-            slides.set(v, Slide::Fixed);
-        }
+        let (mut quad, slides) = placed_on(&surface, positions, anchors, quads, &rims);
         let before = inverted(&quad, &surface);
         assert!(before >= 8, "the mirror inverts corners: {before}");
         let kept = quad.positions.clone();
