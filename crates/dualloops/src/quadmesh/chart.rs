@@ -1,7 +1,6 @@
-//! A chart of the surface: a disc of its triangles around some points, flattened onto
-//! the disc inscribed in the unit square (boundary by arc length on the circle, inside
-//! harmonic, or Tutte's embedding where the cotangent map folds a triangle), with the
-//! maps both ways. Quad vertices moved in a chart land exactly on the surface when
+//! A chart of the surface: a disc of its triangles around some points, flattened into
+//! the unit square (least squares conformal, or where that folds a triangle harmonic
+//! onto the inscribed circle, its boundary by arc length), with the maps both ways. Quad vertices moved in a chart land exactly on the surface when
 //! mapped back, which moves in tangent planes projected afterwards do not.
 
 use std::collections::HashMap;
@@ -160,46 +159,6 @@ impl Chart {
             return None; // more than one boundary loop
         }
         let nv = vertex.len();
-        let mut uv = vec![DVec2::ZERO; nv];
-        let mut interior = vec![0u32; nv];
-        let mut cum = Vec::with_capacity(boundary + 1);
-        cum.push(0.0);
-        for &h in &cycle {
-            let len = surface.halfedge_vector(h).length();
-            cum.push(cum.last().copied().unwrap_or(0.0) + len);
-        }
-        let total = cum[boundary].max(f64::MIN_POSITIVE);
-        for (k, &h) in cycle.iter().enumerate() {
-            let l = local_vertex[&surface.tail(h)] as usize;
-            let a = std::f64::consts::TAU * cum[k] / total;
-            uv[l] = DVec2::new(0.5 + 0.5 * a.cos(), 0.5 + 0.5 * a.sin());
-            interior[l] = NONE;
-        }
-        let mut n_interior = 0u32;
-        for i in interior.iter_mut().filter(|i| **i != NONE) {
-            *i = n_interior;
-            n_interior += 1;
-        }
-        if n_interior > 0 {
-            let pos = |l: u32| surface.position(vertex[l as usize]);
-            let n = n_interior as usize;
-            let fill = |cotangent: bool, uv: &mut [DVec2]| -> Option<()> {
-                let solved = harmonic_uv(&pos, &triangles, uv, &interior, n, cotangent).ok()?;
-                for l in 0..nv {
-                    if interior[l] != NONE {
-                        uv[l] = solved[interior[l] as usize];
-                    }
-                }
-                Some(())
-            };
-            let mut cotan = uv.clone();
-            fill(true, &mut cotan)?;
-            if folds(&triangles, &cotan) {
-                fill(false, &mut uv)?;
-            } else {
-                uv = cotan;
-            }
-        }
         // Conformal where that folds nothing: corners keep their angles, which the
         // harmonic map onto a circle does not for a long region.
         let pos = |l: u32| surface.position(vertex[l as usize]);
@@ -208,11 +167,10 @@ impl Chart {
             local_vertex[&surface.tail(cycle[0])],
             local_vertex[&surface.tail(cycle[far])],
         ];
-        if let Some(conformal) = least_squares_conformal(&pos, &triangles, nv, pins)
-            && !folds(&triangles, &conformal)
-        {
-            uv = into_unit_square(conformal);
-        }
+        let uv = match least_squares_conformal(&pos, &triangles, nv, pins) {
+            Some(conformal) if !folds(&triangles, &conformal) => into_unit_square(conformal),
+            _ => onto_circle(surface, &triangles, &vertex, &local_vertex, &cycle)?,
+        };
         let local = faces
             .iter()
             .enumerate()
@@ -260,6 +218,61 @@ impl Chart {
         let t = self.triangles[i as usize].map(|l| self.uv[l as usize]);
         Some(t[0] * (1.0 - u - w) + t[1] * u + t[2] * w)
     }
+}
+
+/// The harmonic map of a disc of `triangles` (local vertices of surface vertices
+/// `vertex`, numbered by `local_vertex`) onto the circle inscribed in the unit square,
+/// its boundary half-edges `cycle` by arc length: cotangent weights, or uniform ones
+/// (Tutte's embedding, which cannot fold) where the cotangent map folds a triangle.
+fn onto_circle(
+    surface: &TriMesh,
+    triangles: &[[u32; 3]],
+    vertex: &[u32],
+    local_vertex: &HashMap<u32, u32>,
+    cycle: &[u32],
+) -> Option<Vec<DVec2>> {
+    let (nv, boundary) = (vertex.len(), cycle.len());
+    let pos = |l: u32| surface.position(vertex[l as usize]);
+    let mut uv = vec![DVec2::ZERO; nv];
+    let mut interior = vec![0u32; nv];
+    let mut cum = Vec::with_capacity(boundary + 1);
+    cum.push(0.0);
+    for &h in cycle {
+        let len = surface.halfedge_vector(h).length();
+        cum.push(cum.last().copied().unwrap_or(0.0) + len);
+    }
+    let total = cum[boundary].max(f64::MIN_POSITIVE);
+    for (k, &h) in cycle.iter().enumerate() {
+        let l = local_vertex[&surface.tail(h)] as usize;
+        let a = std::f64::consts::TAU * cum[k] / total;
+        uv[l] = DVec2::new(0.5 + 0.5 * a.cos(), 0.5 + 0.5 * a.sin());
+        interior[l] = NONE;
+    }
+    let mut n_interior = 0u32;
+    for i in interior.iter_mut().filter(|i| **i != NONE) {
+        *i = n_interior;
+        n_interior += 1;
+    }
+    if n_interior > 0 {
+        let n = n_interior as usize;
+        let fill = |cotangent: bool, uv: &mut [DVec2]| -> Option<()> {
+            let solved = harmonic_uv(&pos, triangles, uv, &interior, n, cotangent).ok()?;
+            for l in 0..nv {
+                if interior[l] != NONE {
+                    uv[l] = solved[interior[l] as usize];
+                }
+            }
+            Some(())
+        };
+        let mut cotan = uv.clone();
+        fill(true, &mut cotan)?;
+        if folds(triangles, &cotan) {
+            fill(false, &mut uv)?;
+        } else {
+            uv = cotan;
+        }
+    }
+    Some(uv)
 }
 
 /// The least squares conformal map (Lévy et al. 2002) of `triangles` (`nv` local

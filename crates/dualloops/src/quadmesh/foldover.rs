@@ -203,9 +203,10 @@ pub(super) fn untangle(
 
 /// Like [`untangle`], but each connected region of moving vertices moves in a chart of
 /// the surface under it ([`Chart`]), where the energy is exact and the result lies on
-/// the surface without a projection. Where a region's surface is no disc, the regions
-/// of fewer rings around the corners still inverted are tried (the rest is left for
-/// [`untangle`]). Only free vertices move (those on feature lines stay). Each
+/// the surface without a projection. Where a region's surface is no disc, its halves
+/// are tried ([`untangle_region_or_parts`]), and then the regions of fewer rings around
+/// the corners still inverted (the rest is left for [`untangle`]). Only free vertices
+/// move (those on feature lines stay). Each
 /// region's result is kept only if it has fewer inverted corners by the true measure
 /// (or as many, with a better worst one). Returns whether any region was kept.
 pub(super) fn untangle_in_charts(
@@ -290,12 +291,10 @@ fn untangle_region_or_parts(
                 .extend(q.iter().filter(|&&w| w != v));
         }
     }
-    let Some(&start) = elements
+    let Some(start) = elements
         .iter()
         .flat_map(|&k| quad.quads[k as usize])
         .filter(|&v| movable[v as usize])
-        .collect::<Vec<u32>>()
-        .iter()
         .min()
     else {
         return false;
@@ -961,6 +960,23 @@ mod tests {
         }
     }
 
+    /// Asserts that the vertices `fixed` are where `before` has them and that every
+    /// vertex lies on the surface (within 1e-9 of it near its anchor).
+    fn assert_kept_and_on_surface(
+        quad: &QuadMesh,
+        surface: &TriMesh,
+        fixed: &[usize],
+        before: &[DVec3],
+    ) {
+        for &v in fixed {
+            assert_eq!(quad.positions[v], before[v], "fixed vertex {v} moved");
+        }
+        for (p, &f) in quad.positions.iter().zip(&quad.anchors) {
+            let (q, _) = super::super::relax::closest_point_near(surface, f, *p);
+            assert!(q.distance(*p) < 1e-9, "{p} is off the surface");
+        }
+    }
+
     /// The twisted grid on flat and bent squares: the untangling in a chart leaves no
     /// corner inverted, does not move the rim, and leaves every vertex on the surface
     /// (on its anchor triangle).
@@ -973,13 +989,7 @@ mod tests {
             let stars = Stars::new(&quad);
             assert!(untangle_in_charts(&mut quad, &surface, &slides, &stars, 40));
             assert_eq!(inverted(&quad, &surface), 0, "bend {bend}");
-            for &v in &rim {
-                assert_eq!(quad.positions[v], before[v]);
-            }
-            for (p, &f) in quad.positions.iter().zip(&quad.anchors) {
-                let (q, _) = super::super::relax::closest_point_near(&surface, f, *p);
-                assert!(q.distance(*p) < 1e-9, "bend {bend}: {p} is off the surface");
-            }
+            assert_kept_and_on_surface(&quad, &surface, &rim, &before);
         }
     }
 
@@ -1033,12 +1043,6 @@ mod tests {
         let stars = Stars::new(&quad);
         assert!(untangle_in_charts(&mut quad, &surface, &slides, &stars, 40));
         assert_eq!(inverted(&quad, &surface), 0, "{before} before");
-        for &v in &rims {
-            assert_eq!(quad.positions[v], kept[v]);
-        }
-        for (p, &f) in quad.positions.iter().zip(&quad.anchors) {
-            let (q, _) = super::super::relax::closest_point_near(&surface, f, *p);
-            assert!(q.distance(*p) < 1e-9, "{p} is off the surface");
-        }
+        assert_kept_and_on_surface(&quad, &surface, &rims, &kept);
     }
 }

@@ -220,10 +220,11 @@ fn foldover_passes(
         }
         let before = count;
         foldover::untangle_in_charts(quad, surface, slides, stars, rounds);
-        if inverted_corners(quad, surface).0 > 0 {
-            foldover::untangle(quad, surface, slides, stars, rounds);
-        }
         count = inverted_corners(quad, surface).0;
+        if count > 0 {
+            foldover::untangle(quad, surface, slides, stars, rounds);
+            count = inverted_corners(quad, surface).0;
+        }
         if count >= before {
             return;
         }
