@@ -64,6 +64,8 @@ struct Recipe {
 ///   smoothing alone (as many sweeps as both smoothings): on surfaces with sharp creases
 ///   the unguarded smoothing can pull a region into a configuration the local
 ///   untangling cannot undo (casting without features: 13 inverted corners, 2 so).
+///   It goes on to the variational untangling only if its local steps leave fewer
+///   inverted corners than the full recipe's did.
 /// - Then the global steps without the unguarded smoothing, which on long sliver
 ///   patches (thin parts of botijo and elk) drags grid lines past each other (elk: 292
 ///   inverted corners, 139 so).
@@ -76,7 +78,9 @@ pub(super) fn relax(
     let stars = Stars::new(quad);
     let all: Vec<u32> = (0..quad.positions.len() as u32).collect();
     let placed = (quad.positions.clone(), quad.anchors.clone());
-    let run = |quad: &mut QuadMesh, recipe: Recipe| {
+    // A recipe's result, and how many corners its local steps left inverted. The
+    // variational untangling runs only where those are fewer than `bar`.
+    let run = |quad: &mut QuadMesh, recipe: Recipe, bar: usize| {
         quad.positions.clone_from(&placed.0);
         quad.anchors.clone_from(&placed.1);
         quad.refused_moves = 0;
@@ -92,17 +96,18 @@ pub(super) fn relax(
             release_and_untangle(quad, surface, &mut freed, &stars, options);
         }
         // What the local moves cannot undo, all the vertices around it at once.
-        if options.foldover_rounds > 0 {
+        let local = inverted_corners(quad, surface).0;
+        if options.foldover_rounds > 0 && local < bar {
             foldover_passes(quad, surface, &freed, &stars, options.foldover_rounds);
         }
-        inverted_corners(quad, surface)
+        (inverted_corners(quad, surface), local)
     };
     let full = Recipe {
         global: true,
         free_sweeps: options.smooth_iterations,
         guarded_sweeps: options.relax_iterations,
     };
-    let mut best = run(quad, full);
+    let (mut best, full_local) = run(quad, full, usize::MAX);
     // Done when no corner is inverted or nearly flat.
     let good = |r: (usize, f64)| r.0 == 0 && r.1 > RELEASE_JACOBIAN;
     if good(best) || options.smooth_iterations == 0 {
@@ -117,18 +122,22 @@ pub(super) fn relax(
         free_sweeps: 0,
         guarded_sweeps: options.smooth_iterations + options.relax_iterations,
     };
+    // The guarded smoothing alone is for where the unguarded one leaves a tangle the
+    // local steps cannot undo: it goes on to the variational untangling only if its
+    // local steps left fewer inverted corners than the full recipe's (elk: 701 against
+    // 302, and 265 against 34 after it, 38 s for nothing).
     let recipes = if best.0 > 0 && best.0 * 500 <= quad.quads.len() {
-        vec![guarded_only, without_free]
+        vec![(guarded_only, full_local), (without_free, usize::MAX)]
     } else {
-        vec![without_free]
+        vec![(without_free, usize::MAX)]
     };
     let mut kept = (
         quad.positions.clone(),
         quad.anchors.clone(),
         quad.refused_moves,
     );
-    for recipe in recipes {
-        let result = run(quad, recipe);
+    for (recipe, bar) in recipes {
+        let (result, _) = run(quad, recipe, bar);
         if result.0 < best.0 || (result.0 == best.0 && result.1 > best.1) {
             best = result;
             kept = (
