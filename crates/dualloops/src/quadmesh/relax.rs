@@ -169,9 +169,9 @@ fn release_and_untangle(
     }
     let bad: Vec<usize> = (0..quad.quads.len())
         .filter(|&k| {
-            quad.corners(surface, k)
+            quad.jacobians(surface, k)
                 .iter()
-                .any(|c| c.0 <= RELEASE_JACOBIAN)
+                .any(|&jac| jac <= RELEASE_JACOBIAN)
         })
         .collect();
     if bad.is_empty() {
@@ -433,7 +433,7 @@ pub(super) fn star_edge(quad: &QuadMesh, quads: &[u32], v: usize) -> f64 {
 fn star_quality(quad: &QuadMesh, surface: &TriMesh, quads: &[u32]) -> (f64, f64) {
     let (mut min, mut soft) = (f64::INFINITY, 0.0);
     for &k in quads {
-        for (jac, _) in quad.corners(surface, k as usize) {
+        for jac in quad.jacobians(surface, k as usize) {
             min = min.min(jac);
             soft += jac.min(MIN_JACOBIAN);
         }

@@ -168,9 +168,9 @@ fn star_minima(quad: &QuadMesh, surface: &TriMesh, quads: &[u32], v: usize) -> (
     let (mut own, mut all) = (f64::INFINITY, f64::INFINITY);
     for &k in quads {
         let q = quad.quads[k as usize];
-        let corners = quad.corners(surface, k as usize);
+        let corners = quad.jacobians(surface, k as usize);
         let j = q.iter().position(|&w| w as usize == v).unwrap_or(0);
-        for (i, &(jac, _)) in corners.iter().enumerate() {
+        for (i, &jac) in corners.iter().enumerate() {
             all = all.min(jac);
             if i != (j + 2) % 4 {
                 own = own.min(jac);
