@@ -857,17 +857,7 @@ mod tests {
     ) -> (QuadMesh, Slides) {
         use super::super::slide::Slide;
         use crate::features::Features;
-        let mut quad = QuadMesh {
-            positions,
-            anchors,
-            quad_patch: vec![0; quads.len()],
-            quads,
-            nodes: 0,
-            loop_resolution: Vec::new(),
-            edge_length: 1.0,
-            tutte_patches: 0,
-            refused_moves: 0,
-        };
+        let mut quad = QuadMesh::bare(positions, anchors, quads);
         for v in 0..quad.positions.len() {
             let (p, f) = super::super::relax::closest_point_near(
                 surface,

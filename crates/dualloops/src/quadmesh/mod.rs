@@ -658,3 +658,98 @@ fn corner_measures(p: [DVec3; 4], surface_normal: DVec3, angles: bool) -> [(f64,
         (sign * jac, angle)
     })
 }
+
+#[cfg(test)]
+impl QuadMesh {
+    /// The quads `quads` at `positions`, anchored on `anchors`, all in patch 0 and with
+    /// no nodes, for tests.
+    pub(super) fn bare(positions: Vec<DVec3>, anchors: Vec<u32>, quads: Vec<[u32; 4]>) -> Self {
+        QuadMesh {
+            positions,
+            anchors,
+            quad_patch: vec![0; quads.len()],
+            quads,
+            nodes: 0,
+            loop_resolution: Vec::new(),
+            edge_length: 1.0,
+            tutte_patches: 0,
+            refused_moves: 0,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The relaxation reads corners through [`QuadMesh::jacobians`] where it needs no
+    /// angle, and must see exactly what [`QuadMesh::corners`] reports: the same bits on
+    /// random quads, folded, bent and degenerate ones among them.
+    #[test]
+    fn jacobians_are_the_corners_scaled_jacobians_bit_for_bit() {
+        let mut seed = 0x2545f4914f6cdd1du64;
+        let mut unit = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        // A bumpy grid of triangles to anchor the quads on.
+        let n = 6u32;
+        let mut points = Vec::new();
+        for j in 0..=n {
+            for i in 0..=n {
+                points.push(DVec3::new(f64::from(i), f64::from(j), unit() - 0.5));
+            }
+        }
+        let at = |i: u32, j: u32| j * (n + 1) + i;
+        let mut triangles = Vec::new();
+        for j in 0..n {
+            for i in 0..n {
+                triangles.push([at(i, j), at(i + 1, j), at(i + 1, j + 1)]);
+                triangles.push([at(i, j), at(i + 1, j + 1), at(i, j + 1)]);
+            }
+        }
+        let surface = TriMesh::new(points, triangles).expect("a valid grid");
+        let nf = surface.n_faces() as f64;
+        let mut positions = Vec::new();
+        let mut anchors = Vec::new();
+        let mut quads = Vec::new();
+        for k in 0..500u32 {
+            for c in 0..4 {
+                let p = DVec3::new(unit() * 6.0, unit() * 6.0, unit() - 0.5);
+                // Some quads with two corners at one point, to reach the degenerate case.
+                let p = if k % 25 == 0 && c == 3 {
+                    positions[positions.len() - 1]
+                } else {
+                    p
+                };
+                positions.push(p);
+                anchors.push(((unit() * nf) as u32).min(nf as u32 - 1));
+            }
+            quads.push([4 * k, 4 * k + 1, 4 * k + 2, 4 * k + 3]);
+        }
+        let quad = QuadMesh::bare(positions, anchors, quads);
+        let (mut inverted, mut open) = (0, 0);
+        for k in 0..quad.quads.len() {
+            let fast = quad.jacobians(&surface, k);
+            let full = quad.corners(&surface, k);
+            for i in 0..4 {
+                assert_eq!(
+                    fast[i].to_bits(),
+                    full[i].0.to_bits(),
+                    "quad {k} corner {i}"
+                );
+                if fast[i] <= 0.0 {
+                    inverted += 1;
+                } else {
+                    open += 1;
+                }
+            }
+        }
+        assert!(
+            inverted > 100 && open > 100,
+            "{inverted} inverted, {open} open"
+        );
+    }
+}
