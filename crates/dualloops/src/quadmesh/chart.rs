@@ -417,23 +417,11 @@ mod tests {
     #[test]
     fn a_flat_chart_is_a_similarity() {
         let n = 12u32;
-        let at = |i: u32, j: u32| j * (n + 1) + i;
-        let mut points = Vec::new();
-        for j in 0..=n {
-            for i in 0..=n {
-                // A skewed, rotated grid in a tilted plane.
-                let (x, y) = (i as f64 + 0.3 * j as f64, 0.8 * j as f64);
-                points.push(DVec3::new(x, 0.6 * y, 0.8 * y) + DVec3::new(0.0, 0.0, 0.1 * x));
-            }
-        }
-        let mut triangles = Vec::new();
-        for j in 0..n {
-            for i in 0..n {
-                triangles.push([at(i, j), at(i + 1, j), at(i + 1, j + 1)]);
-                triangles.push([at(i, j), at(i + 1, j + 1), at(i, j + 1)]);
-            }
-        }
-        let mesh = TriMesh::new(points, triangles).expect("a grid");
+        let mesh = super::super::grid_surface(n, |i, j| {
+            // A skewed, rotated grid in a tilted plane.
+            let (x, y) = (i as f64 + 0.3 * j as f64, 0.8 * j as f64);
+            DVec3::new(x, 0.6 * y, 0.8 * y) + DVec3::new(0.0, 0.0, 0.1 * x)
+        });
         let f = 2 * (6 * n + 6);
         let chart = Chart::around(&mesh, &[(mesh.face_centroid(f), f, 4.0)]).expect("a disc");
         let pairs: Vec<(u32, u32)> = (0..chart.vertex.len() as u32)

@@ -880,21 +880,11 @@ mod tests {
     fn twisted_grid(bend: f64) -> (TriMesh, QuadMesh, Slides, Vec<usize>) {
         let n = 7u32;
         let lift = |x: f64, y: f64| DVec3::new(x, y, bend * (x - 3.5).powi(2));
-        let mut points = Vec::new();
-        let mut triangles = Vec::new();
-        for j in 0..=n {
-            for i in 0..=n {
-                points.push(lift(i as f64, j as f64));
-            }
-        }
+        let surface = super::super::grid_surface(n, |i, j| lift(i as f64, j as f64));
+        let points: Vec<DVec3> = (0..surface.n_vertices() as u32)
+            .map(|v| surface.position(v))
+            .collect();
         let at = |i: u32, j: u32| j * (n + 1) + i;
-        for j in 0..n {
-            for i in 0..n {
-                triangles.push([at(i, j), at(i + 1, j), at(i + 1, j + 1)]);
-                triangles.push([at(i, j), at(i + 1, j + 1), at(i, j + 1)]);
-            }
-        }
-        let surface = TriMesh::new(points.clone(), triangles).expect("a valid grid");
         let quads: Vec<[u32; 4]> = (0..n)
             .flat_map(|j| {
                 (0..n).map(move |i| [at(i, j), at(i + 1, j), at(i + 1, j + 1), at(i, j + 1)])

@@ -659,6 +659,28 @@ fn corner_measures(p: [DVec3; 4], surface_normal: DVec3, angles: bool) -> [(f64,
     })
 }
 
+/// The n × n grid of points `lift(i, j)`, each cell split into two triangles along
+/// its diagonal from (i, j) to (i + 1, j + 1): vertex (i, j) is `j · (n + 1) + i`, and
+/// cell (i, j)'s triangles are `2 (j · n + i)` and the one after. For tests.
+#[cfg(test)]
+pub(super) fn grid_surface(n: u32, mut lift: impl FnMut(u32, u32) -> DVec3) -> TriMesh {
+    let at = |i: u32, j: u32| j * (n + 1) + i;
+    let mut points = Vec::new();
+    for j in 0..=n {
+        for i in 0..=n {
+            points.push(lift(i, j));
+        }
+    }
+    let mut triangles = Vec::new();
+    for j in 0..n {
+        for i in 0..n {
+            triangles.push([at(i, j), at(i + 1, j), at(i + 1, j + 1)]);
+            triangles.push([at(i, j), at(i + 1, j + 1), at(i, j + 1)]);
+        }
+    }
+    TriMesh::new(points, triangles).expect("a valid grid")
+}
+
 #[cfg(test)]
 impl QuadMesh {
     /// The quads `quads` at `positions`, anchored on `anchors`, all in patch 0 and with
@@ -695,22 +717,9 @@ mod tests {
             (seed >> 11) as f64 / (1u64 << 53) as f64
         };
         // A bumpy grid of triangles to anchor the quads on.
-        let n = 6u32;
-        let mut points = Vec::new();
-        for j in 0..=n {
-            for i in 0..=n {
-                points.push(DVec3::new(f64::from(i), f64::from(j), unit() - 0.5));
-            }
-        }
-        let at = |i: u32, j: u32| j * (n + 1) + i;
-        let mut triangles = Vec::new();
-        for j in 0..n {
-            for i in 0..n {
-                triangles.push([at(i, j), at(i + 1, j), at(i + 1, j + 1)]);
-                triangles.push([at(i, j), at(i + 1, j + 1), at(i, j + 1)]);
-            }
-        }
-        let surface = TriMesh::new(points, triangles).expect("a valid grid");
+        let surface = grid_surface(6, |i, j| {
+            DVec3::new(f64::from(i), f64::from(j), unit() - 0.5)
+        });
         let nf = surface.n_faces() as f64;
         let mut positions = Vec::new();
         let mut anchors = Vec::new();

@@ -96,11 +96,20 @@ pub(super) fn relax(
             release_and_untangle(quad, surface, &mut freed, &stars, options);
         }
         // What the local moves cannot undo, all the vertices around it at once.
-        let local = inverted_corners(quad, surface).0;
-        if options.foldover_rounds > 0 && local < bar {
-            foldover_passes(quad, surface, &freed, &stars, options.foldover_rounds);
-        }
-        (inverted_corners(quad, surface), local)
+        let local = inverted_corners(quad, surface);
+        let result = if options.foldover_rounds > 0 && local.0 < bar {
+            foldover_passes(
+                quad,
+                surface,
+                &freed,
+                &stars,
+                options.foldover_rounds,
+                local,
+            )
+        } else {
+            local
+        };
+        (result, local.0)
     };
     let full = Recipe {
         global: true,
@@ -214,30 +223,32 @@ fn release_and_untangle(
 /// planes for what is left, and so on while a pass removes inverted corners (at most
 /// [`FOLDOVER_PASSES`] passes of both). Each way moves vertices the other cannot: the
 /// charts where the surface under a region is a disc, exactly; the tangent planes
-/// anywhere, approximately.
+/// anywhere, approximately. `count` is [`inverted_corners`] now; the same after is
+/// returned.
 fn foldover_passes(
     quad: &mut QuadMesh,
     surface: &TriMesh,
     slides: &Slides,
     stars: &Stars,
     rounds: u32,
-) {
-    let mut count = inverted_corners(quad, surface).0;
+    mut count: (usize, f64),
+) -> (usize, f64) {
     for _ in 0..FOLDOVER_PASSES {
-        if count == 0 {
-            return;
+        if count.0 == 0 {
+            break;
         }
-        let before = count;
+        let before = count.0;
         foldover::untangle_in_charts(quad, surface, slides, stars, rounds);
-        count = inverted_corners(quad, surface).0;
-        if count > 0 {
+        count = inverted_corners(quad, surface);
+        if count.0 > 0 {
             foldover::untangle(quad, surface, slides, stars, rounds);
-            count = inverted_corners(quad, surface).0;
+            count = inverted_corners(quad, surface);
         }
-        if count >= before {
-            return;
+        if count.0 >= before {
+            break;
         }
     }
+    count
 }
 
 /// How many quad corners are inverted (scaled Jacobian ≤ 0), and the smallest scaled
