@@ -39,7 +39,8 @@
 //!
 //! The two ways alternate ([`super::relax`]), since each opens folds the other cannot.
 //!
-//! Limits: on elk 34 of 217 inverted corners are left, on botijo 106 of 662. They are in
+//! Limits: on elk 33 of 217 inverted corners are left, on botijo 97 of 662 (with the
+//! untangling through discs, module `disc`, before each pass). They are in
 //! patches that are degenerate in the layout itself (opposite sides of very different
 //! lengths), whose regions cannot be opened with their outer ring fixed, and in quads
 //! bent round thin parts, which are open in the flattening but not as measured about
@@ -216,19 +217,41 @@ pub(super) fn untangle_in_charts(
     stars: &Stars,
     rounds: u32,
 ) -> bool {
-    let nv = quad.positions.len();
-    let mut kept = false;
     // Where a region's surface is no disc (it reaches round a handle, or a part of the
     // shape thinner than its quads), smaller regions around the corners still inverted.
-    for depth in [RINGS, RINGS / 2, RINGS / 4] {
+    around_inverted(
+        quad,
+        surface,
+        stars,
+        &[RINGS, RINGS / 2, RINGS / 4],
+        |v| slides.freedom(v) == 2,
+        |quad, movable, elements| {
+            untangle_region_or_parts(quad, surface, movable, elements, rounds, SPLITS)
+        },
+    )
+}
+
+/// For each of `depths` in turn, the regions of the vertices within that many rings of
+/// quads around the corners inverted now ([`rings`]) that `free` lets move, each handed
+/// to `each` with the vertices that may move and its quads ([`regions`]). Returns
+/// whether `each` returned true for any.
+pub(super) fn around_inverted(
+    quad: &mut QuadMesh,
+    surface: &TriMesh,
+    stars: &Stars,
+    depths: &[usize],
+    free: impl Fn(usize) -> bool,
+    mut each: impl FnMut(&mut QuadMesh, &[bool], &[u32]) -> bool,
+) -> bool {
+    let nv = quad.positions.len();
+    let mut kept = false;
+    for &depth in depths {
         let Some(ring) = rings(quad, surface, stars, depth) else {
             break;
         };
-        let movable: Vec<bool> = (0..nv)
-            .map(|v| ring[v] < depth && slides.freedom(v) == 2)
-            .collect();
+        let movable: Vec<bool> = (0..nv).map(|v| ring[v] < depth && free(v)).collect();
         for elements in regions(quad, &movable) {
-            kept |= untangle_region_or_parts(quad, surface, &movable, &elements, rounds, SPLITS);
+            kept |= each(quad, &movable, &elements);
         }
     }
     kept
@@ -335,46 +358,22 @@ fn untangle_region_or_parts(
 
 /// [`untangle_in_charts`] for one region: its quads `elements`, whose `movable` vertices
 /// move. Whether that was kept; None if the surface under the region is no disc.
-fn untangle_region_in_chart(
+pub(super) fn untangle_region_in_chart(
     quad: &mut QuadMesh,
     surface: &TriMesh,
     movable: &[bool],
     elements: &[u32],
     rounds: u32,
 ) -> Option<bool> {
-    let mut local: HashMap<u32, u32> = HashMap::new();
-    let mut vertices: Vec<u32> = Vec::new();
-    for &k in elements {
-        for &v in &quad.quads[k as usize] {
-            local.entry(v).or_insert_with(|| {
-                vertices.push(v);
-                vertices.len() as u32 - 1
-            });
-        }
-    }
+    let RegionChart {
+        vertices,
+        local,
+        seeds,
+        chart,
+        uv,
+    } = RegionChart::new(quad, surface, elements)?;
     let edge =
         |q: [u32; 4], i: usize, p: &dyn Fn(u32) -> DVec3| p(q[i]).distance(p(q[(i + 1) % 4]));
-    // Each vertex's surface around it, as far as its quads' longest edge reaches.
-    let mut reach = vec![0.0f64; vertices.len()];
-    for &k in elements {
-        let q = quad.quads[k as usize];
-        let at = |v: u32| quad.positions[v as usize];
-        let longest = (0..4).map(|i| edge(q, i, &at)).fold(0.0, f64::max);
-        for v in q {
-            let r = &mut reach[local[&v] as usize];
-            *r = r.max(REACH * longest);
-        }
-    }
-    let seeds: Vec<(DVec3, u32, f64)> = vertices
-        .iter()
-        .zip(&reach)
-        .map(|(&v, &r)| (quad.positions[v as usize], quad.anchors[v as usize], r))
-        .collect();
-    let chart = Chart::around(surface, &seeds)?;
-    let uv = seeds
-        .iter()
-        .map(|&(p, f, _)| chart.to_uv(surface, p, f))
-        .collect::<Option<Vec<DVec2>>>()?;
     let flat = |l: u32| uv[l as usize].extend(0.0);
     let quads: Vec<[u32; 4]> = elements
         .iter()
@@ -477,16 +476,81 @@ fn untangle_region_in_chart(
     Some(improved)
 }
 
+/// A region of quads and the chart of the surface under it.
+pub(super) struct RegionChart {
+    /// The region's vertices (those of its quads), in the order first met.
+    pub(super) vertices: Vec<u32>,
+    /// Each vertex's index in `vertices`.
+    pub(super) local: HashMap<u32, u32>,
+    /// Per vertex: its position, its anchor, and how far the chart reaches around it.
+    pub(super) seeds: Vec<(DVec3, u32, f64)>,
+    /// The chart of the surface around every vertex.
+    pub(super) chart: Chart,
+    /// Each vertex's place in the chart.
+    pub(super) uv: Vec<DVec2>,
+}
+
+impl RegionChart {
+    /// The chart under the quads `elements`, reaching [`REACH`] times the longest edge
+    /// of its quads around each vertex (room to move in); None where that is no disc.
+    pub(super) fn new(quad: &QuadMesh, surface: &TriMesh, elements: &[u32]) -> Option<Self> {
+        let mut local: HashMap<u32, u32> = HashMap::new();
+        let mut vertices: Vec<u32> = Vec::new();
+        for &k in elements {
+            for &v in &quad.quads[k as usize] {
+                local.entry(v).or_insert_with(|| {
+                    vertices.push(v);
+                    vertices.len() as u32 - 1
+                });
+            }
+        }
+        let mut reach = vec![0.0f64; vertices.len()];
+        for &k in elements {
+            let q = quad.quads[k as usize];
+            let at = |i: usize| quad.positions[q[i] as usize];
+            let longest = (0..4)
+                .map(|i| at(i).distance(at((i + 1) % 4)))
+                .fold(0.0, f64::max);
+            for v in q {
+                let r = &mut reach[local[&v] as usize];
+                *r = r.max(REACH * longest);
+            }
+        }
+        let seeds: Vec<(DVec3, u32, f64)> = vertices
+            .iter()
+            .zip(&reach)
+            .map(|(&v, &r)| (quad.positions[v as usize], quad.anchors[v as usize], r))
+            .collect();
+        let chart = Chart::around(surface, &seeds)?;
+        let uv = seeds
+            .iter()
+            .map(|&(p, f, _)| chart.to_uv(surface, p, f))
+            .collect::<Option<Vec<DVec2>>>()?;
+        Some(RegionChart {
+            vertices,
+            local,
+            seeds,
+            chart,
+            uv,
+        })
+    }
+}
+
 /// Whether `a` is better than `b`, both (inverted corners, least scaled Jacobian):
 /// fewer inverted corners, or as many and a better worst one.
-fn better(a: (usize, f64), b: (usize, f64)) -> bool {
+pub(super) fn better(a: (usize, f64), b: (usize, f64)) -> bool {
     a.0 < b.0 || (a.0 == b.0 && a.1 > b.1)
 }
 
 /// Per quad vertex, in how many rings of quads around the inverted corners it lies (0
 /// for the inverted corners' quads' vertices, up to `depth`; `usize::MAX` further out);
 /// None if no corner is inverted.
-fn rings(quad: &QuadMesh, surface: &TriMesh, stars: &Stars, depth: usize) -> Option<Vec<usize>> {
+pub(super) fn rings(
+    quad: &QuadMesh,
+    surface: &TriMesh,
+    stars: &Stars,
+    depth: usize,
+) -> Option<Vec<usize>> {
     let nv = quad.positions.len();
     let mut ring = vec![usize::MAX; nv];
     let mut front: Vec<u32> = Vec::new();
@@ -766,7 +830,7 @@ impl Gradient for &Corners {
 }
 
 #[cfg(test)]
-mod tests {
+pub(super) mod tests {
     use super::*;
 
     /// χ and its slope, written without cancellation, agree with the plain formula and
@@ -877,7 +941,7 @@ mod tests {
     /// A 7 × 7 grid of quads on a square bent by `bend` (z = bend · x²), the grid's
     /// rim fixed and its middle 3 × 3 vertices turned half a turn about the centre (a
     /// tangle of inverted corners): the surface, the quads, their slides and the rim.
-    fn twisted_grid(bend: f64) -> (TriMesh, QuadMesh, Slides, Vec<usize>) {
+    pub(in super::super) fn twisted_grid(bend: f64) -> (TriMesh, QuadMesh, Slides, Vec<usize>) {
         let n = 7u32;
         let lift = |x: f64, y: f64| DVec3::new(x, y, bend * (x - 3.5).powi(2));
         let surface = super::super::grid_surface(n, |i, j| lift(i as f64, j as f64));
@@ -910,7 +974,7 @@ mod tests {
         (surface, quad, slides, rim)
     }
 
-    fn inverted(quad: &QuadMesh, surface: &TriMesh) -> usize {
+    pub(in super::super) fn inverted(quad: &QuadMesh, surface: &TriMesh) -> usize {
         (0..quad.quads.len())
             .flat_map(|k| quad.corners(surface, k))
             .filter(|c| c.0 <= 0.0)
@@ -942,7 +1006,7 @@ mod tests {
 
     /// Asserts that the vertices `fixed` are where `before` has them and that every
     /// vertex lies on the surface (within 1e-9 of it near its anchor).
-    fn assert_kept_and_on_surface(
+    pub(in super::super) fn assert_kept_and_on_surface(
         quad: &QuadMesh,
         surface: &TriMesh,
         fixed: &[usize],

@@ -15,6 +15,7 @@
 //! and stays on the surface through the relaxation.
 
 mod chart;
+mod disc;
 mod foldover;
 mod harmonic;
 mod patch;

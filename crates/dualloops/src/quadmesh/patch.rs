@@ -370,8 +370,7 @@ pub(super) struct PatchMap<'a> {
     faces: &'a [u32],
     mesh: &'a TriMesh,
     uv: Vec<DVec2>,
-    buckets: Vec<Vec<u32>>,
-    resolution: usize,
+    grid: TriangleGrid,
     /// Whether the cotangent map folded and Tutte's embedding was used instead.
     pub(super) folded: bool,
 }
@@ -397,26 +396,14 @@ impl<'a> PatchMap<'a> {
         faces: &'a [u32],
         uv: Vec<DVec2>,
     ) -> Self {
-        let r = ((triangles.len() as f64).sqrt().ceil() as usize).clamp(1, 256);
-        let mut buckets = vec![Vec::new(); r * r];
-        for (i, t) in triangles.iter().enumerate() {
-            let q = t.map(|l| uv[l as usize]);
-            let lo = q[0].min(q[1]).min(q[2]);
-            let hi = q[0].max(q[1]).max(q[2]);
-            for by in bucket(lo.y, r)..=bucket(hi.y, r) {
-                for bx in bucket(lo.x, r)..=bucket(hi.x, r) {
-                    buckets[by * r + bx].push(i as u32);
-                }
-            }
-        }
+        let grid = TriangleGrid::new(triangles, &uv);
         PatchMap {
             vertex,
             triangles,
             faces,
             mesh,
             uv,
-            buckets,
-            resolution: r,
+            grid,
             folded: false,
         }
     }
@@ -445,27 +432,9 @@ impl<'a> PatchMap<'a> {
         (m >= -1e-9).then(|| self.point(i, b))
     }
 
-    /// The triangle (among those in `q`'s bucket, or among all) that holds `q` best (its
-    /// least barycentric coordinate greatest), with that coordinate and all three.
+    /// [`TriangleGrid::nearest`] in the map.
     fn nearest(&self, q: DVec2, everywhere: bool) -> Option<(f64, u32, [f64; 3])> {
-        let r = self.resolution;
-        let in_bucket = &self.buckets[bucket(q.y, r) * r + bucket(q.x, r)];
-        let all = 0..self.triangles.len() as u32;
-        let ids: &mut dyn Iterator<Item = u32> = if everywhere {
-            &mut all.into_iter()
-        } else {
-            &mut in_bucket.iter().copied()
-        };
-        let mut best: Option<(f64, u32, [f64; 3])> = None;
-        for i in ids {
-            if let Some(b) = self.barycentric(i, q) {
-                let m = b[0].min(b[1]).min(b[2]);
-                if best.is_none_or(|(bm, _, _)| m > bm) {
-                    best = Some((m, i, b));
-                }
-            }
-        }
-        best
+        self.grid.nearest(self.triangles, &self.uv, q, everywhere)
     }
 
     /// The surface point at barycentric coordinates `b` in triangle `i` (clamped to the
@@ -478,18 +447,76 @@ impl<'a> PatchMap<'a> {
         let p = (b[0] * pos(t[0]) + b[1] * pos(t[1]) + b[2] * pos(t[2])) / sum;
         (p, self.faces[i as usize])
     }
+}
 
-    fn barycentric(&self, i: u32, q: DVec2) -> Option<[f64; 3]> {
-        let t = self.triangles[i as usize];
-        let [a, b, c] = t.map(|l| self.uv[l as usize]);
-        let area = (b - a).perp_dot(c - a);
-        if area.abs() <= 1e-300 {
-            return None;
+/// Triangles in the unit square (those of a map), binned in a grid of buckets, to find
+/// the one that holds a point.
+pub(super) struct TriangleGrid {
+    buckets: Vec<Vec<u32>>,
+    resolution: usize,
+}
+
+impl TriangleGrid {
+    /// The grid of `triangles` (local vertices at `uv`), about one triangle per bucket.
+    pub(super) fn new(triangles: &[[u32; 3]], uv: &[DVec2]) -> Self {
+        let r = ((triangles.len() as f64).sqrt().ceil() as usize).clamp(1, 256);
+        let mut buckets = vec![Vec::new(); r * r];
+        for (i, t) in triangles.iter().enumerate() {
+            let q = t.map(|l| uv[l as usize]);
+            let lo = q[0].min(q[1]).min(q[2]);
+            let hi = q[0].max(q[1]).max(q[2]);
+            for by in bucket(lo.y, r)..=bucket(hi.y, r) {
+                for bx in bucket(lo.x, r)..=bucket(hi.x, r) {
+                    buckets[by * r + bx].push(i as u32);
+                }
+            }
         }
-        let wa = (b - q).perp_dot(c - q) / area;
-        let wb = (c - q).perp_dot(a - q) / area;
-        Some([wa, wb, 1.0 - wa - wb])
+        TriangleGrid {
+            buckets,
+            resolution: r,
+        }
     }
+
+    /// The triangle of `triangles` (at `uv`, as the grid was built), among those in `q`'s
+    /// bucket or among all, that holds `q` best (its least barycentric coordinate
+    /// greatest), with that coordinate and all three.
+    pub(super) fn nearest(
+        &self,
+        triangles: &[[u32; 3]],
+        uv: &[DVec2],
+        q: DVec2,
+        everywhere: bool,
+    ) -> Option<(f64, u32, [f64; 3])> {
+        let r = self.resolution;
+        let in_bucket = &self.buckets[bucket(q.y, r) * r + bucket(q.x, r)];
+        let all = 0..triangles.len() as u32;
+        let ids: &mut dyn Iterator<Item = u32> = if everywhere {
+            &mut all.into_iter()
+        } else {
+            &mut in_bucket.iter().copied()
+        };
+        let mut best: Option<(f64, u32, [f64; 3])> = None;
+        for i in ids {
+            if let Some(b) = barycentric(triangles[i as usize].map(|l| uv[l as usize]), q) {
+                let m = b[0].min(b[1]).min(b[2]);
+                if best.is_none_or(|(bm, _, _)| m > bm) {
+                    best = Some((m, i, b));
+                }
+            }
+        }
+        best
+    }
+}
+
+/// The barycentric coordinates of `q` in triangle `[a, b, c]`; None if it is flat.
+fn barycentric([a, b, c]: [DVec2; 3], q: DVec2) -> Option<[f64; 3]> {
+    let area = (b - a).perp_dot(c - a);
+    if area.abs() <= 1e-300 {
+        return None;
+    }
+    let wa = (b - q).perp_dot(c - q) / area;
+    let wb = (c - q).perp_dot(a - q) / area;
+    Some([wa, wb, 1.0 - wa - wb])
 }
 
 /// Solves the Laplace equation on `triangles` (local vertices at `pos`) for the interior
@@ -503,11 +530,8 @@ pub(super) fn harmonic_uv(
     n_interior: usize,
     cotangent: bool,
 ) -> Result<Vec<DVec2>, String> {
-    let mut diag = vec![0.0f64; n_interior];
-    let mut triplets: Vec<Triplet<usize, usize, f64>> = Vec::new();
-    let mut rhs = vec![DVec2::ZERO; n_interior];
-    for t in triangles {
-        for i in 0..3 {
+    let edges = triangles.iter().flat_map(|t| {
+        (0..3).map(move |i| {
             let (a, b, c) = (t[i], t[(i + 1) % 3], t[(i + 2) % 3]);
             // The weight of edge b–c, from the angle at a.
             let w = if cotangent {
@@ -522,19 +546,39 @@ pub(super) fn harmonic_uv(
                 // Each interior edge is in two triangles: ½ from each.
                 0.5
             };
-            for (x, y) in [(b, c), (c, b)] {
-                let xi = interior[x as usize];
-                if xi == NONE {
-                    continue;
-                }
-                diag[xi as usize] += w;
-                let yi = interior[y as usize];
-                if yi == NONE {
-                    rhs[xi as usize] += w * uv[y as usize];
-                } else if xi < yi {
-                    triplets.push(Triplet::new(xi as usize, yi as usize, -w));
-                    triplets.push(Triplet::new(yi as usize, xi as usize, -w));
-                }
+            (b, c, w)
+        })
+    });
+    laplace_uv(edges, uv, interior, n_interior)
+}
+
+/// Solves the Laplace equation of a graph whose `edges` (each `(a, b, weight)`, an edge
+/// listed more than once adding up its weights) join local vertices, for the interior
+/// ones (`interior[l]` their unknown's index, or `NONE` on the boundary), the boundary
+/// fixed at `uv`. The weights must make the matrix positive definite (positive weights
+/// and every interior vertex joined to the boundary, for one).
+pub(super) fn laplace_uv(
+    edges: impl IntoIterator<Item = (u32, u32, f64)>,
+    uv: &[DVec2],
+    interior: &[u32],
+    n_interior: usize,
+) -> Result<Vec<DVec2>, String> {
+    let mut diag = vec![0.0f64; n_interior];
+    let mut triplets: Vec<Triplet<usize, usize, f64>> = Vec::new();
+    let mut rhs = vec![DVec2::ZERO; n_interior];
+    for (b, c, w) in edges {
+        for (x, y) in [(b, c), (c, b)] {
+            let xi = interior[x as usize];
+            if xi == NONE {
+                continue;
+            }
+            diag[xi as usize] += w;
+            let yi = interior[y as usize];
+            if yi == NONE {
+                rhs[xi as usize] += w * uv[y as usize];
+            } else if xi < yi {
+                triplets.push(Triplet::new(xi as usize, yi as usize, -w));
+                triplets.push(Triplet::new(yi as usize, xi as usize, -w));
             }
         }
     }

@@ -13,14 +13,16 @@
 //! next sweeps refuse a move that would bring a quad corner around the vertex below
 //! the worse of its current scaled Jacobian and [`MIN_JACOBIAN`]. Then the untangling
 //! (module `untangle`) moves the vertices of the corners still bad to where their worst
-//! corner is best. Last, where corners are still inverted, the variational untangling
-//! (module `foldover`) moves all vertices around them at once: in a flattening of the
-//! surface under them where that is a disc, else in their tangent planes.
+//! corner is best. Last, where corners are still inverted, the regions around them are
+//! embedded afresh through a disc where they can be (module `disc`), and the variational
+//! untangling (module `foldover`) moves all vertices around them at once: in a
+//! flattening of the surface under them where that is a disc, else in their tangent
+//! planes.
 
 use glam::DVec3;
 
 use super::slide::Slides;
-use super::{QuadMesh, QuadMeshOptions, foldover, harmonic, untangle};
+use super::{QuadMesh, QuadMeshOptions, disc, foldover, harmonic, untangle};
 use crate::mesh::TriMesh;
 
 /// Corners at least this good (sin of the corner angle) may get worse, down to it.
@@ -38,6 +40,12 @@ const RELEASE_JACOBIAN: f64 = 0.05;
 /// How many times vertices around corners still inverted or nearly flat are freed from
 /// their feature lines and the mesh relaxed again, after each recipe.
 const RELEASE_ROUNDS: usize = 8;
+
+/// The most inverted corners the full recipe may leave for the guarded smoothing alone
+/// to be tried ([`relax`]). It has won where the full recipe left a few (casting
+/// without features: 13, then 1); where it left more (elk: 33, botijo: over 100) it
+/// lost every time, after 20–40 s of local steps.
+const FEW_INVERTED: usize = 24;
 
 /// The most steps of the walk towards the closest triangle.
 const MAX_WALK: usize = 32;
@@ -60,7 +68,8 @@ struct Recipe {
 /// - Where no corner is inverted but some are nearly flat ([`RELEASE_JACOBIAN`]), the
 ///   global steps without the unguarded smoothing: rockerarm_5k's least corner sine
 ///   goes from 0.006 to 0.155 so, block's from 0.001 to 0.016.
-/// - Where only a few corners are left (at most one per 500 quads), first the guarded
+/// - Where only a few corners are left (at most one per 500 quads, and at most
+///   [`FEW_INVERTED`]), first the guarded
 ///   smoothing alone (as many sweeps as both smoothings): on surfaces with sharp creases
 ///   the unguarded smoothing can pull a region into a configuration the local
 ///   untangling cannot undo (casting without features: 13 inverted corners, 2 so).
@@ -135,7 +144,7 @@ pub(super) fn relax(
     // local steps cannot undo: it goes on to the variational untangling only if its
     // local steps left fewer inverted corners than the full recipe's (elk: 701 against
     // 302, and 265 against 34 after it, 38 s for nothing).
-    let recipes = if best.0 > 0 && best.0 * 500 <= quad.quads.len() {
+    let recipes = if best.0 > 0 && best.0 <= FEW_INVERTED && best.0 * 500 <= quad.quads.len() {
         vec![(guarded_only, full_local), (without_free, usize::MAX)]
     } else {
         vec![(without_free, usize::MAX)]
@@ -219,12 +228,13 @@ fn release_and_untangle(
     untangle::untangle(quad, surface, slides, stars, options.untangle_sweeps);
 }
 
-/// The variational untangling where corners are inverted: in charts, then in tangent
-/// planes for what is left, and so on while a pass removes inverted corners (at most
-/// [`FOLDOVER_PASSES`] passes of both). Each way moves vertices the other cannot: the
-/// charts where the surface under a region is a disc, exactly; the tangent planes
-/// anywhere, approximately. `count` is [`inverted_corners`] now; the same after is
-/// returned.
+/// The untangling where corners are inverted: through discs ([`disc`]), then the
+/// variational untangling in charts, then in tangent planes for what is left, and so on
+/// while a pass removes inverted corners (at most [`FOLDOVER_PASSES`] passes). Each way
+/// moves vertices the others cannot: the discs undo a whole region's tangle at once
+/// where its surface is a disc and its rim a simple polygon in it; the charts where the
+/// surface under a region is a disc, exactly; the tangent planes anywhere,
+/// approximately. `count` is [`inverted_corners`] now; the same after is returned.
 fn foldover_passes(
     quad: &mut QuadMesh,
     surface: &TriMesh,
@@ -238,6 +248,7 @@ fn foldover_passes(
             break;
         }
         let before = count.0;
+        disc::untangle_through_discs(quad, surface, slides, stars, rounds);
         foldover::untangle_in_charts(quad, surface, slides, stars, rounds);
         count = inverted_corners(quad, surface);
         if count.0 > 0 {
