@@ -3,6 +3,7 @@
 //! onto the inscribed circle, its boundary by arc length), with the maps both ways. Quad vertices moved in a chart land exactly on the surface when
 //! mapped back, which moves in tangent planes projected afterwards do not.
 
+use std::cmp::Reverse;
 use std::collections::HashMap;
 
 use faer::linalg::solvers::Solve;
@@ -31,8 +32,9 @@ pub(super) struct Chart {
 impl Chart {
     /// The chart of the surface around each `(point, triangle, radius)` seed (triangles
     /// whose centroid is within the radius, reached from the seed's triangle), with
-    /// the holes that leaves filled in (every other piece of the surface but the
-    /// largest), if that is a disc holding every seed's triangle; None otherwise.
+    /// the holes that leaves filled in (every other piece of the surface that touches it
+    /// but the largest, [`holes`]), if that is a disc holding every seed's triangle;
+    /// None otherwise.
     pub(super) fn around(surface: &TriMesh, seeds: &[(DVec3, u32, f64)]) -> Option<Chart> {
         let nf = surface.n_faces();
         let first = seeds.first()?.1;
@@ -59,47 +61,30 @@ impl Chart {
                 }
             }
         }
-        // The pieces of the surface: the one of the first seed, and the rest.
-        let pieces = |inside: &[bool], within: bool| {
-            let mut label = vec![NONE; nf];
-            let mut sizes: Vec<usize> = Vec::new();
-            for s in 0..nf {
-                if inside[s] != within || label[s] != NONE {
-                    continue;
+        // The piece of the first seed: every seed must be in it.
+        let neighbours =
+            |g: u32| (3 * g..3 * g + 3).filter_map(|h| surface.twin(h).map(|t| surface.face(t)));
+        let mut own = vec![false; nf];
+        let mut stack = vec![first];
+        own[first as usize] = true;
+        let mut own_faces = Vec::new();
+        while let Some(g) = stack.pop() {
+            own_faces.push(g);
+            for n in neighbours(g) {
+                if inside[n as usize] && !own[n as usize] {
+                    own[n as usize] = true;
+                    stack.push(n);
                 }
-                let id = sizes.len() as u32;
-                let mut size = 0;
-                label[s] = id;
-                let mut stack = vec![s as u32];
-                while let Some(g) = stack.pop() {
-                    size += 1;
-                    for h in 3 * g..3 * g + 3 {
-                        let Some(t) = surface.twin(h) else { continue };
-                        let n = surface.face(t) as usize;
-                        if inside[n] == within && label[n] == NONE {
-                            label[n] = id;
-                            stack.push(n as u32);
-                        }
-                    }
-                }
-                sizes.push(size);
             }
-            (label, sizes)
-        };
-        let (label, _) = pieces(&inside, true);
-        let own = label[first as usize];
-        if seeds.iter().any(|s| label[s.1 as usize] != own) {
+        }
+        if seeds.iter().any(|s| !own[s.1 as usize]) {
             return None;
         }
-        for (f, l) in label.iter().enumerate() {
-            inside[f] = *l == own;
-        }
-        let (holes, sizes) = pieces(&inside, false);
-        let outside = (0..sizes.len()).max_by_key(|&i| (sizes[i], usize::MAX - i));
-        for f in 0..nf {
-            if holes[f] != NONE && Some(holes[f] as usize) != outside {
-                inside[f] = true;
-            }
+        // The pieces of the rest that touch it: all but the largest are holes, filled in.
+        let filled = holes(surface, &own, &own_faces);
+        let mut inside = own;
+        for f in filled {
+            inside[f as usize] = true;
         }
         Chart::flatten(surface, &inside)
     }
@@ -218,6 +203,109 @@ impl Chart {
         let t = self.triangles[i as usize].map(|l| self.uv[l as usize]);
         Some(t[0] * (1.0 - u - w) + t[1] * u + t[2] * w)
     }
+}
+
+/// The faces of the pieces of the surface outside `own` (a connected set of faces,
+/// `own_faces`) that touch it, but the largest piece (of equal ones, the one with the
+/// least face): the holes of `own`. The pieces grow in lockstep, a face each in turn,
+/// until at most one still grows and it has more faces already than any other has in
+/// all: that one is the largest, and only a little more of it is visited than of the
+/// second largest. (On a connected surface every piece outside `own` touches it; the
+/// pieces of other components are no holes.)
+fn holes(surface: &TriMesh, own: &[bool], own_faces: &[u32]) -> Vec<u32> {
+    #[derive(Default)]
+    struct Piece {
+        /// Faces found, not yet visited.
+        stack: Vec<u32>,
+        /// Faces visited.
+        faces: Vec<u32>,
+        least: u32,
+    }
+    let outside = |g: u32| {
+        (3 * g..3 * g + 3)
+            .filter_map(|h| surface.twin(h).map(|t| surface.face(t)))
+            .filter(|&n| !own[n as usize])
+    };
+    let mut label = vec![NONE; own.len()];
+    let mut pieces: Vec<Piece> = Vec::new();
+    for &g in own_faces {
+        for n in outside(g) {
+            if label[n as usize] == NONE {
+                label[n as usize] = pieces.len() as u32;
+                pieces.push(Piece {
+                    stack: vec![n],
+                    faces: Vec::new(),
+                    least: n,
+                });
+            }
+        }
+    }
+    // Pieces found to be one are merged into the older; `merged` leads to it.
+    let mut merged: Vec<u32> = (0..pieces.len() as u32).collect();
+    let root = |merged: &[u32], mut i: u32| {
+        while merged[i as usize] != i {
+            i = merged[i as usize];
+        }
+        i
+    };
+    loop {
+        let alive = (0..pieces.len()).filter(|&i| merged[i] == i as u32);
+        let (growing, done): (Vec<usize>, Vec<usize>) =
+            alive.partition(|&i| !pieces[i].stack.is_empty());
+        let most_done = done.iter().map(|&i| pieces[i].faces.len()).max();
+        let ahead = |i: usize| pieces[i].faces.len() + pieces[i].stack.len();
+        if growing.is_empty() || (growing.len() == 1 && most_done < Some(ahead(growing[0]))) {
+            break;
+        }
+        for i in growing {
+            let mut r = root(&merged, i as u32);
+            if r != i as u32 {
+                continue; // merged this round: grows as part of the older piece
+            }
+            let Some(g) = pieces[i].stack.pop() else {
+                continue;
+            };
+            pieces[i].faces.push(g);
+            for n in outside(g) {
+                let l = label[n as usize];
+                if l == NONE {
+                    label[n as usize] = r;
+                    pieces[r as usize].stack.push(n);
+                    continue;
+                }
+                let other = root(&merged, l);
+                if other != r {
+                    let (keep, gone) = (other.min(r), other.max(r));
+                    let moved = std::mem::take(&mut pieces[gone as usize]);
+                    let kept = &mut pieces[keep as usize];
+                    kept.stack.extend(moved.stack);
+                    kept.faces.extend(moved.faces);
+                    kept.least = kept.least.min(moved.least);
+                    merged[gone as usize] = keep;
+                    r = keep;
+                }
+            }
+        }
+    }
+    let alive: Vec<usize> = (0..pieces.len())
+        .filter(|&i| merged[i] == i as u32)
+        .collect();
+    // The largest: the one still growing, else the one with most faces (then least face).
+    let largest = alive
+        .iter()
+        .copied()
+        .find(|&i| !pieces[i].stack.is_empty())
+        .or_else(|| {
+            alive
+                .iter()
+                .copied()
+                .max_by_key(|&i| (pieces[i].faces.len(), Reverse(pieces[i].least)))
+        });
+    alive
+        .into_iter()
+        .filter(|&i| Some(i) != largest)
+        .flat_map(|i| std::mem::take(&mut pieces[i].faces))
+        .collect()
 }
 
 /// The harmonic map of a disc of `triangles` (local vertices of surface vertices
@@ -401,6 +489,130 @@ mod tests {
             assert_eq!(h, g);
         }
         assert!(back.locate_within(DVec2::new(0.01, 0.01)).is_none());
+    }
+
+    /// The holes of a face set by the obvious way: label every piece of the rest of the
+    /// surface, and all but the largest (then the one of least face) are holes.
+    fn holes_by_labeling_all(surface: &TriMesh, own: &[bool]) -> Vec<u32> {
+        let nf = own.len();
+        let mut label = vec![NONE; nf];
+        let mut pieces: Vec<Vec<u32>> = Vec::new();
+        for s in 0..nf as u32 {
+            if own[s as usize] || label[s as usize] != NONE {
+                continue;
+            }
+            let id = pieces.len() as u32;
+            label[s as usize] = id;
+            let (mut stack, mut faces) = (vec![s], Vec::new());
+            while let Some(g) = stack.pop() {
+                faces.push(g);
+                for h in 3 * g..3 * g + 3 {
+                    let n = surface.face(surface.twin(h).expect("closed"));
+                    if !own[n as usize] && label[n as usize] == NONE {
+                        label[n as usize] = id;
+                        stack.push(n);
+                    }
+                }
+            }
+            pieces.push(faces);
+        }
+        let largest = (0..pieces.len()).max_by_key(|&i| (pieces[i].len(), usize::MAX - i));
+        let mut out: Vec<u32> = (0..pieces.len())
+            .filter(|&i| Some(i) != largest)
+            .flat_map(|i| pieces[i].clone())
+            .collect();
+        out.sort_unstable();
+        out
+    }
+
+    /// On a sphere and a torus, for seeded random connected face sets (balls with bites
+    /// taken out of them and with islands left in their complement, and rings round the
+    /// torus's tube, whose complement has two large pieces), the lockstep search finds
+    /// the same holes as labelling the whole rest of the surface.
+    #[test]
+    fn holes_match_labelling_everything() {
+        let meshes = [shapes::icosphere(1.0, 3), shapes::torus(1.0, 0.35, 24, 10)];
+        let mut seed = 11u64;
+        let mut next = |n: usize| {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((seed >> 33) as usize) % n
+        };
+        let mut compared = 0;
+        for mesh in &meshes {
+            let nf = mesh.n_faces();
+            for case in 0..60 {
+                let centre = mesh.face_centroid(next(nf) as u32);
+                let radius = [0.3, 0.7, 1.1, 1.6][case % 4];
+                // A ball, less some small balls inside it and at its rim.
+                let bites: Vec<(DVec3, f64)> = (0..next(4))
+                    .map(|_| {
+                        (
+                            mesh.face_centroid(next(nf) as u32),
+                            0.05 + 0.05 * next(4) as f64,
+                        )
+                    })
+                    .collect();
+                let mut member: Vec<bool> = (0..nf as u32)
+                    .map(|f| {
+                        let c = mesh.face_centroid(f);
+                        c.distance(centre) <= radius
+                            && bites.iter().all(|&(b, r)| c.distance(b) > r)
+                    })
+                    .collect();
+                // Islands: a few faces of the ball's complement.
+                for _ in 0..next(5) {
+                    member[next(nf)] = true;
+                }
+                let Some(first) = (0..nf).find(|&f| member[f]) else {
+                    continue;
+                };
+                // The connected piece of the first member face.
+                let mut own = vec![false; nf];
+                own[first] = true;
+                let (mut stack, mut own_faces) = (vec![first as u32], Vec::new());
+                while let Some(g) = stack.pop() {
+                    own_faces.push(g);
+                    for h in 3 * g..3 * g + 3 {
+                        let n = mesh.face(mesh.twin(h).expect("closed")) as usize;
+                        if member[n] && !own[n] {
+                            own[n] = true;
+                            stack.push(n as u32);
+                        }
+                    }
+                }
+                let mut fast = holes(mesh, &own, &own_faces);
+                fast.sort_unstable();
+                assert_eq!(fast, holes_by_labeling_all(mesh, &own), "case {case}");
+                compared += usize::from(!fast.is_empty());
+            }
+        }
+        assert!(compared >= 20, "only {compared} cases had holes");
+        // A long strip (three quarters of a band round the equator) and a cap apart from
+        // it, the rest of the sphere as the face set: all of the strip's faces touch the
+        // set and the cap's inside does not, but the strip is the larger piece, so the
+        // cap is the hole.
+        let mesh = &meshes[0];
+        let nf = mesh.n_faces();
+        let centre = DVec3::new(0.0, 0.0, 1.0);
+        let own: Vec<bool> = (0..nf as u32)
+            .map(|f| {
+                let c = mesh.face_centroid(f).normalize();
+                let on_strip = c.z.abs() < 0.12 && c.y.atan2(c.x) > -1.5;
+                !on_strip && c.distance(centre) > 0.45
+            })
+            .collect();
+        let own_faces: Vec<u32> = (0..nf as u32).filter(|&f| own[f as usize]).collect();
+        let mut fast = holes(mesh, &own, &own_faces);
+        fast.sort_unstable();
+        let slow = holes_by_labeling_all(mesh, &own);
+        let in_disc = |f: &u32| mesh.face_centroid(*f).normalize().distance(centre) <= 0.45;
+        assert!(
+            !slow.is_empty() && slow.iter().all(in_disc),
+            "the disc is the hole"
+        );
+        assert_eq!(fast, slow);
     }
 
     /// A chart as large as a closed surface would not be a disc: its complement fills in
