@@ -297,7 +297,7 @@ fn segments_meet(a: DVec2, b: DVec2, p: DVec2, q: DVec2) -> bool {
 }
 
 /// The inside of a simple counter-clockwise polygon, triangulated: its vertices first
-/// (in order), then the points inside it.
+/// (in order), then the points the refinement added, inside it or on its edges.
 struct Inside {
     points: Vec<DVec2>,
     triangles: Vec<[u32; 3]>,
@@ -310,8 +310,9 @@ struct Inside {
 
 impl Inside {
     /// The constrained Delaunay triangulation of `polygon`'s inside, refined (no angle
-    /// below [`ANGLE`], no triangle larger than `max_area`; the polygon's edges may be
-    /// split).
+    /// below [`ANGLE`], no triangle larger than `max_area`, at most `max_points` points
+    /// added; the polygon's edges may be split). None where two of its vertices
+    /// coincide or its edges cross.
     fn new(polygon: &[DVec2], max_area: f64, max_points: usize) -> Option<Inside> {
         let m = polygon.len();
         let mut cdt = ConstrainedDelaunayTriangulation::<Point2<f64>>::new();
