@@ -265,13 +265,8 @@ mod tests {
 
     #[test]
     fn matches_brute_force_on_small_random_graphs() {
-        let mut seed = 0x9e3779b97f4a7c15u64;
-        let mut unit = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rng = crate::test_rng::Lcg(0x9e3779b97f4a7c15);
+        let mut unit = || rng.unit();
         let mut found = 0;
         for _ in 0..1500 {
             let n = 2 + (unit() * 7.0) as usize;

@@ -45,6 +45,8 @@ pub mod propagate;
 pub mod quadmesh;
 pub mod report;
 pub mod separate;
+#[cfg(test)]
+mod test_rng;
 mod union_find;
 
 pub use glam::DVec3;

@@ -248,16 +248,23 @@ fn holes(surface: &TriMesh, own: &[bool], own_faces: &[u32]) -> Vec<u32> {
         }
         i
     };
+    // The pieces still growing, in order; a finished one never grows again (its faces
+    // are all found), so only its size is kept.
+    let mut growing: Vec<usize> = (0..pieces.len()).collect();
+    let mut most_done: Option<usize> = None;
     loop {
-        let alive = (0..pieces.len()).filter(|&i| merged[i] == i as u32);
-        let (growing, done): (Vec<usize>, Vec<usize>) =
-            alive.partition(|&i| !pieces[i].stack.is_empty());
-        let most_done = done.iter().map(|&i| pieces[i].faces.len()).max();
+        growing.retain(|&i| {
+            let finished = pieces[i].stack.is_empty();
+            if finished && merged[i] == i as u32 {
+                most_done = most_done.max(Some(pieces[i].faces.len()));
+            }
+            merged[i] == i as u32 && !finished
+        });
         let ahead = |i: usize| pieces[i].faces.len() + pieces[i].stack.len();
         if growing.is_empty() || (growing.len() == 1 && most_done < Some(ahead(growing[0]))) {
             break;
         }
-        for i in growing {
+        for &i in &growing {
             let mut r = root(&merged, i as u32);
             if r != i as u32 {
                 continue; // merged this round: grows as part of the older piece
@@ -532,13 +539,8 @@ mod tests {
     #[test]
     fn holes_match_labelling_everything() {
         let meshes = [shapes::icosphere(1.0, 3), shapes::torus(1.0, 0.35, 24, 10)];
-        let mut seed = 11u64;
-        let mut next = |n: usize| {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((seed >> 33) as usize) % n
-        };
+        let mut rng = crate::test_rng::Lcg(11);
+        let mut next = |n: usize| rng.below(n);
         let mut compared = 0;
         for mesh in &meshes {
             let nf = mesh.n_faces();

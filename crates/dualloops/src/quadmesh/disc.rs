@@ -105,7 +105,8 @@ fn through_disc(
         return None;
     }
     let polygon: Vec<DVec2> = cycle.iter().map(|&l| region.uv[l as usize]).collect();
-    if signed_area(&polygon) <= 0.0 || !is_simple(&polygon) {
+    let area = signed_area(&polygon);
+    if area <= 0.0 || !is_simple(&polygon) {
         return None;
     }
     // The boundary on the unit circle by arc length.
@@ -123,7 +124,7 @@ fn through_disc(
         circle.push(DVec2::new(angle.cos(), angle.sin()));
         run += len;
     }
-    let max_area = signed_area(&polygon) / (TRIANGLES_PER_QUAD * quads.len() as f64);
+    let max_area = area / (TRIANGLES_PER_QUAD * quads.len() as f64);
     let inside = Inside::new(&polygon, max_area, 40 * quads.len())?;
     let disc_points = inside.onto(&circle)?;
     // The quads' Tutte embedding.
@@ -454,16 +455,12 @@ fn nearest_edge(polygon: &[DVec2], x: DVec2) -> (usize, f64) {
 mod tests {
     use super::super::foldover::tests::{assert_kept_and_on_surface, inverted, twisted_grid};
     use super::*;
+    use crate::test_rng::Lcg;
 
     /// A seeded star-shaped polygon of `m` vertices round the origin, counter-clockwise,
     /// stretched by `aspect` along y: simple by construction.
-    fn star(m: usize, aspect: f64, seed: &mut u64) -> Vec<DVec2> {
-        let mut next = || {
-            *seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (*seed >> 11) as f64 / (1u64 << 53) as f64
-        };
+    fn star(m: usize, aspect: f64, rng: &mut Lcg) -> Vec<DVec2> {
+        let mut next = || rng.unit();
         (0..m)
             .map(|i| {
                 let angle = std::f64::consts::TAU * (i as f64 + 0.8 * next()) / m as f64;
@@ -480,10 +477,10 @@ mod tests {
     /// every point in the disc.
     #[test]
     fn the_polygon_map_onto_the_circle_is_one_to_one() {
-        let mut seed = 7;
+        let mut rng = Lcg(7);
         for case in 0..24 {
             let aspect = [1.0, 0.2, 0.05][case % 3];
-            let polygon = star(12 + 3 * case, aspect, &mut seed);
+            let polygon = star(12 + 3 * case, aspect, &mut rng);
             assert!(is_simple(&polygon) && signed_area(&polygon) > 0.0);
             let area = signed_area(&polygon);
             let inside = Inside::new(&polygon, area / 300.0, 20_000).expect("triangulated");

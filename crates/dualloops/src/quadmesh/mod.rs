@@ -710,13 +710,8 @@ mod tests {
     /// random quads, folded, bent and degenerate ones among them.
     #[test]
     fn jacobians_are_the_corners_scaled_jacobians_bit_for_bit() {
-        let mut seed = 0x2545f4914f6cdd1du64;
-        let mut unit = || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rng = crate::test_rng::Lcg(0x2545f4914f6cdd1d);
+        let mut unit = || rng.unit();
         // A bumpy grid of triangles to anchor the quads on.
         let surface = grid_surface(6, |i, j| {
             DVec3::new(f64::from(i), f64::from(j), unit() - 0.5)

@@ -69,10 +69,10 @@ struct Recipe {
 ///   global steps without the unguarded smoothing: rockerarm_5k's least corner sine
 ///   goes from 0.006 to 0.155 so, block's from 0.001 to 0.016.
 /// - Where only a few corners are left (at most one per 500 quads, and at most
-///   [`FEW_INVERTED`]), first the guarded
-///   smoothing alone (as many sweeps as both smoothings): on surfaces with sharp creases
-///   the unguarded smoothing can pull a region into a configuration the local
-///   untangling cannot undo (casting without features: 13 inverted corners, 2 so).
+///   [`FEW_INVERTED`]), first the guarded smoothing alone (as many sweeps as both
+///   smoothings): on surfaces with sharp creases the unguarded smoothing can pull a
+///   region into a configuration the local untangling cannot undo (casting without
+///   features: 13 inverted corners, 2 so).
 ///   It goes on to the variational untangling only if its local steps leave fewer
 ///   inverted corners than the full recipe's did.
 /// - Then the global steps without the unguarded smoothing, which on long sliver
@@ -156,7 +156,7 @@ pub(super) fn relax(
     );
     for (recipe, bar) in recipes {
         let (result, _) = run(quad, recipe, bar);
-        if result.0 < best.0 || (result.0 == best.0 && result.1 > best.1) {
+        if foldover::better(result, best) {
             best = result;
             kept = (
                 quad.positions.clone(),

@@ -297,13 +297,8 @@ mod tests {
     /// the box, and no point of the grid beats it: a slow search that is obviously right.
     #[test]
     fn max_min_matches_a_grid_search() {
-        let mut seed = 12345u64;
-        let mut unit = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rng = crate::test_rng::Lcg(12345);
+        let mut unit = || rng.unit();
         for _ in 0..200 {
             let n = 1 + (unit() * 12.0) as usize;
             let cons: Vec<(DVec2, f64)> = (0..n)
