@@ -8,7 +8,8 @@
 //! The embedding lives on a refined copy of the surface (every triangle split in four),
 //! so that every region has vertices inside it and every loop segment has a vertex of
 //! its own where its arc can cross it. In each region the arcs are traced from the node
-//! (the singular vertex, or a central vertex of a regular region) to a vertex in the
+//! (the singular vertex, or the nearest vertex with room round it where the singularity
+//! lies close to the loops; the widest vertex of a regular region) to a vertex in the
 //! middle of each boundary segment, as field-aligned shortest paths that stay inside
 //! the region. The paths are disjoint but for the node where the region has room for
 //! that (traced one by one, or else all at once as a min-cost flow, module `disjoint`),
@@ -57,6 +58,38 @@ pub struct LayoutOptions {
     /// A singular node moves onto a feature curve of its region within this many mean
     /// edge lengths (of the field's surface) of its singularity. Default: `3.0`.
     pub feature_snap: f64,
+    /// A singular node sits at its singularity only where that is at least this
+    /// fraction of its region's greatest distance from the loops away from them;
+    /// otherwise at the vertex of the region nearest the singularity (along the arcs'
+    /// field-weighted paths) that is. `0` keeps every singular node at its singularity,
+    /// as the paper does; values are clamped to `[0, 1]`. Default: `0.5`.
+    ///
+    /// Why: the greedy separates a singularity with loops that pass close by, so it often
+    /// lies a ring or two from one side of its region. The arcs to the far side then run
+    /// side by side over the region's length and the patches between them are slivers,
+    /// which the quad mesh folds in (elk: 29 of its 34 inverted corners in one). The
+    /// quad mesh's relaxation moves irregular nodes anyway; this is where they start.
+    pub singular_node_clearance: f64,
+    /// Where the node of a region that holds several singularities starts (the greedy
+    /// left them together, and the node stands for none of them in particular).
+    /// Default: [`CrowdedNode::Last`].
+    pub crowded_node: CrowdedNode,
+}
+
+/// Where the node of a region holding several singularities starts
+/// ([`LayoutOptions::crowded_node`]). Which one suits the quad mesh best varies from
+/// surface to surface, and not in any way we could predict: elk's quad mesh has 5
+/// inverted corners with `Last`, 71 with `First` and none with `Widest`; botijo's 1, 3
+/// and 10.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum CrowdedNode {
+    /// At the region's first singularity (in the field's order), then kept clear of the
+    /// loops as a node of one singularity is.
+    First,
+    /// At its last singularity, then kept clear of the loops.
+    Last,
+    /// Where the region is widest, as a regular node.
+    Widest,
 }
 
 impl Default for LayoutOptions {
@@ -67,6 +100,8 @@ impl Default for LayoutOptions {
             max_refinements: 2,
             feature_weight: 0.1,
             feature_snap: 3.0,
+            singular_node_clearance: 0.5,
+            crowded_node: CrowdedNode::Last,
         }
     }
 }
@@ -97,7 +132,8 @@ pub struct Node {
     pub vertex: u32,
     /// Its valence: the region's number of corners.
     pub valence: u32,
-    /// The singularity it stands for (an index into the field's list), if any.
+    /// The singularity it stands for (an index into the field's list), if any: its
+    /// region's first, where the region holds several.
     pub singularity: Option<u32>,
     /// Whether its region holds no triangle (a thin region between parallel loops):
     /// its arcs then run along the loops.
@@ -816,22 +852,47 @@ impl Embedder<'_> {
                 node_vertex[r as usize] = v as u32;
             }
         }
-        // A singular node sits at its singularity, or on a feature passing close by:
+        // A node with one singularity sits at it, or on a feature passing close by:
         // the field puts singularities a ring or two off the curves it follows, and an
-        // irregular node off the feature would keep its arcs off it.
+        // irregular node off the feature would keep its arcs off it. Off features, it
+        // moves away from the loops where the singularity is too close to them.
         let snap = self.options.feature_snap * self.field.mesh().mean_edge_length();
-        for s in self.field.singularities() {
-            let r = vertex_region[s.vertex as usize];
-            if r != NONE && comb.nodes[r as usize].singularity.is_some() {
-                node_vertex[r as usize] = self
-                    .nearest_feature_vertex(s.vertex, r, snap, &vertex_region, &corner)
-                    .unwrap_or(s.vertex);
+        let mut widest = vec![0.0f64; n_regions];
+        for (v, &r) in vertex_region.iter().enumerate() {
+            if r != NONE {
+                widest[r as usize] = widest[r as usize].max(dist_to_loops[v]);
             }
+        }
+        let clearance = self.options.singular_node_clearance.clamp(0.0, 1.0);
+        let mut scratch = Scratch::new(mesh.n_vertices());
+        for (r, region) in arr.regions().iter().enumerate() {
+            let r = r as u32;
+            let sources: Vec<u32> = region
+                .singularities
+                .iter()
+                .map(|&s| self.field.singularities()[s as usize].vertex)
+                .filter(|&v| vertex_region[v as usize] == r)
+                .collect();
+            let at = match (sources.as_slice(), self.options.crowded_node) {
+                ([], _) => continue,
+                ([one], _) => *one,
+                ([_, _, ..], CrowdedNode::Widest) => continue,
+                ([first, _, ..], CrowdedNode::First) => *first,
+                ([.., last], CrowdedNode::Last) => *last,
+            };
+            let snapped = self.nearest_feature_vertex(at, r, snap, &vertex_region, &corner);
+            let room = clearance * widest[r as usize];
+            node_vertex[r as usize] = match snapped {
+                Some(v) => v,
+                None if dist_to_loops[at as usize] >= room => at,
+                None => {
+                    self.clear_of_loops(at, r, room, &dist_to_loops, &vertex_region, &mut scratch)
+                }
+            };
         }
         // Field-weighted distances from every node through its region (every interior
         // vertex lies in one region, so one array holds them all).
         let mut node_dist = vec![f64::INFINITY; mesh.n_vertices()];
-        let mut scratch = Scratch::new(mesh.n_vertices());
         for (r, &node) in node_vertex.iter().enumerate() {
             if node == NONE || comb.nodes[r].thin {
                 continue;
@@ -1177,6 +1238,28 @@ impl Embedder<'_> {
             .find(|&&(d, v)| d <= slack && corner[v as usize])
             .or(found.first())
             .map(|&(_, v)| v)
+    }
+
+    /// The vertex of region `r` nearest `from` along field-weighted paths in the region
+    /// that is at least `room` from the loops (the lowest-numbered of equally near
+    /// ones); `from` itself if the region has none reachable.
+    fn clear_of_loops(
+        &self,
+        from: u32,
+        r: u32,
+        room: f64,
+        dist_to_loops: &[f64],
+        vertex_region: &[u32],
+        scratch: &mut Scratch,
+    ) -> u32 {
+        self.shortest_paths(from, r, vertex_region, scratch);
+        scratch
+            .touched
+            .iter()
+            .filter(|&&v| dist_to_loops[v as usize] >= room)
+            .map(|&v| (OrdF64(scratch.dist(v)), v))
+            .min()
+            .map_or(from, |(_, v)| v)
     }
 
     /// Geodesic distance of every vertex to the nearest loop vertex.

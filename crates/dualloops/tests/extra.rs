@@ -188,12 +188,13 @@ fn extra_loops_do_not_depend_on_threads() {
     let run = |threads: usize| {
         common::with_threads(threads, || {
             let mut r = run_of(&mesh);
-            let e = add_extra_loops(
-                &mut r,
-                &PipelineOptions::default(),
-                &ExtraLoopOptions::default(),
-            )
-            .unwrap();
+            // Whatever lowers the deviation, so that the demo gets an extra loop.
+            let options = ExtraLoopOptions {
+                min_gain: 0.0,
+                patch_weight: 0.0,
+                ..ExtraLoopOptions::default()
+            };
+            let e = add_extra_loops(&mut r, &PipelineOptions::default(), &options).unwrap();
             (r.separation.loops, e)
         })
     };

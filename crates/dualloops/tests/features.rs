@@ -329,11 +329,12 @@ fn shared_mechanical_parts_follow_their_sharp_edges() {
     };
     // Least coverage measured (fraction of feature length on arcs), with some slack,
     // and the least corner sine of the quad mesh allowed, about half the one measured
-    // (no quad inverted or degenerate: fandisk 0.070, joint 0.040, block 0.015).
+    // (no quad inverted or degenerate: fandisk 0.052, joint 0.054, block 0.0067; block
+    // had 0.015 before singular nodes kept clear of the loops).
     for (name, least, least_sine) in [
         ("fandisk", 0.95, 0.03),
         ("joint", 0.95, 0.02),
-        ("block", 0.6, 0.007),
+        ("block", 0.6, 0.003),
         ("cube", 1.0, 0.5),
     ] {
         let path = dir.join(format!("{name}.obj"));

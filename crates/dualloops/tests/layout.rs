@@ -6,7 +6,7 @@ mod common;
 
 use dualloops::DVec3;
 use dualloops::mesh::{TriMesh, shapes};
-use dualloops::primal::{Layout, LayoutOptions, NO_PATCH, build_layout};
+use dualloops::primal::{CrowdedNode, Layout, LayoutOptions, NO_PATCH, build_layout};
 
 fn layout_of(mesh: &TriMesh) -> Layout {
     let (field, sep) = common::separated(mesh);
@@ -104,7 +104,7 @@ fn check_valid(name: &str, surface: &TriMesh, layout: &Layout) {
             );
         }
     }
-    // Irregular nodes sit on their singularities.
+    // Irregular nodes stand for singularities.
     for node in layout.nodes.iter().filter(|n| n.valence != 4) {
         assert!(
             node.singularity.is_some(),
@@ -258,5 +258,126 @@ fn arcs_are_disjoint_where_regions_have_room() {
             shared <= most,
             "{name}: {shared} nodes with shared arcs > {most}"
         );
+    }
+}
+
+/// Distance of every vertex of the layout's surface to the nearest loop vertex (a vertex
+/// in no region's interior), along edges: Bellman–Ford sweeps until nothing changes, the
+/// slow and obviously right way.
+fn distance_to_loops(layout: &Layout) -> Vec<f64> {
+    let mesh = &layout.mesh;
+    let arr = &layout.arrangement;
+    let mut dist: Vec<f64> = (0..mesh.n_vertices() as u32)
+        .map(|v| match arr.vertex_region(v) {
+            Some(_) => f64::INFINITY,
+            None => 0.0,
+        })
+        .collect();
+    let mut changed = true;
+    while changed {
+        changed = false;
+        for e in 0..mesh.n_edges() as u32 {
+            let h = mesh.edge_halfedge(e);
+            let (a, b) = (mesh.tail(h) as usize, mesh.head(h) as usize);
+            let len = mesh.edge_length(e);
+            for (from, to) in [(a, b), (b, a)] {
+                if dist[from] + len < dist[to] {
+                    dist[to] = dist[from] + len;
+                    changed = true;
+                }
+            }
+        }
+    }
+    dist
+}
+
+/// Singular nodes keep clear of the loops (`LayoutOptions::singular_node_clearance`):
+/// a node sits at its singularity where that is at least the clearance times its
+/// region's greatest distance from the loops away from them, and elsewhere at a vertex
+/// of its region that is. With clearance 0 every one sits at its singularity, as in the
+/// paper. Rockerarm_5k's loops pass close to many of its singularities, so some move;
+/// the greedy leaves some of them together, and those regions' nodes start as
+/// `LayoutOptions::crowded_node` says.
+#[test]
+fn singular_nodes_keep_clear_of_the_loops() {
+    let Some(dir) = common::meshes_dir() else {
+        return;
+    };
+    let mesh = dualloops::mesh::io::load(&dir.join("rockerarm_5k.obj"))
+        .unwrap()
+        .mesh;
+    let (field, sep) = common::separated(&mesh);
+    for (clearance, crowded_node) in [
+        (0.0, CrowdedNode::Last),
+        (0.5, CrowdedNode::Last),
+        (1.0, CrowdedNode::Last),
+        (0.5, CrowdedNode::First),
+        (0.5, CrowdedNode::Widest),
+    ] {
+        let options = LayoutOptions {
+            singular_node_clearance: clearance,
+            crowded_node,
+            ..LayoutOptions::default()
+        };
+        let what = format!("clearance {clearance}, {crowded_node:?}");
+        let layout = build_layout(&field, &sep.loops, &options).unwrap();
+        check_valid("rockerarm_5k", field.mesh(), &layout);
+        let dist = distance_to_loops(&layout);
+        let arr = &layout.arrangement;
+        let mut widest = vec![0.0f64; layout.nodes.len()];
+        for v in 0..layout.mesh.n_vertices() as u32 {
+            if let Some(r) = arr.vertex_region(v) {
+                widest[r as usize] = widest[r as usize].max(dist[v as usize]);
+            }
+        }
+        let (mut moved, mut crowded) = (0, 0);
+        for node in &layout.nodes {
+            let region = &arr.regions()[node.region as usize];
+            let tolerance = 1e-9 * widest[node.region as usize];
+            // The refined surface keeps the field surface's vertices and their numbers.
+            let vertex = |s: u32| field.singularities()[s as usize].vertex;
+            let at = match region.singularities.as_slice() {
+                [] => continue,
+                [one] => vertex(*one),
+                [first, .., last] => {
+                    crowded += 1;
+                    match crowded_node {
+                        CrowdedNode::First => vertex(*first),
+                        CrowdedNode::Last => vertex(*last),
+                        CrowdedNode::Widest => {
+                            assert!(
+                                dist[node.vertex as usize]
+                                    >= widest[node.region as usize] - tolerance,
+                                "{what}: a crowded node off its region's widest vertex"
+                            );
+                            continue;
+                        }
+                    }
+                }
+            };
+            let room = clearance * widest[node.region as usize];
+            if dist[at as usize] >= room + tolerance {
+                assert_eq!(node.vertex, at, "{what}: a node with room moved");
+            } else if node.vertex != at {
+                moved += 1;
+                assert_eq!(
+                    arr.vertex_region(node.vertex),
+                    Some(node.region),
+                    "{what}: a node left its region"
+                );
+                assert!(
+                    dist[node.vertex as usize] >= room - tolerance,
+                    "{what}: a node moved to {} < {room}",
+                    dist[node.vertex as usize]
+                );
+            }
+        }
+        eprintln!("{what}: {moved} singular nodes moved, {crowded} crowded regions");
+        assert!(crowded > 0, "no crowded region to test");
+        if clearance == 0.0 {
+            assert_eq!(moved, 0);
+        } else {
+            assert!(moved > 0, "{what}: no node moved");
+        }
     }
 }
