@@ -8,10 +8,12 @@ use dualloops::extra::{ExtraLoopOptions, ExtraLoops, add_extra_loops};
 use dualloops::features::{FeatureOptions, Features};
 use dualloops::field::{CrossField, FieldOptions};
 use dualloops::mesh::io::ObjWriter;
-use dualloops::pipeline::{LayoutRun, PipelineError, PipelineOptions, Stage, loops_and_layout};
-use dualloops::primal::Layout;
+use dualloops::pipeline::{
+    LayoutRun, PipelineError, PipelineOptions, Stage, loops_and_layout, quad_mesh_of_run,
+};
+use dualloops::primal::{Layout, LayoutOptions};
 use dualloops::propagate::{Loop, PropagationOptions};
-use dualloops::quadmesh::{QuadMesh, QuadMeshOptions, default_edge_length, quad_mesh};
+use dualloops::quadmesh::{QuadMesh, QuadMeshOptions, default_edge_length};
 use dualloops::report::{
     ArrangementReport, LayoutReport, LoopsReport, ParamsReport, QuadMeshReport, Report,
     peak_memory_bytes,
@@ -50,6 +52,8 @@ pub fn run(args: &LayoutArgs) -> Result<(), CliError> {
 pub struct Stages {
     /// The loops, their field and the layout.
     pub run: LayoutRun,
+    /// The options the layout was built with.
+    pub layout_options: LayoutOptions,
     /// The report.
     pub report: Report,
 }
@@ -126,7 +130,11 @@ pub fn run_stages(
     report.timings_s.primal = Some(run.seconds.primal);
     report.timings_s.total = Some(start.elapsed().as_secs_f64());
     report.peak_memory_bytes = peak_memory_bytes();
-    Ok(Stages { run, report })
+    Ok(Stages {
+        run,
+        layout_options: options.layout,
+        report,
+    })
 }
 
 fn pipeline(args: &LayoutArgs) -> Result<(), CliError> {
@@ -249,16 +257,24 @@ fn problems_summary(problems: &[String]) -> String {
 }
 
 /// Builds the quad mesh of the layout with quads of about `edge_length`, and fills the
-/// report's `quad_mesh` section and timing.
+/// report's `quad_mesh` section and timing. Where that lays the layout out again
+/// ([`quad_mesh_of_run`]), the report's `layout` section is that of the new one (the
+/// files are written afterwards, from it too).
 fn quad_stage(stages: &mut Stages, edge_length: f64, start: Instant) -> Result<QuadMesh, CliError> {
     let t = Instant::now();
-    let layout = &stages.run.layout;
-    let quads = quad_mesh(layout, edge_length, &QuadMeshOptions::default()).map_err(|e| {
-        CliError::Stage {
-            stage: "quad mesh",
-            message: e.to_string(),
-        }
+    let options = QuadMeshOptions::default();
+    let quads = quad_mesh_of_run(
+        &mut stages.run,
+        &stages.layout_options,
+        edge_length,
+        &options,
+    )
+    .map_err(|e| CliError::Stage {
+        stage: "quad mesh",
+        message: e.to_string(),
     })?;
+    let layout = &stages.run.layout;
+    stages.report.layout = Some(layout_report(layout));
     let quality = quads.quality(&layout.mesh);
     let (arc_dev, corner_dev) = quads.layout_fidelity(layout, &stages.run.field);
     let report = &mut stages.report;

@@ -14,6 +14,10 @@
 //! triangles gives that room without changing the surface or the field: the
 //! singularities are the same vertices with the same indices (see
 //! [`CrossField::subdivided`]).
+//!
+//! [`quad_mesh_of_run`] refines a run's layout into quads. Where corners stay folded and
+//! some regions hold several singularities, it lays the same loops out again with those
+//! regions' nodes started elsewhere and keeps the best quad mesh.
 
 use std::cmp::Reverse;
 use std::time::Instant;
@@ -23,8 +27,9 @@ use thiserror::Error;
 use crate::covering::Covering;
 use crate::field::{CrossField, FieldError};
 use crate::ord_f64::OrdF64;
-use crate::primal::{Layout, LayoutError, LayoutOptions, NO_PATCH, build_layout};
+use crate::primal::{CrowdedNode, Layout, LayoutError, LayoutOptions, NO_PATCH, build_layout};
 use crate::propagate::{PropagationGraph, PropagationOptions};
+use crate::quadmesh::{QuadMesh, QuadMeshError, QuadMeshOptions, quad_mesh};
 use crate::separate::{SeparateError, Separation, SeparationOptions, separate};
 
 /// Options of [`loops_and_layout`].
@@ -264,4 +269,64 @@ fn better(best: Option<LayoutRun>, run: LayoutRun) -> LayoutRun {
         Some(best) if rank(&best) >= rank(&run) => best,
         _ => run,
     }
+}
+
+/// The quad mesh of `run`'s layout, with quads of about `edge_length`.
+///
+/// Where its corners fold and the layout has regions that hold several singularities,
+/// the same loops are laid out again with those regions' nodes started the other ways
+/// ([`CrowdedNode`]; same combinatorics, other arcs), and the quad mesh with the fewest
+/// inverted corners is kept (then the one with the best worst corner; the first on a
+/// tie). `run.layout` becomes the layout it was refined from. `layout_options` are those
+/// `run` was built with. Where such a node starts decides, in no way we could predict,
+/// whether the relaxation opens the quads round it: a search is the robust way.
+pub fn quad_mesh_of_run(
+    run: &mut LayoutRun,
+    layout_options: &LayoutOptions,
+    edge_length: f64,
+    options: &QuadMeshOptions,
+) -> Result<QuadMesh, QuadMeshError> {
+    let first = quad_mesh(&run.layout, edge_length, options)?;
+    let score = |q: &QuadMesh, layout: &Layout| {
+        let quality = q.quality(&layout.mesh);
+        (quality.inverted_corners, quality.scaled_jacobian_min)
+    };
+    let crowded = |layout: &Layout| {
+        let regions = layout.arrangement.regions();
+        regions.iter().any(|r| r.singularities.len() > 1)
+    };
+    let mut best = (score(&first, &run.layout), first, None);
+    if best.0.0 == 0 || !crowded(&run.layout) {
+        return Ok(best.1);
+    }
+    for crowded_node in [CrowdedNode::Last, CrowdedNode::Widest, CrowdedNode::First] {
+        if crowded_node == layout_options.crowded_node {
+            continue;
+        }
+        let other = LayoutOptions {
+            crowded_node,
+            ..layout_options.clone()
+        };
+        // An embedding that fails is no candidate: the first one stands.
+        let Ok(layout) = build_layout(&run.field, &run.separation.loops, &other) else {
+            continue;
+        };
+        if !layout.checks.valid {
+            continue;
+        }
+        let Ok(quads) = quad_mesh(&layout, edge_length, options) else {
+            continue;
+        };
+        let s = score(&quads, &layout);
+        if s.0 < best.0.0 || (s.0 == best.0.0 && s.1 > best.0.1) {
+            best = (s, quads, Some(layout));
+            if s.0 == 0 {
+                break;
+            }
+        }
+    }
+    if let Some(layout) = best.2 {
+        run.layout = layout;
+    }
+    Ok(best.1)
 }

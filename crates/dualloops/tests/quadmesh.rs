@@ -7,8 +7,10 @@ mod common;
 use common::quads::{check_quad_mesh, check_quads};
 use dualloops::DVec3;
 use dualloops::field::{FieldOptions, cross_field};
+use dualloops::mesh::io;
 use dualloops::mesh::{TriMesh, shapes};
-use dualloops::pipeline::{LayoutRun, PipelineOptions, loops_and_layout};
+use dualloops::pipeline::{LayoutRun, PipelineOptions, loops_and_layout, quad_mesh_of_run};
+use dualloops::primal::{CrowdedNode, Layout, LayoutOptions};
 use dualloops::quadmesh::{
     QuadMesh, QuadMeshOptions, closest_point_near, default_edge_length, quad_mesh,
 };
@@ -334,5 +336,72 @@ fn global_smoothing_reaches_the_energy_of_many_local_sweeps() {
     assert!(
         (e_global - e_slow).abs() <= 0.02 * e_slow,
         "global {e_global} vs sweeps {e_slow}"
+    );
+}
+
+/// Per node its region, valence and singularity; per arc its loop and nodes; patches.
+type Combinatorics = (Vec<(u32, u32, Option<u32>)>, Vec<(u32, [u32; 2])>, usize);
+
+/// The combinatorics of a layout.
+fn combinatorics(layout: &Layout) -> Combinatorics {
+    let nodes = layout
+        .nodes
+        .iter()
+        .map(|n| (n.region, n.valence, n.singularity))
+        .collect();
+    let arcs = layout.arcs.iter().map(|a| (a.loop_id, a.nodes)).collect();
+    (nodes, arcs, layout.patches.len())
+}
+
+/// Where the quad mesh folds, the same loops are laid out again with the crowded
+/// regions' nodes started otherwise, and the best quad mesh is kept. Rockerarm_5k with
+/// those nodes where their regions are widest folds a corner at its valence-2 node (a
+/// survey found it); the search finds an embedding with none, of the same layout. Where
+/// nothing folds (the demo), it is the plain quad mesh, and the layout is left alone.
+#[test]
+fn a_folded_quad_mesh_is_refined_from_another_embedding_of_the_layout() {
+    let plain_options = QuadMeshOptions::default();
+    let mesh = shapes::demo();
+    let mut demo = run(&mesh);
+    let edge = default_edge_length(&mesh);
+    let plain = quad_mesh(&demo.layout, edge, &plain_options).unwrap();
+    let embedding = |l: &Layout| (l.nodes.clone(), l.arcs.clone(), l.face_patch.clone());
+    let before = embedding(&demo.layout);
+    let searched =
+        quad_mesh_of_run(&mut demo, &LayoutOptions::default(), edge, &plain_options).unwrap();
+    assert_eq!(plain.positions, searched.positions);
+    assert!(
+        before == embedding(&demo.layout),
+        "the demo's layout changed"
+    );
+
+    let Some(dir) = common::meshes_dir() else {
+        return;
+    };
+    let mesh = io::load(&dir.join("rockerarm_5k.obj")).unwrap().mesh;
+    let field = cross_field(&mesh, &FieldOptions::default()).unwrap();
+    let options = PipelineOptions {
+        layout: LayoutOptions {
+            crowded_node: CrowdedNode::Widest,
+            ..LayoutOptions::default()
+        },
+        ..PipelineOptions::default()
+    };
+    let mut run = loops_and_layout(field, &options, |_| {}).unwrap();
+    let edge = default_edge_length(&mesh);
+    let plain = quad_mesh(&run.layout, edge, &plain_options).unwrap();
+    let folded = plain.quality(&run.layout.mesh).inverted_corners;
+    assert!(
+        folded > 0,
+        "rockerarm_5k's crowded nodes at the widest fold no corner now"
+    );
+    let before = combinatorics(&run.layout);
+    let quads = quad_mesh_of_run(&mut run, &options.layout, edge, &plain_options).unwrap();
+    assert_eq!(before, combinatorics(&run.layout), "the same layout");
+    let report = check_quad_mesh("rockerarm_5k searched", &mesh, &run.layout, &quads, 0);
+    eprintln!(
+        "rockerarm_5k: {folded} inverted corners with the nodes at the widest, {} after the \
+         search",
+        report.inverted_corners
     );
 }

@@ -11,7 +11,7 @@ use dualloops::field::CrossField;
 use dualloops::field::{FieldOptions, cross_field};
 use dualloops::mesh::io;
 use dualloops::mesh::{TriMesh, shapes};
-use dualloops::pipeline::{PipelineOptions, loops_and_layout};
+use dualloops::pipeline::{PipelineOptions, loops_and_layout, quad_mesh_of_run};
 use dualloops::quadmesh;
 use dualloops::separate::{Separation, SeparationOptions, separate};
 
@@ -195,7 +195,14 @@ fn shared_meshes_separate_into_discs() {
         let field = cross_field(&mesh, &FieldOptions::default()).unwrap();
         let n_singularities = field.singularities().len();
         // The whole pipeline: loops and layout, on the surface subdivided if needed.
-        let run = loops_and_layout(field, &PipelineOptions::default(), |_| {}).unwrap();
+        let options = PipelineOptions::default();
+        let mut run = loops_and_layout(field, &options, |_| {}).unwrap();
+        // The quad mesh refined from it (issue 7's checks on every shared mesh), as the
+        // program builds it: where corners fold, the layout may be laid out again.
+        let edge = quadmesh::default_edge_length(&mesh);
+        let quad_options = quadmesh::QuadMeshOptions::default();
+        let quads = quad_mesh_of_run(&mut run, &options.layout, edge, &quad_options)
+            .unwrap_or_else(|e| panic!("{name}: quad mesh: {e}"));
         let (field, sep, layout) = (&run.field, &run.separation, &run.layout);
         assert_eq!(field.singularities().len(), n_singularities, "{name}");
         let unseparated = sep.arrangement.unseparated_singularity_pairs();
@@ -250,10 +257,6 @@ fn shared_meshes_separate_into_discs() {
                 .all(|&p| (p as usize) < layout.patches.len()),
             "{name}: a triangle in no patch"
         );
-        // The quad mesh refined from it (issue 7's checks on every shared mesh).
-        let edge = quadmesh::default_edge_length(&mesh);
-        let quads = quadmesh::quad_mesh(layout, edge, &quadmesh::QuadMeshOptions::default())
-            .unwrap_or_else(|e| panic!("{name}: quad mesh: {e}"));
         let allowed = match INVERTED_CORNERS.iter().find(|(n, _)| *n == name) {
             _ if !strict => usize::MAX,
             Some((_, most)) => *most,

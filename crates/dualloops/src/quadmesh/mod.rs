@@ -142,6 +142,8 @@ pub struct QuadQuality {
     pub scaled_jacobian_mean: f64,
     /// Mean |corner angle − 90°| over all quad corners, degrees.
     pub corner_angle_deviation_deg_mean: f64,
+    /// How many corners are inverted or flat (scaled Jacobian ≤ 0).
+    pub inverted_corners: usize,
 }
 
 /// The default target edge length for a surface: quads of side L cover its area A with
@@ -495,9 +497,11 @@ impl QuadMesh {
     pub fn quality(&self, surface: &TriMesh) -> QuadQuality {
         let mut min = f64::INFINITY;
         let (mut sum, mut angle_sum, mut count) = (0.0, 0.0, 0usize);
+        let mut inverted = 0;
         for k in 0..self.quads.len() {
             for (jac, angle) in self.corners(surface, k) {
                 min = min.min(jac);
+                inverted += usize::from(jac <= 0.0);
                 sum += jac;
                 angle_sum += (angle - 90.0).abs();
                 count += 1;
@@ -510,6 +514,7 @@ impl QuadMesh {
             scaled_jacobian_min: min,
             scaled_jacobian_mean: sum / count as f64,
             corner_angle_deviation_deg_mean: angle_sum / count as f64,
+            inverted_corners: inverted,
         }
     }
 
