@@ -11,5 +11,5 @@ pub use graph::{
     DROPPED, DiskPoint, MAX_K_RING, MAX_VERTICES, PropagationGraph, PropagationOptions,
     exponential_map,
 };
-pub use obstacles::{Obstacles, PassFlags};
+pub use obstacles::{MAX_PASSES, Obstacles, PassFlags};
 pub use search::{Loop, LoopSearch, OddCrossing, ReturnClasses, SearchScratch};
