@@ -67,8 +67,9 @@ pub struct LayoutOptions {
     /// Why: the greedy separates a singularity with loops that pass close by, so it often
     /// lies a ring or two from one side of its region. The arcs to the far side then run
     /// side by side over the region's length and the patches between them are slivers,
-    /// which the quad mesh folds in (elk: 29 of its 34 inverted corners in one). The
-    /// quad mesh's relaxation moves irregular nodes anyway; this is where they start.
+    /// which the quad mesh folds in (elk's patch 245 held 23 of its 33 inverted corners;
+    /// 5 are left with this rule). The quad mesh's relaxation moves irregular nodes
+    /// anyway; this is where they start.
     pub singular_node_clearance: f64,
     /// Where the node of a region that holds several singularities starts (the greedy
     /// left them together, and the node stands for none of them in particular).
