@@ -318,7 +318,7 @@ pub fn quad_mesh_of_run(
             continue;
         };
         let s = score(&quads, &layout);
-        if s.0 < best.0.0 || (s.0 == best.0.0 && s.1 > best.0.1) {
+        if crate::quadmesh::better(s, best.0) {
             best = (s, quads, Some(layout));
             if s.0 == 0 {
                 break;

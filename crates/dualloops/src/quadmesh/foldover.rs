@@ -538,7 +538,7 @@ impl RegionChart {
 
 /// Whether `a` is better than `b`, both (inverted corners, least scaled Jacobian):
 /// fewer inverted corners, or as many and a better worst one.
-pub(super) fn better(a: (usize, f64), b: (usize, f64)) -> bool {
+pub(crate) fn better(a: (usize, f64), b: (usize, f64)) -> bool {
     a.0 < b.0 || (a.0 == b.0 && a.1 > b.1)
 }
 

@@ -30,6 +30,7 @@ use thiserror::Error;
 use crate::field::CrossField;
 use crate::mesh::TriMesh;
 use crate::primal::{Layout, NO_PATCH};
+pub(crate) use foldover::better;
 use patch::{EdgeArcs, PatchDisc};
 pub use relax::closest_point_near;
 use slide::{Slide, Slides};
