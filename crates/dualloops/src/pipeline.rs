@@ -291,12 +291,9 @@ pub fn quad_mesh_of_run(
         let quality = q.quality(&layout.mesh);
         (quality.inverted_corners, quality.scaled_jacobian_min)
     };
-    let crowded = |layout: &Layout| {
-        let regions = layout.arrangement.regions();
-        regions.iter().any(|r| r.singularities.len() > 1)
-    };
     let mut best = (score(&first, &run.layout), first, None);
-    if best.0.0 == 0 || !crowded(&run.layout) {
+    let crowded = run.layout.arrangement.unseparated_singularity_pairs() > 0;
+    if best.0.0 == 0 || !crowded {
         return Ok(best.1);
     }
     for crowded_node in [CrowdedNode::Last, CrowdedNode::Widest, CrowdedNode::First] {
