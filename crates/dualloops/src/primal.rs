@@ -170,7 +170,7 @@ pub struct Patch {
 /// What the layout's own checks found.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct LayoutChecks {
-    /// Every patch has exactly four arcs.
+    /// Every patch has exactly four arcs, no arc on two adjacent sides.
     pub all_patches_quads: bool,
     /// V − E + F of the layout.
     pub euler_characteristic: i64,
@@ -632,12 +632,21 @@ impl Combinatorics {
         }
         let mut quads = true;
         let mut corner_mismatch = 0;
+        let mut repeated = 0;
         let patches: Vec<Patch> = xs
             .iter()
             .enumerate()
             .map(|(x, it)| {
                 let (arcs, corners) = patch_around(it, leave[x], arrive[x]);
                 quads &= arcs.iter().all(|&a| a != NONE);
+                // One arc on two adjacent sides: the boundary runs out along it and
+                // back, folding round a node of valence 1 (a region with one loop
+                // intersection on its boundary, index ¾), a triangle rather than a quad.
+                // (On opposite sides it is fine: a torus's one patch has both its arcs
+                // twice.)
+                if (0..4).any(|i| arcs[i] != NONE && arcs[i] == arcs[(i + 1) % 4]) {
+                    repeated += 1;
+                }
                 // Arc i joins corners i − 1 and i: the regions beside its segment.
                 for i in 0..4 {
                     let Some(arc) = segments.get(arcs[i] as usize) else {
@@ -660,6 +669,12 @@ impl Combinatorics {
             .collect();
         if !quads {
             problems.push("some patches lack one of their four arcs".to_owned());
+        }
+        if repeated > 0 {
+            quads = false;
+            problems.push(format!(
+                "{repeated} patches have one arc on two adjacent sides (nodes of valence 1)"
+            ));
         }
         if corner_mismatch > 0 {
             consistent = false;

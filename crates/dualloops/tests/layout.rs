@@ -381,3 +381,65 @@ fn singular_nodes_keep_clear_of_the_loops() {
         }
     }
 }
+
+/// A loop that crosses itself once on the surface (a figure eight) bounds two lobes with
+/// one corner each: their nodes have valence 1 (index ¾), and the patch of the crossing
+/// has the arc out of each lobe on two adjacent sides. That is a triangle folded round the
+/// node, no quad: the layout says so and is not valid. (The quad mesh stage failed on
+/// such a layout, "3 sides, not 4", found on fertility with a smoother field.)
+#[test]
+fn a_node_of_valence_one_makes_the_layout_invalid() {
+    let (n_major, n_minor) = (48u32, 24u32);
+    let mesh = shapes::torus(2.0, 0.8, n_major as usize, n_minor as usize);
+    let field = dualloops::field::cross_field(&mesh, &Default::default()).unwrap();
+    let at = |i: u32, j: u32| j * n_major + i;
+    // Two 3 × 3 squares of the grid meeting at the corner x: the path goes round the
+    // first leaving x southwards, comes back from the west, goes on east round the
+    // second and comes back from the north, so its two passes at x cross.
+    let (i, j) = (10, 10);
+    let mut path = vec![at(i, j)];
+    path.extend([(i, j - 1), (i, j - 2), (i, j - 3)].map(|(a, b)| at(a, b)));
+    path.extend([(i - 1, j - 3), (i - 2, j - 3), (i - 3, j - 3)].map(|(a, b)| at(a, b)));
+    path.extend([(i - 3, j - 2), (i - 3, j - 1), (i - 3, j)].map(|(a, b)| at(a, b)));
+    path.extend([(i - 2, j), (i - 1, j), (i, j)].map(|(a, b)| at(a, b)));
+    path.extend([(i + 1, j), (i + 2, j), (i + 3, j)].map(|(a, b)| at(a, b)));
+    path.extend([(i + 3, j + 1), (i + 3, j + 2), (i + 3, j + 3)].map(|(a, b)| at(a, b)));
+    path.extend([(i + 2, j + 3), (i + 1, j + 3), (i, j + 3)].map(|(a, b)| at(a, b)));
+    path.extend([(i, j + 2), (i, j + 1)].map(|(a, b)| at(a, b)));
+    for w in path.windows(2) {
+        assert!(
+            mesh.halfedge_between(w[0], w[1]).is_some(),
+            "a mesh edge path"
+        );
+    }
+    let singular: Vec<u32> = field.singularities().iter().map(|s| s.vertex).collect();
+    assert!(path.iter().all(|v| !singular.contains(v)));
+    let figure_eight = dualloops::propagate::Loop {
+        sheets: vec![0; path.len()],
+        graph_edges: Vec::new(),
+        corners: Vec::new(),
+        start: (path[0], 0),
+        cost: 0.0,
+        vertices: path,
+    };
+    let layout = build_layout(&field, &[figure_eight], &LayoutOptions::default()).unwrap();
+    let one: Vec<_> = layout.nodes.iter().filter(|n| n.valence == 1).collect();
+    assert_eq!(one.len(), 2, "the two lobes: {:?}", layout.nodes);
+    assert_eq!(layout.patches.len(), 1, "the crossing");
+    let arcs = layout.patches[0].arcs;
+    assert!(
+        (0..4).any(|a| arcs[a] == arcs[(a + 1) % 4]),
+        "an arc on two adjacent sides: {arcs:?}"
+    );
+    assert!(!layout.checks.all_patches_quads);
+    assert!(!layout.checks.valid);
+    assert!(
+        layout
+            .checks
+            .problems
+            .iter()
+            .any(|p| p.contains("one arc on two adjacent sides")),
+        "{:?}",
+        layout.checks.problems
+    );
+}
