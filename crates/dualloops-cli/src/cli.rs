@@ -62,7 +62,8 @@ pub struct LayoutArgs {
     #[arg(long)]
     pub quad_mesh: bool,
     /// Target edge length of the quad mesh (default: √(2 · area / triangles) of the
-    /// input, which gives about half as many quads as the input has triangles).
+    /// input, which aims at half as many quads as the input has triangles; strips of
+    /// uneven width give more, up to about as many).
     #[arg(long, value_parser = parse_positive)]
     pub edge_length: Option<f64>,
     /// Worker threads (default: all cores). Results do not depend on it.

@@ -148,8 +148,10 @@ pub struct QuadQuality {
 }
 
 /// The default target edge length for a surface: quads of side L cover its area A with
-/// A / L² quads, so L = √(2A / F) gives about half as many quads as it has triangles F
-/// (about as many vertices).
+/// A / L² quads, so L = √(2A / F) aims at half as many quads as it has triangles F.
+/// Strips whose width varies along their loop get more than their area's share (a loop
+/// has one resolution, from its mean width): measured, 0.74 F on the demo and 0.85–1.34
+/// F on the shared meshes (3holes 0.85, bunny 0.90, elk 1.07, block 1.16, botijo 1.34).
 pub fn default_edge_length(surface: &TriMesh) -> f64 {
     (2.0 * surface.area() / surface.n_faces().max(1) as f64).sqrt()
 }
