@@ -382,8 +382,13 @@ pub fn build_layout(
 ) -> Result<Layout, LayoutError> {
     let mut layout = layout_at(field, loops, options, options.refinements.max(1))?;
     let mut level = options.refinements.max(1);
-    // A finer surface gives narrow regions room for their arcs.
-    while !layout.checks.valid && layout.checks.dual_consistent && level < options.max_refinements {
+    // A finer surface gives narrow regions room for their arcs; it cannot mend the
+    // combinatorics (the same loops make the same arrangement at every level).
+    while !layout.checks.valid
+        && layout.checks.dual_consistent
+        && layout.checks.all_patches_quads
+        && level < options.max_refinements
+    {
         level += 1;
         layout = layout_at(field, loops, options, level)?;
     }
