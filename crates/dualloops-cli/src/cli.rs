@@ -61,9 +61,8 @@ pub struct LayoutArgs {
     /// Also refine the layout into a quad mesh (quads.obj).
     #[arg(long)]
     pub quad_mesh: bool,
-    /// Target edge length of the quad mesh (default: √(2 · area / triangles) of the
-    /// input, which aims at half as many quads as the input has triangles; strips of
-    /// uneven width give more, up to about as many).
+    /// Target edge length of the quad mesh (default: the one that gives about half as
+    /// many quads as the input has triangles).
     #[arg(long, value_parser = parse_positive)]
     pub edge_length: Option<f64>,
     /// Worker threads (default: all cores). Results do not depend on it.

@@ -155,9 +155,13 @@ fn pipeline(args: &LayoutArgs) -> Result<(), CliError> {
     // are written.
     let quads = (args.quad_mesh && stages.run.layout.checks.valid).then(|| {
         progress.stage("quad mesh");
-        let edge = args
-            .edge_length
-            .unwrap_or_else(|| default_edge_length(&surface.mesh));
+        let edge = args.edge_length.unwrap_or_else(|| {
+            default_edge_length(
+                &stages.run.layout,
+                surface.mesh.n_faces(),
+                &QuadMeshOptions::default(),
+            )
+        });
         quad_stage(&mut stages, edge, start)
     });
     progress.stage("writing");

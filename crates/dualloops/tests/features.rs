@@ -365,12 +365,9 @@ fn shared_mechanical_parts_follow_their_sharp_edges() {
         // the one of the feature's line (the obstacle rule, checked from the field).
         let covering = Covering::new(&run.field);
         check_sheets(name, &run.field, &covering, &run.separation.loops);
-        let quads = quad_mesh(
-            layout,
-            default_edge_length(&mesh),
-            &QuadMeshOptions::default(),
-        )
-        .unwrap();
+        let options = QuadMeshOptions::default();
+        let edge = default_edge_length(layout, mesh.n_faces(), &options);
+        let quads = quad_mesh(layout, edge, &options).unwrap();
         let q = check_quad_mesh(name, &mesh, layout, &quads, 0);
         eprintln!(
             "  quad mesh: {} quads, least corner sine {:.3}",

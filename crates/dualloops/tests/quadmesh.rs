@@ -4,7 +4,7 @@
 
 mod common;
 
-use common::quads::{check_quad_mesh, check_quads};
+use common::quads::{area_edge_length, check_quad_mesh, check_quads};
 use dualloops::DVec3;
 use dualloops::field::{FieldOptions, cross_field};
 use dualloops::mesh::io;
@@ -23,12 +23,9 @@ fn run(mesh: &TriMesh) -> LayoutRun {
 /// The layout of `mesh` and its quad mesh with the default edge length and options.
 fn default_quads(mesh: &TriMesh) -> (LayoutRun, QuadMesh) {
     let run = run(mesh);
-    let quads = quad_mesh(
-        &run.layout,
-        default_edge_length(mesh),
-        &QuadMeshOptions::default(),
-    )
-    .unwrap();
+    let options = QuadMeshOptions::default();
+    let edge = default_edge_length(&run.layout, mesh.n_faces(), &options);
+    let quads = quad_mesh(&run.layout, edge, &options).unwrap();
     (run, quads)
 }
 
@@ -64,8 +61,8 @@ fn singularity_free_torus_is_one_grid() {
 fn halving_the_edge_length_quadruples_the_quads() {
     let mesh = shapes::demo();
     let run = run(&mesh);
-    let l = default_edge_length(&mesh);
     let options = QuadMeshOptions::default();
+    let l = default_edge_length(&run.layout, mesh.n_faces(), &options);
     let coarse = quad_mesh(&run.layout, l, &options).unwrap();
     let fine = quad_mesh(&run.layout, l / 2.0, &options).unwrap();
     check_quad_mesh("demo", &mesh, &run.layout, &coarse, 0);
@@ -78,7 +75,7 @@ fn halving_the_edge_length_quadruples_the_quads() {
     let target = mesh.n_faces() as f64 / 2.0;
     let got = coarse.quads.len() as f64;
     assert!(
-        got > 0.5 * target && got < 2.0 * target,
+        (got / target - 1.0).abs() < 0.15,
         "{got} quads for {target}"
     );
 }
@@ -99,15 +96,8 @@ fn bad_edge_lengths_and_invalid_layouts_are_errors() {
 fn relaxation_keeps_quads_valid_and_does_not_depend_on_threads() {
     let mesh = shapes::demo();
     let run = run(&mesh);
-    let l = default_edge_length(&mesh);
-    let none = QuadMeshOptions {
-        global_steps: 0,
-        smooth_iterations: 0,
-        relax_iterations: 0,
-        untangle_sweeps: 0,
-        foldover_rounds: 0,
-        ..QuadMeshOptions::default()
-    };
+    let l = area_edge_length(&mesh);
+    let none = QuadMeshOptions::unrelaxed();
     let raw = quad_mesh(&run.layout, l, &none).unwrap();
     let relaxed = quad_mesh(&run.layout, l, &QuadMeshOptions::default()).unwrap();
     // Before relaxation the structure is already right (corners may be inverted).
@@ -177,12 +167,9 @@ fn closest_point_walk_matches_brute_force() {
 /// rounds of the variational one.
 fn untangling_only(sweeps: u32, rounds: u32) -> QuadMeshOptions {
     QuadMeshOptions {
-        global_steps: 0,
-        smooth_iterations: 0,
-        relax_iterations: 0,
         untangle_sweeps: sweeps,
         foldover_rounds: rounds,
-        ..QuadMeshOptions::default()
+        ..QuadMeshOptions::unrelaxed()
     }
 }
 
@@ -194,7 +181,7 @@ fn untangling_only(sweeps: u32, rounds: u32) -> QuadMeshOptions {
 fn untangling_never_lowers_the_worst_corner_and_removes_inversions() {
     let mesh = shapes::demo();
     let run = run(&mesh);
-    let l = default_edge_length(&mesh) / 2.0;
+    let l = area_edge_length(&mesh) / 2.0;
     let only = |sweeps: u32| untangling_only(sweeps, 0);
     let raw = quad_mesh(&run.layout, l, &only(0)).unwrap();
     let raw_report = check_quads("demo raw", &run.layout, &raw);
@@ -235,7 +222,7 @@ fn untangling_never_lowers_the_worst_corner_and_removes_inversions() {
 fn variational_untangling_alone_opens_the_placed_grid() {
     let mesh = shapes::demo();
     let run = run(&mesh);
-    let l = default_edge_length(&mesh) / 2.0;
+    let l = area_edge_length(&mesh) / 2.0;
     let only = |rounds: u32| untangling_only(0, rounds);
     let raw = quad_mesh(&run.layout, l, &only(0)).unwrap();
     let raw_report = check_quads("demo raw", &run.layout, &raw);
@@ -283,14 +270,10 @@ fn global_smoothing_reaches_the_energy_of_many_local_sweeps() {
     let mesh = shapes::demo();
     let run = run(&mesh);
     let surface = &run.layout.mesh;
-    let l = default_edge_length(&mesh);
+    let l = area_edge_length(&mesh);
     let only_global = |steps: u32| QuadMeshOptions {
         global_steps: steps,
-        smooth_iterations: 0,
-        relax_iterations: 0,
-        untangle_sweeps: 0,
-        foldover_rounds: 0,
-        ..QuadMeshOptions::default()
+        ..QuadMeshOptions::unrelaxed()
     };
     let raw = quad_mesh(&run.layout, l, &only_global(0)).unwrap();
     let global = quad_mesh(&run.layout, l, &only_global(20)).unwrap();
@@ -363,7 +346,7 @@ fn a_folded_quad_mesh_is_refined_from_another_embedding_of_the_layout() {
     let plain_options = QuadMeshOptions::default();
     let mesh = shapes::demo();
     let mut demo = run(&mesh);
-    let edge = default_edge_length(&mesh);
+    let edge = area_edge_length(&mesh);
     let plain = quad_mesh(&demo.layout, edge, &plain_options).unwrap();
     let embedding = |l: &Layout| (l.nodes.clone(), l.arcs.clone(), l.face_patch.clone());
     let before = embedding(&demo.layout);
@@ -388,7 +371,7 @@ fn a_folded_quad_mesh_is_refined_from_another_embedding_of_the_layout() {
         ..PipelineOptions::default()
     };
     let mut run = loops_and_layout(field, &options, |_| {}).unwrap();
-    let edge = default_edge_length(&mesh);
+    let edge = area_edge_length(&mesh);
     let plain = quad_mesh(&run.layout, edge, &plain_options).unwrap();
     let folded = plain.quality(&run.layout.mesh).inverted_corners;
     assert!(

@@ -167,15 +167,6 @@ const KEPT_APART: &str = "loops kept apart (SeparationOptions::keep_loops_apart)
     pass between some close singularities, or were taken by earlier, longer loops; \
     running along each other, they would separate all but ±¼ dipoles";
 
-/// Shared meshes whose quad mesh still has inverted corners after relaxation, with how
-/// many at most. On casting a few corners on its sharp creases stay inverted: quads
-/// there straddle a crease (feature curves, issue 8), their diagonals' normal almost at
-/// right angles to the surface's, and neither the smoothing nor the local untangling
-/// finds a position for them. Issue 7 asks for none.
-/// (Bounds are half as much again as measured, so that they fail on a real regression
-/// rather than on a last-digit change.)
-const INVERTED_CORNERS: [(&str, usize); 1] = [("casting", 9)];
-
 /// The shared meshes up to 25,000 faces (the larger ones are measured by the
 /// `separation_table` and `layout_table` examples: minutes of searches would not fit
 /// the test budget).
@@ -199,8 +190,8 @@ fn shared_meshes_separate_into_discs() {
         let mut run = loops_and_layout(field, &options, |_| {}).unwrap();
         // The quad mesh refined from it (issue 7's checks on every shared mesh), as the
         // program builds it: where corners fold, the layout may be laid out again.
-        let edge = quadmesh::default_edge_length(&mesh);
         let quad_options = quadmesh::QuadMeshOptions::default();
+        let edge = quadmesh::default_edge_length(&run.layout, mesh.n_faces(), &quad_options);
         let quads = quad_mesh_of_run(&mut run, &options.layout, edge, &quad_options)
             .unwrap_or_else(|e| panic!("{name}: quad mesh: {e}"));
         let (field, sep, layout) = (&run.field, &run.separation, &run.layout);
@@ -257,16 +248,9 @@ fn shared_meshes_separate_into_discs() {
                 .all(|&p| (p as usize) < layout.patches.len()),
             "{name}: a triangle in no patch"
         );
-        let allowed = match INVERTED_CORNERS.iter().find(|(n, _)| *n == name) {
-            _ if !strict => usize::MAX,
-            Some((_, most)) => *most,
-            None => 0,
-        };
+        // The issue asks for no inverted corner on any shared mesh.
+        let allowed = if strict { 0 } else { usize::MAX };
         let q = check_quad_mesh(&name, &mesh, layout, &quads, allowed);
-        assert!(
-            !strict || allowed == 0 || q.inverted_corners > 0,
-            "{name}'s quad mesh has no inverted corner now: drop it from INVERTED_CORNERS"
-        );
         let quality = quads.quality(&layout.mesh);
         eprintln!(
             "  quad mesh: {} quads, {} inverted corners, scaled Jacobian min {:.3} mean {:.3}, \

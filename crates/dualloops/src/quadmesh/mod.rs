@@ -79,6 +79,22 @@ impl Default for QuadMeshOptions {
     }
 }
 
+impl QuadMeshOptions {
+    /// No relaxation at all: the grids where the patches' harmonic maps place them
+    /// (corners may be inverted). Useful to see what the relaxation does, or when only
+    /// the combinatorics and the resolution matter.
+    pub fn unrelaxed() -> Self {
+        QuadMeshOptions {
+            global_steps: 0,
+            smooth_iterations: 0,
+            relax_iterations: 0,
+            untangle_sweeps: 0,
+            foldover_rounds: 0,
+            ..QuadMeshOptions::default()
+        }
+    }
+}
+
 /// Why no quad mesh could be made.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum QuadMeshError {
@@ -147,13 +163,73 @@ pub struct QuadQuality {
     pub inverted_corners: usize,
 }
 
-/// The default target edge length for a surface: quads of side L cover its area A with
-/// A / L² quads, so L = √(2A / F) aims at half as many quads as it has triangles F.
-/// Strips whose width varies along their loop get more than their area's share (a loop
-/// has one resolution, from its mean width): measured, 0.74 F on the demo and 0.85–1.34
-/// F on the shared meshes (3holes 0.85, bunny 0.90, elk 1.07, block 1.16, botijo 1.34).
-pub fn default_edge_length(surface: &TriMesh) -> f64 {
-    (2.0 * surface.area() / surface.n_faces().max(1) as f64).sqrt()
+/// The default target edge length: the one at which `layout`'s quad mesh has about half
+/// as many quads as the input surface has triangles (`input_faces`), by
+/// [`edge_length_for_quads`] with `options.min_resolution`.
+///
+/// `input_faces` is the input's count, not that of [`Layout::mesh`], which may be a
+/// subdivision of it. (An edge length from the area alone, √(2A / F), gave 0.74 to 1.34
+/// times F quads instead of F / 2: a loop has one resolution, from its arcs' mean length,
+/// so strips of uneven width get more than their area's share.)
+pub fn default_edge_length(layout: &Layout, input_faces: usize, options: &QuadMeshOptions) -> f64 {
+    edge_length_for_quads(layout, input_faces / 2, options.min_resolution)
+}
+
+/// The edge length at which `layout`'s quad mesh has about `quads` quads, with the
+/// resolutions [`quad_mesh`] gives it (and `min_resolution`).
+///
+/// A patch where loops a and b cross has n_a × n_b quads, so the count follows from the
+/// loops' resolutions alone, and those from the arcs' lengths: the search costs no
+/// embedding. It bisects on the logarithm of the edge length between one that gives at
+/// least `quads` and one that gives at most, and returns whichever of the two ends has
+/// the count nearer to `quads` (by ratio). The count is a step function of the edge
+/// length, so it is met only approximately, and not at all below the fewest quads the
+/// layout can have (every loop at `min_resolution`).
+pub fn edge_length_for_quads(layout: &Layout, quads: usize, min_resolution: u32) -> f64 {
+    let mean = loop_mean_arc_length(layout);
+    let count = |l: f64| {
+        quad_count(
+            layout,
+            &resolution_of_means(layout, &mean, l, min_resolution),
+        )
+    };
+    let target = quads.max(1) as f64;
+    // A start from the area: quads of side L cover the patches' area with A / L² quads.
+    let area: f64 = layout.patches.iter().map(|p| p.area).sum();
+    let start = (area / target).sqrt();
+    let longest = mean.iter().copied().fold(0.0, f64::max);
+    if !(start.is_finite() && start > 0.0 && longest > 0.0) {
+        return if start.is_finite() && start > 0.0 {
+            start
+        } else {
+            1.0
+        };
+    }
+    let (mut lo, mut hi) = (start, start);
+    // Every loop is at its fewest segments once the edge length is twice its arcs'
+    // length; no coarser edge length changes the count.
+    while count(hi) > target && hi < 2.0 * longest {
+        hi *= 2.0;
+    }
+    // Resolutions stop at 2^20 segments, so a length below the shortest loop's arcs'
+    // over 2^20 changes nothing either.
+    let shortest = mean.iter().copied().fold(f64::INFINITY, f64::min);
+    while count(lo) < target && lo > shortest / f64::from(1u32 << 20) {
+        lo /= 2.0;
+    }
+    for _ in 0..60 {
+        let mid = (lo * hi).sqrt();
+        if mid <= lo || mid >= hi {
+            break;
+        }
+        if count(mid) >= target {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    let off = |l: f64| (count(l) / target).ln().abs();
+    if off(lo) <= off(hi) { lo } else { hi }
 }
 
 /// Builds the quad mesh of a valid layout with quads of about `edge_length`.
@@ -325,11 +401,19 @@ pub fn quad_mesh(
     Ok(quad)
 }
 
-/// The segments per arc of every loop: the mean length of the arcs crossing it over the
-/// edge length, rounded, at least `min`; raised where two quad edges would join the same
-/// two vertices (to 3 for an arc from a node to itself, to 2 for arcs of one segment
-/// between the same two nodes).
-fn loop_resolution(layout: &Layout, edge_length: f64, min: u32) -> Vec<u32> {
+/// The quads of a quad mesh of `layout` whose loops have resolutions `n`: n_a × n_b per
+/// patch (as a float: at the finest resolutions it would not fit an integer).
+fn quad_count(layout: &Layout, n: &[u32]) -> f64 {
+    let n_of = |a: u32| f64::from(n[layout.arcs[a as usize].loop_id as usize]);
+    layout
+        .patches
+        .iter()
+        .map(|p| n_of(p.arcs[0]) * n_of(p.arcs[1]))
+        .sum()
+}
+
+/// The mean length of the arcs crossing each loop, on the layout's surface.
+fn loop_mean_arc_length(layout: &Layout) -> Vec<f64> {
     let n_loops = layout
         .arcs
         .iter()
@@ -352,9 +436,25 @@ fn loop_resolution(layout: &Layout, edge_length: f64, min: u32) -> Vec<u32> {
         length[arc.loop_id as usize] += len;
         arcs[arc.loop_id as usize] += 1;
     }
-    let mut n: Vec<u32> = (0..n_loops)
-        .map(|l| {
-            let mean = length[l] / arcs[l].max(1) as f64;
+    for (l, a) in length.iter_mut().zip(arcs) {
+        *l /= a.max(1) as f64;
+    }
+    length
+}
+
+/// The segments per arc of every loop: the mean length of the arcs crossing it over the
+/// edge length, rounded, at least `min`; raised where two quad edges would join the same
+/// two vertices (to 3 for an arc from a node to itself, to 2 for arcs of one segment
+/// between the same two nodes).
+fn loop_resolution(layout: &Layout, edge_length: f64, min: u32) -> Vec<u32> {
+    resolution_of_means(layout, &loop_mean_arc_length(layout), edge_length, min)
+}
+
+/// [`loop_resolution`] from the loops' mean arc lengths.
+fn resolution_of_means(layout: &Layout, mean: &[f64], edge_length: f64, min: u32) -> Vec<u32> {
+    let mut n: Vec<u32> = mean
+        .iter()
+        .map(|&mean| {
             ((mean / edge_length).round().min(f64::from(1u32 << 20)) as u32).max(min.max(1))
         })
         .collect();
@@ -764,5 +864,64 @@ mod tests {
             inverted > 100 && open > 100,
             "{inverted} inverted, {open} open"
         );
+    }
+
+    /// The quads of `layout`'s mesh at edge length `l`, counted the slow way: the
+    /// resolutions from scratch at every call.
+    fn quads_at(layout: &Layout, l: f64) -> f64 {
+        quad_count(layout, &loop_resolution(layout, l, 1))
+    }
+
+    /// The bisection finds an edge length whose count is as near the target as any on a
+    /// dense scan of edge lengths over six decades, and the quad mesh made at it has
+    /// that count.
+    #[test]
+    fn edge_length_for_quads_is_as_good_as_a_scan() {
+        use crate::field::{FieldOptions, cross_field};
+        use crate::mesh::shapes;
+        use crate::pipeline::{PipelineOptions, loops_and_layout};
+        let meshes = [
+            shapes::rounded_box(DVec3::new(1.0, 1.5, 2.0), 0.25, 8),
+            shapes::torus(1.0, 0.4, 48, 16),
+            shapes::demo(),
+        ];
+        let bare = QuadMeshOptions::unrelaxed();
+        for mesh in meshes {
+            let field = cross_field(&mesh, &FieldOptions::default()).unwrap();
+            let run = loops_and_layout(field, &PipelineOptions::default(), |_| {}).unwrap();
+            let layout = &run.layout;
+            let scale = (mesh.area() / 1000.0).sqrt();
+            let scan: Vec<f64> = (0..=3000)
+                .map(|k| {
+                    quads_at(
+                        layout,
+                        scale * 10f64.powf(-3.0 + 6.0 * f64::from(k) / 3000.0),
+                    )
+                })
+                .collect();
+            for target in [0, 1, 7, 60, 500, 3000, 40_000] {
+                let l = edge_length_for_quads(layout, target, 1);
+                assert!(l.is_finite() && l > 0.0, "{target}: {l}");
+                let t = target.max(1) as f64;
+                let off = |count: f64| (count / t).ln().abs();
+                let found = off(quads_at(layout, l));
+                let best = scan.iter().map(|&c| off(c)).fold(f64::INFINITY, f64::min);
+                assert!(
+                    found <= best + 1e-12,
+                    "target {target}: {} quads at {l}, a scan finds {best}",
+                    quads_at(layout, l)
+                );
+            }
+            let l = default_edge_length(layout, mesh.n_faces(), &bare);
+            let quads = quad_mesh(layout, l, &bare).unwrap();
+            assert_eq!(quads.quads.len() as f64, quads_at(layout, l));
+            let half = mesh.n_faces() as f64 / 2.0;
+            let got = quads.quads.len() as f64;
+            assert!(
+                (got / half - 1.0).abs() < 0.15,
+                "{got} quads for {} triangles",
+                mesh.n_faces()
+            );
+        }
     }
 }

@@ -9,6 +9,13 @@ use dualloops::mesh::TriMesh;
 use dualloops::primal::Layout;
 use dualloops::quadmesh::QuadMesh;
 
+/// An edge length from the surface's area alone, √(2A / F): a fixed scale for tests that
+/// need one independent of the layout (the program's default is
+/// `dualloops::quadmesh::default_edge_length`).
+pub fn area_edge_length(mesh: &TriMesh) -> f64 {
+    (2.0 * mesh.area() / mesh.n_faces() as f64).sqrt()
+}
+
 /// What the checker measured.
 #[derive(Debug, Clone, PartialEq)]
 pub struct QuadReport {
