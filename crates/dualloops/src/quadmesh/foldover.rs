@@ -49,6 +49,7 @@
 use argmin::core::{CostFunction, Error, Executor, Gradient, State};
 use argmin::solver::linesearch::MoreThuenteLineSearch;
 use argmin::solver::quasinewton::LBFGS;
+use std::cell::RefCell;
 use std::collections::HashMap;
 
 use glam::{DVec2, DVec3};
@@ -717,7 +718,11 @@ impl Corners {
     /// least in at most `iterations` iterations; None if it failed.
     fn minimise(&self, iterations: u64) -> Option<Vec<f64>> {
         let solver = LBFGS::new(MoreThuenteLineSearch::new(), MEMORY);
-        let result = Executor::new(self, solver)
+        let problem = Cached {
+            corners: self,
+            last: RefCell::new(None),
+        };
+        let result = Executor::new(problem, solver)
             .configure(|state| state.param(vec![0.0; self.n_params]).max_iters(iterations))
             .run()
             .ok()?;
@@ -809,22 +814,39 @@ impl Corners {
     }
 }
 
-impl CostFunction for &Corners {
+/// The energy of [`Corners`] for L-BFGS, remembering the gradient of the last point
+/// whose cost it gave: the line search asks for the cost and then the gradient at every
+/// point it tries, and one pass over the corners yields both. (The cost is the same
+/// with or without the gradient, to the bit, so nothing else changes.)
+struct Cached<'a> {
+    corners: &'a Corners,
+    last: RefCell<Option<(Vec<f64>, Vec<f64>)>>,
+}
+
+impl CostFunction for Cached<'_> {
     type Param = Vec<f64>;
     type Output = f64;
 
     fn cost(&self, x: &Self::Param) -> Result<f64, Error> {
-        Ok(self.energy(x, None))
+        let mut g = Vec::new();
+        let e = self.corners.energy(x, Some(&mut g));
+        *self.last.borrow_mut() = Some((x.clone(), g));
+        Ok(e)
     }
 }
 
-impl Gradient for &Corners {
+impl Gradient for Cached<'_> {
     type Param = Vec<f64>;
     type Gradient = Vec<f64>;
 
     fn gradient(&self, x: &Self::Param) -> Result<Vec<f64>, Error> {
+        if let Some((at, g)) = self.last.borrow().as_ref()
+            && at == x
+        {
+            return Ok(g.clone());
+        }
         let mut g = Vec::new();
-        self.energy(x, Some(&mut g));
+        self.corners.energy(x, Some(&mut g));
         Ok(g)
     }
 }

@@ -486,11 +486,24 @@ pub(super) fn closest_point_within(
     let mut best = anchor;
     let mut best_p = on(anchor);
     let mut best_d = best_p.distance_squared(p);
+    // Triangles measured already (as many as fit): one is no nearer now than when it
+    // was measured, for the best distance only shrinks, so skipping it changes nothing.
+    // A triangle's vertex stars share most of their triangles, and so do the stars of
+    // the walk's steps.
+    let mut seen = [anchor; 64];
+    let mut n_seen = 1;
     for _ in 0..MAX_WALK {
         let mut improved = false;
         let tri = surface.triangle(best);
         for v in tri {
             for f in surface.vertex_faces(v).filter(|&f| allowed(f)) {
+                if seen[..n_seen].contains(&f) {
+                    continue;
+                }
+                if n_seen < seen.len() {
+                    seen[n_seen] = f;
+                    n_seen += 1;
+                }
                 let q = on(f);
                 let d = q.distance_squared(p);
                 if d < best_d * (1.0 - 1e-12) {
