@@ -153,9 +153,10 @@ fn the_greedy_adds_the_largest_candidate_first() {
 
 /// Shared meshes whose singularities are not all separated yet, with how many pairs
 /// share a region at most, and why. The test says when one starts to separate.
-const UNSEPARATED: [(&str, usize, &str); 6] = [
+const UNSEPARATED: [(&str, usize, &str); 7] = [
     ("casting", 10, KEPT_APART),
     ("fandisk", 1, KEPT_APART),
+    ("fertility", 6, KEPT_APART),
     ("fertility_9k", 2, KEPT_APART),
     ("kitten", 2, KEPT_APART),
     ("rockerarm", 2, KEPT_APART),
@@ -167,9 +168,9 @@ const KEPT_APART: &str = "loops kept apart (SeparationOptions::keep_loops_apart)
     pass between some close singularities, or were taken by earlier, longer loops; \
     running along each other, they would separate all but ±¼ dipoles";
 
-/// The shared meshes up to 25,000 faces (the larger ones are measured by the
-/// `separation_table` and `layout_table` examples: minutes of searches would not fit
-/// the test budget).
+/// The shared meshes up to 45,000 faces (elk and botijo, the two larger ones, are
+/// measured by the `separation_table` and `layout_table` examples and the program:
+/// their minutes of loop searches and quad relaxation would not fit the test budget).
 #[test]
 fn shared_meshes_separate_into_discs() {
     let Some(dir) = common::meshes_dir() else {
@@ -180,7 +181,7 @@ fn shared_meshes_separate_into_discs() {
     for path in common::obj_files(&dir) {
         let name = path.file_stem().unwrap().to_string_lossy().into_owned();
         let mesh = io::load(&path).unwrap().mesh;
-        if mesh.n_faces() > 25_000 || !mesh.is_closed() {
+        if mesh.n_faces() > 45_000 || !mesh.is_closed() {
             continue;
         }
         let field = cross_field(&mesh, &FieldOptions::default()).unwrap();
@@ -264,7 +265,7 @@ fn shared_meshes_separate_into_discs() {
         );
         checked += 1;
     }
-    assert!(checked >= 13, "only {checked} shared meshes checked");
+    assert!(checked >= 16, "only {checked} shared meshes checked");
 }
 
 /// The same loops whatever the number of threads (the parallel candidate searches share
