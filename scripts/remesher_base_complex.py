@@ -5,9 +5,9 @@ The paper's Figure 2 point: a quad mesh from a field-aligned remesher has a base
 (the patches its separatrices cut) far finer than a coarse layout. This remeshes each
 input with Instant Meshes (Jakob et al. 2015, through the `pynanoinstantmeshes` package:
 pure quads, 4-RoSy and 4-PoSy, deterministic) into half as many quads as the input
-has triangles (what our default edge length aims at; ours get 0.74-1.34 times the
-input's triangles), and counts
-the base complex with the independent checker `base_complex.py` from the shared tools.
+has triangles (as our default edge length gives, within 3 % on the shared meshes), and
+counts the base complex with the independent checker `base_complex.py` from the shared
+tools.
 
     python3 -m venv /tmp/im && /tmp/im/bin/pip install pynanoinstantmeshes numpy
     /tmp/im/bin/python scripts/remesher_base_complex.py ../shared/meshes/*.obj

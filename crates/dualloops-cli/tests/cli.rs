@@ -525,12 +525,11 @@ fn quad_mesh_is_written_and_agrees_with_the_report() {
     }
     assert!(q["scaled_jacobian_mean"].as_f64().unwrap() > 0.5, "{q}");
     assert!(report["timings_s"]["quad_mesh"].is_f64());
-    // The default edge length aims at half as many quads as input triangles (the demo
-    // gets 0.74 of them: strips of uneven width get more than their area's share).
+    // The default edge length gives about half as many quads as input triangles.
     let faces = q["faces"].as_f64().unwrap();
     let triangles = report["input"]["faces"].as_f64().unwrap();
     assert!(
-        faces > 0.25 * triangles && faces < triangles,
+        (faces / (0.5 * triangles) - 1.0).abs() < 0.15,
         "{faces} quads for {triangles} triangles"
     );
     let (coarse, _) = run(&["--json", "--quad-mesh", "--edge-length", "0.1", "-o", "c"]);

@@ -79,9 +79,10 @@ pub struct LayoutOptions {
 
 /// Where the node of a region holding several singularities starts
 /// ([`LayoutOptions::crowded_node`]). Which one suits the quad mesh best varies from
-/// surface to surface, and not in any way we could predict: elk's quad mesh has 5
-/// inverted corners with `Last`, 71 with `First` and none with `Widest`; botijo's 1, 3
-/// and 10.
+/// surface to surface, and not in any way we could predict: with the default edge
+/// length elk's quad mesh has 4 inverted corners with `Last`, 2 with `Widest` and none
+/// with `First`; with the finer one used before (about twice as many quads) it had 5,
+/// none and 71, and botijo's 1, 10 and 3.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum CrowdedNode {
     /// At the region's first singularity (in the field's order), then kept clear of the

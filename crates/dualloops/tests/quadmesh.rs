@@ -242,6 +242,14 @@ fn variational_untangling_alone_opens_the_placed_grid() {
         report.inverted_corners, raw_report.inverted_corners
     );
     assert!(report.surface_distance <= 1e-9);
+    // The regions around the inverted corners are untangled in parallel: one worker
+    // (one after another) and three give the same mesh, to the bit.
+    let with =
+        |threads| common::with_threads(threads, || quad_mesh(&run.layout, l, &only(40)).unwrap());
+    let (one, three) = (with(1), with(3));
+    assert_eq!(one.positions, three.positions);
+    assert_eq!(one.anchors, three.anchors);
+    assert_eq!(one.positions, untangled.positions);
 }
 
 /// The quads' Dirichlet energy: squared distances between all six corner pairs of every

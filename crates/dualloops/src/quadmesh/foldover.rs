@@ -53,6 +53,7 @@ use std::cell::RefCell;
 use std::collections::HashMap;
 
 use glam::{DVec2, DVec3};
+use rayon::prelude::*;
 
 use super::QuadMesh;
 use super::chart::Chart;
@@ -232,17 +233,26 @@ pub(super) fn untangle_in_charts(
     )
 }
 
+/// A vertex with its position and anchor triangle.
+type Placed = (u32, DVec3, u32);
+
 /// For each of `depths` in turn, the regions of the vertices within that many rings of
 /// quads around the corners inverted now ([`rings`]) that `free` lets move, each handed
 /// to `each` with the vertices that may move and its quads ([`regions`]). Returns
 /// whether `each` returned true for any.
+///
+/// The regions of one depth are untangled in parallel, each in a copy of the mesh, and
+/// their vertices copied back in order. That gives what one after the other would: a
+/// region's moving vertices are in its quads only (quads that share one are joined), so
+/// no other region reads them, and `each` may write only its region's vertices, the
+/// fixed ones unchanged.
 pub(super) fn around_inverted(
     quad: &mut QuadMesh,
     surface: &TriMesh,
     stars: &Stars,
     depths: &[usize],
     free: impl Fn(usize) -> bool,
-    mut each: impl FnMut(&mut QuadMesh, &[bool], &[u32]) -> bool,
+    each: impl Fn(&mut QuadMesh, &[bool], &[u32]) -> bool + Sync,
 ) -> bool {
     let nv = quad.positions.len();
     let mut kept = false;
@@ -251,8 +261,30 @@ pub(super) fn around_inverted(
             break;
         };
         let movable: Vec<bool> = (0..nv).map(|v| ring[v] < depth && free(v)).collect();
-        for elements in regions(quad, &movable) {
-            kept |= each(quad, &movable, &elements);
+        let start: &QuadMesh = quad;
+        // A copy per worker serves all its regions: each region writes only vertices
+        // that no other region reads.
+        let results: Vec<(bool, Vec<Placed>)> = regions(start, &movable)
+            .par_iter()
+            .map_init(
+                || start.clone(),
+                |copy, elements| {
+                    let changed = each(copy, &movable, elements);
+                    let vertices = elements
+                        .iter()
+                        .flat_map(|&k| copy.quads[k as usize])
+                        .map(|v| (v, copy.positions[v as usize], copy.anchors[v as usize]))
+                        .collect();
+                    (changed, vertices)
+                },
+            )
+            .collect();
+        for (changed, vertices) in results {
+            kept |= changed;
+            for (v, p, f) in vertices {
+                quad.positions[v as usize] = p;
+                quad.anchors[v as usize] = f;
+            }
         }
     }
     kept

@@ -13,6 +13,10 @@
 //! that patches share them exactly; inside a patch they come from the inverse of its
 //! harmonic map. Every vertex lies on a triangle of the layout's surface (its anchor),
 //! and stays on the surface through the relaxation.
+//!
+//! Figures quoted in this module's comments (inverted corners on elk, botijo, casting)
+//! were measured with the edge length √(2A / F) the program used by default before
+//! [`default_edge_length`], which gave 0.85 to 1.34 times F quads instead of F / 2.
 
 mod chart;
 mod disc;
