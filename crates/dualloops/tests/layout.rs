@@ -397,15 +397,31 @@ fn a_node_of_valence_one_makes_the_layout_invalid() {
     // first leaving x southwards, comes back from the west, goes on east round the
     // second and comes back from the north, so its two passes at x cross.
     let (i, j) = (10, 10);
+    let corners = [
+        (i, j),
+        (i, j - 3),
+        (i - 3, j - 3),
+        (i - 3, j),
+        (i, j),
+        (i + 3, j),
+        (i + 3, j + 3),
+        (i, j + 3),
+        (i, j + 1),
+    ];
+    // Along the grid lines from corner to corner, one vertex at a time.
+    let toward = |x: u32, to: u32| match x.cmp(&to) {
+        std::cmp::Ordering::Less => x + 1,
+        std::cmp::Ordering::Greater => x - 1,
+        std::cmp::Ordering::Equal => x,
+    };
     let mut path = vec![at(i, j)];
-    path.extend([(i, j - 1), (i, j - 2), (i, j - 3)].map(|(a, b)| at(a, b)));
-    path.extend([(i - 1, j - 3), (i - 2, j - 3), (i - 3, j - 3)].map(|(a, b)| at(a, b)));
-    path.extend([(i - 3, j - 2), (i - 3, j - 1), (i - 3, j)].map(|(a, b)| at(a, b)));
-    path.extend([(i - 2, j), (i - 1, j), (i, j)].map(|(a, b)| at(a, b)));
-    path.extend([(i + 1, j), (i + 2, j), (i + 3, j)].map(|(a, b)| at(a, b)));
-    path.extend([(i + 3, j + 1), (i + 3, j + 2), (i + 3, j + 3)].map(|(a, b)| at(a, b)));
-    path.extend([(i + 2, j + 3), (i + 1, j + 3), (i, j + 3)].map(|(a, b)| at(a, b)));
-    path.extend([(i, j + 2), (i, j + 1)].map(|(a, b)| at(a, b)));
+    for w in corners.windows(2) {
+        let (mut a, mut b) = w[0];
+        while (a, b) != w[1] {
+            (a, b) = (toward(a, w[1].0), toward(b, w[1].1));
+            path.push(at(a, b));
+        }
+    }
     for w in path.windows(2) {
         assert!(
             mesh.halfedge_between(w[0], w[1]).is_some(),

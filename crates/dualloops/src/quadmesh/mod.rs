@@ -202,12 +202,12 @@ pub fn edge_length_for_quads(layout: &Layout, quads: usize, min_resolution: u32)
     let area: f64 = layout.patches.iter().map(|p| p.area).sum();
     let start = (area / target).sqrt();
     let longest = mean.iter().copied().fold(0.0, f64::max);
-    if !(start.is_finite() && start > 0.0 && longest > 0.0) {
-        return if start.is_finite() && start > 0.0 {
-            start
-        } else {
-            1.0
-        };
+    // No area or no arcs to count by: nothing to search.
+    if !(start.is_finite() && start > 0.0) {
+        return 1.0;
+    }
+    if longest <= 0.0 {
+        return start;
     }
     let (mut lo, mut hi) = (start, start);
     // Every loop is at its fewest segments once the edge length is twice its arcs'
