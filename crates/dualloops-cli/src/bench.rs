@@ -40,6 +40,7 @@ pub fn run(args: &BenchArgs) -> Result<(), CliError> {
                 &surface,
                 DEFAULT_ALPHA,
                 FeatureChoice::Auto,
+                None,
                 false,
                 start,
                 &mut progress,

@@ -55,6 +55,15 @@ pub struct LayoutArgs {
     /// at least one bounding-box diagonal long.
     #[arg(long, default_value = "auto", value_name = "DEG|off", value_parser = parse_features)]
     pub features: FeatureChoice,
+    /// The feature size the layout resolves: in model units, or with `%` as a
+    /// percentage of the bounding-box diagonal (e.g. `2%`). Larger gives fewer (or
+    /// equal) singularities and patches. Default: 2% of the diagonal.
+    #[arg(long, value_name = "S|S%", value_parser = parse_scale, conflicts_with = "patches")]
+    pub scale: Option<ScaleChoice>,
+    /// Aim at about N patches: the scale is searched (each try is a whole layout run, so
+    /// this takes several times as long). Exclusive with `--scale`.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..))]
+    pub patches: Option<u32>,
     /// Add extra loops that improve alignment (paper section 6).
     #[arg(long)]
     pub extra_loops: bool,
@@ -108,6 +117,42 @@ pub struct BenchArgs {
     /// Print a JSON array of the reports.
     #[arg(long)]
     pub json: bool,
+}
+
+/// The `--scale` value.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ScaleChoice {
+    /// A length in model units.
+    Length(f64),
+    /// A percentage of the bounding-box diagonal.
+    Percent(f64),
+}
+
+impl ScaleChoice {
+    /// The scale in model units on a surface whose bounding-box diagonal is `diagonal`.
+    pub fn on(self, diagonal: f64) -> f64 {
+        match self {
+            ScaleChoice::Length(s) => s,
+            ScaleChoice::Percent(p) => 0.01 * p * diagonal,
+        }
+    }
+}
+
+fn parse_scale(s: &str) -> Result<ScaleChoice, String> {
+    let (number, percent) = match s.trim().strip_suffix('%') {
+        Some(n) => (n.trim(), true),
+        None => (s.trim(), false),
+    };
+    match number.parse::<f64>() {
+        Ok(x) if x.is_finite() && x > 0.0 => Ok(if percent {
+            ScaleChoice::Percent(x)
+        } else {
+            ScaleChoice::Length(x)
+        }),
+        _ => Err(format!(
+            "expected a positive length, or a percentage of the bounding-box diagonal such as `2%`, got {s:?}"
+        )),
+    }
 }
 
 /// The `--features` value.

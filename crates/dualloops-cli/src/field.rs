@@ -3,9 +3,8 @@
 use std::time::Instant;
 
 use dualloops::DVec3;
-use dualloops::curvature::principal_curvature;
 use dualloops::features::Features;
-use dualloops::field::{CrossField, FieldOptions, cross_field_with_features};
+use dualloops::field::{CrossField, FieldOptions, cross_field_of_shape};
 use dualloops::mesh::io::ObjWriter;
 use dualloops::preview::{PreviewOptions, Scene, render_png};
 use dualloops::report::{self, FieldReport, INFO_SHARP_ANGLE_DEG, InputReport, Report};
@@ -30,9 +29,7 @@ pub fn compute(
     options: &FieldOptions,
 ) -> Result<FieldRun, CliError> {
     let start = Instant::now();
-    let curvature = principal_curvature(&surface.mesh, &options.curvature);
-    let field =
-        cross_field_with_features(&surface.mesh, &curvature, features, options).map_err(|e| {
+    let field = cross_field_of_shape(&surface.mesh, features, options).map_err(|e| {
             CliError::Stage {
                 stage: "field",
                 message: e.to_string(),

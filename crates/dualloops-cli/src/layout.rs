@@ -4,6 +4,7 @@
 use std::path::Path;
 use std::time::Instant;
 
+use dualloops::DVec3;
 use dualloops::extra::{ExtraLoopOptions, ExtraLoops, add_extra_loops};
 use dualloops::features::{FeatureOptions, Features};
 use dualloops::field::{CrossField, FieldOptions};
@@ -15,12 +16,12 @@ use dualloops::primal::{Layout, LayoutOptions};
 use dualloops::propagate::{Loop, PropagationOptions};
 use dualloops::quadmesh::{QuadMesh, QuadMeshOptions, default_edge_length};
 use dualloops::report::{
-    ArrangementReport, LayoutReport, LoopsReport, ParamsReport, QuadMeshReport, Report,
-    peak_memory_bytes,
+    ArrangementReport, LayoutFidelity, LayoutReport, LoopsReport, ParamsReport, QuadMeshReport,
+    Report, peak_memory_bytes, turning_deg_mean,
 };
 use dualloops::separate::{Separation, loop_deviation};
 
-use crate::cli::{FeatureChoice, LayoutArgs};
+use crate::cli::{FeatureChoice, LayoutArgs, ScaleChoice};
 use crate::error::CliError;
 use crate::input::Surface;
 use crate::output::{OutputDir, print_json};
@@ -63,6 +64,7 @@ pub fn run_stages(
     surface: &Surface,
     alpha: f64,
     features: FeatureChoice,
+    scale: Option<ScaleChoice>,
     extra_loops: bool,
     start: Instant,
     progress: &mut Progress,
@@ -75,7 +77,12 @@ pub fn run_stages(
     };
     let feature_angle = features.angle_deg();
     progress.stage("field");
-    let field_run = field::compute(surface, features, &FieldOptions::default())?;
+    let field_options = FieldOptions {
+        scale: scale.map(|s| s.on(dualloops::scale::diagonal(mesh))),
+        ..FieldOptions::default()
+    };
+    let scale = field_options.scale_on(mesh);
+    let field_run = field::compute(surface, features, &field_options)?;
     let options = PipelineOptions {
         propagation: PropagationOptions {
             alpha,
@@ -89,6 +96,9 @@ pub fn run_stages(
         alpha,
         k_ring: K_RING,
         feature_angle_deg: feature_angle,
+        scale,
+        target_patches: None,
+        optimized: false,
     });
     let stage_error = |e: PipelineError| CliError::Stage {
         stage: e.stage(),
@@ -143,14 +153,35 @@ fn pipeline(args: &LayoutArgs) -> Result<(), CliError> {
     progress.stage("load");
     let surface = input::load(args.input.as_deref())?;
     surface.require_closed_connected()?;
-    let mut stages = run_stages(
-        &surface,
-        args.alpha,
-        args.features,
-        args.extra_loops,
-        start,
-        &mut progress,
-    )?;
+    let mut stages = match args.patches {
+        None => run_stages(
+            &surface,
+            args.alpha,
+            args.features,
+            args.scale,
+            args.extra_loops,
+            start,
+            &mut progress,
+        )?,
+        Some(target) => {
+            let mut run = |scale: ScaleChoice, progress: &mut Progress| {
+                run_stages(
+                    &surface,
+                    args.alpha,
+                    args.features,
+                    Some(scale),
+                    args.extra_loops,
+                    start,
+                    progress,
+                )
+            };
+            let mut stages = search_patches(target as usize, &mut run, &mut progress)?;
+            if let Some(p) = stages.report.params.as_mut() {
+                p.target_patches = Some(target as usize);
+            }
+            stages
+        }
+    };
     // The quad mesh of a valid layout; a failure is reported after the layout's files
     // are written.
     let quads = (args.quad_mesh && stages.run.layout.checks.valid).then(|| {
@@ -218,6 +249,56 @@ fn pipeline(args: &LayoutArgs) -> Result<(), CliError> {
         );
     }
     Ok(())
+}
+
+/// The scales `--patches` tries lie between these percentages of the bounding-box
+/// diagonal.
+const PATCH_SEARCH_PERCENT: [f64; 2] = [0.25, 16.0];
+
+/// Most layout runs of the `--patches` search.
+const PATCH_SEARCH_RUNS: usize = 8;
+
+/// The layout whose patch count is nearest `target` (by ratio) among up to
+/// [`PATCH_SEARCH_RUNS`] runs of `run`: a bisection on the logarithm of the scale,
+/// which gives fewer patches the larger it is (not strictly: the count is a step
+/// function with small dips, so the best run seen is kept, not the last). Valid layouts
+/// are preferred over invalid ones.
+fn search_patches(
+    target: usize,
+    run: &mut impl FnMut(ScaleChoice, &mut Progress) -> Result<Stages, CliError>,
+    progress: &mut Progress,
+) -> Result<Stages, CliError> {
+    let miss = |patches: usize| {
+        let (p, t) = (patches.max(1) as f64, target.max(1) as f64);
+        (p / t).ln().abs()
+    };
+    let [mut lo, mut hi] = PATCH_SEARCH_PERCENT.map(f64::ln);
+    let mut best: Option<Stages> = None;
+    let better = |a: &Stages, b: &Stages| {
+        let (la, lb) = (&a.run.layout, &b.run.layout);
+        (!la.checks.valid, miss(la.patches.len())) < (!lb.checks.valid, miss(lb.patches.len()))
+    };
+    for _ in 0..PATCH_SEARCH_RUNS {
+        let mid = 0.5 * (lo + hi);
+        let stages = run(ScaleChoice::Percent(mid.exp()), progress)?;
+        let patches = stages.run.layout.patches.len();
+        if patches > target {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+        let done = patches == target;
+        if best.as_ref().is_none_or(|b| better(&stages, b)) {
+            best = Some(stages);
+        }
+        if done {
+            break;
+        }
+    }
+    best.ok_or_else(|| CliError::Stage {
+        stage: "layout",
+        message: "the patch search made no run".into(),
+    })
 }
 
 /// The name and contents of every output file but `report.json`, all computed before
@@ -321,6 +402,13 @@ fn quads_obj(quads: &QuadMesh) -> Vec<u8> {
 
 /// The `layout` section.
 fn layout_report(layout: &Layout) -> LayoutReport {
+    let mesh = &layout.mesh;
+    let polylines: Vec<Vec<DVec3>> = layout
+        .arcs
+        .iter()
+        .map(|a| a.path.iter().map(|&v| mesh.position(v)).collect())
+        .collect();
+    let turning = turning_deg_mean(polylines.iter().map(Vec::as_slice));
     LayoutReport {
         nodes: layout.nodes.len(),
         irregular_nodes: layout.irregular_nodes(),
@@ -331,7 +419,14 @@ fn layout_report(layout: &Layout) -> LayoutReport {
         valid: layout.checks.valid,
         arc_field_deviation_deg_mean: layout.arc_field_deviation_deg_mean,
         corner_angle_deviation_deg_mean: layout.corner_angle_deviation_deg_mean,
+        arc_turning_deg_mean: turning,
         feature_coverage: layout.feature_coverage(),
+        // Not optimized yet: the delivered embedding is the initial one.
+        initial: Some(LayoutFidelity {
+            arc_field_deviation_deg_mean: layout.arc_field_deviation_deg_mean,
+            corner_angle_deviation_deg_mean: layout.corner_angle_deviation_deg_mean,
+            arc_turning_deg_mean: turning,
+        }),
     }
 }
 

@@ -62,7 +62,7 @@ fn info_json_has_the_contract_shape_and_nothing_else_on_stdout() {
     let out = dualloops(&["info", path.to_str().unwrap(), "--json"]);
     assert!(out.status.success(), "{}", stderr(&out));
     let json: serde_json::Value = serde_json::from_slice(&out.stdout).expect("stdout is JSON");
-    assert_eq!(json["version"], 1);
+    assert_eq!(json["version"], 2);
     let input = &json["input"];
     assert_eq!(input["vertices"], 6);
     assert_eq!(input["faces"], 8);
@@ -152,6 +152,11 @@ fn bad_usage_exits_2() {
         &["layout", "x.obj", "--features", "banana"],
         &["layout", "x.obj", "--threads", "0"],
         &["layout", "x.obj", "--edge-length", "-1"],
+        &["layout", "x.obj", "--scale", "0"],
+        &["layout", "x.obj", "--scale", "-2%"],
+        &["layout", "x.obj", "--scale", "big"],
+        &["layout", "x.obj", "--patches", "0"],
+        &["layout", "x.obj", "--scale", "2%", "--patches", "50"],
         &["frobnicate", "--nope"],
         &["bench"],
     ] {
@@ -482,6 +487,131 @@ fn layout_options_take_effect() {
     );
     assert_eq!(plain["loops"]["extra_added"], 0);
     assert!(dir.path().join("extra/layout.obj").is_file());
+    // --scale in model units and in percent of the diagonal: the report gives the
+    // length used, the default included.
+    let diagonal = plain["params"]["scale"].as_f64().unwrap() / 0.02;
+    let absolute = run(&["--json", "--scale", "0.05", "-o", "scale", "--quiet"]);
+    assert_eq!(absolute["params"]["scale"], 0.05);
+    let percent = run(&["--json", "--scale", "4%", "-o", "percent", "--quiet"]);
+    let used = percent["params"]["scale"].as_f64().unwrap();
+    assert!((used - 0.04 * diagonal).abs() < 1e-12 * diagonal, "{used}");
+    assert_eq!(plain["params"]["target_patches"], serde_json::Value::Null);
+    assert_eq!(plain["params"]["optimized"], false);
+}
+
+/// The shared meshes' `dualloops bench --json` reports, by file stem.
+fn bench_reports(names: &[&str]) -> Option<Vec<(String, serde_json::Value)>> {
+    let dir = meshes_dir()?;
+    let files: Vec<String> = names
+        .iter()
+        .map(|n| dir.join(format!("{n}.obj")).to_string_lossy().into_owned())
+        .collect();
+    let mut args = vec!["bench", "--json"];
+    args.extend(files.iter().map(String::as_str));
+    let out = dualloops(&args);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let reports: Vec<serde_json::Value> = serde_json::from_slice(&out.stdout).unwrap();
+    Some(names.iter().map(|n| n.to_string()).zip(reports).collect())
+}
+
+/// The paper's table (section 7), singularities and patches, on its seven models.
+const PAPER_TABLE: [(&str, u64, u64); 7] = [
+    ("3holes", 16, 20),
+    ("block", 48, 76),
+    ("fertility", 48, 98),
+    ("rockerarm", 30, 115),
+    ("joint", 24, 79),
+    ("elk", 52, 86),
+    ("botijo", 72, 221),
+];
+
+/// Models whose layouts still have more patches than the paper's, with the most
+/// patches they may have: the test says when one gets there.
+const MORE_PATCHES_THAN_THE_PAPER: [(&str, u64); 3] =
+    [("3holes", 26), ("fertility", 105), ("elk", 139)];
+
+/// Heavy tier (`.ci/run` runs it): at the default scale, every one of the paper's
+/// models has a valid layout with at most 1.1 × the paper's singularities, and at most
+/// its patches except where listed above.
+#[test]
+#[ignore = "heavy: the paper's seven models, minutes; run by .ci/run"]
+fn the_papers_table() {
+    let names: Vec<&str> = PAPER_TABLE.iter().map(|r| r.0).collect();
+    let Some(reports) = bench_reports(&names) else {
+        return;
+    };
+    for ((name, report), (_, singularities, patches)) in reports.iter().zip(PAPER_TABLE) {
+        let ours_s = report["field"]["singularities"].as_u64().unwrap();
+        let ours_p = report["layout"]["patches"].as_u64().unwrap();
+        eprintln!("{name}: singularities {ours_s} (paper {singularities}), patches {ours_p} (paper {patches})");
+        assert_eq!(report["layout"]["valid"], true, "{name}");
+        assert!(10 * ours_s <= 11 * singularities, "{name}: {ours_s} singularities");
+        match MORE_PATCHES_THAN_THE_PAPER.iter().find(|r| r.0 == name) {
+            Some(&(_, most)) => {
+                assert!(ours_p > patches, "{name} now has the paper's patches: unlist it");
+                assert!(ours_p <= most, "{name}: {ours_p} patches");
+            }
+            None => assert!(ours_p <= patches, "{name}: {ours_p} patches"),
+        }
+    }
+}
+
+/// Heavy tier: a larger `--scale` gives fewer or equal patches, over four scales on
+/// three meshes.
+#[test]
+#[ignore = "heavy: twelve layout runs; run by .ci/run"]
+fn a_larger_scale_gives_no_more_patches() {
+    let Some(dir) = meshes_dir() else {
+        return;
+    };
+    let out_dir = tempfile::tempdir().unwrap();
+    for name in ["rockerarm", "fertility_9k", "bunny"] {
+        let path = dir.join(format!("{name}.obj"));
+        let patches: Vec<u64> = ["1%", "2%", "4%", "8%"]
+            .iter()
+            .map(|scale| {
+                let out = dualloops_in(
+                    out_dir.path(),
+                    &["layout", path.to_str().unwrap(), "--scale", scale, "--json", "--quiet"],
+                );
+                assert!(out.status.success(), "{name} at {scale}: {}", stderr(&out));
+                let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+                assert_eq!(report["layout"]["valid"], true, "{name} at {scale}");
+                report["layout"]["patches"].as_u64().unwrap()
+            })
+            .collect();
+        eprintln!("{name}: patches at 1, 2, 4, 8 %: {patches:?}");
+        assert!(patches.windows(2).all(|w| w[1] <= w[0]), "{name}: {patches:?}");
+        assert!(patches[3] < patches[0], "{name}: the scale changes nothing");
+    }
+}
+
+/// Heavy tier: `--patches N` lands within 25 % of N on rockerarm, and says so in the
+/// report.
+#[test]
+#[ignore = "heavy: three scale searches; run by .ci/run"]
+fn patches_finds_a_scale_for_the_count_asked() {
+    let Some(dir) = meshes_dir() else {
+        return;
+    };
+    let path = dir.join("rockerarm.obj");
+    let out_dir = tempfile::tempdir().unwrap();
+    for target in [50u64, 100, 200] {
+        let t = target.to_string();
+        let out = dualloops_in(
+            out_dir.path(),
+            &["layout", path.to_str().unwrap(), "--patches", &t, "--json", "--quiet"],
+        );
+        assert!(out.status.success(), "{target}: {}", stderr(&out));
+        let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        let patches = report["layout"]["patches"].as_u64().unwrap();
+        eprintln!("rockerarm --patches {target}: {patches} at scale {}", report["params"]["scale"]);
+        assert_eq!(report["params"]["target_patches"], target);
+        assert!(
+            4 * patches.abs_diff(target) <= target,
+            "--patches {target} gave {patches}"
+        );
+    }
 }
 
 /// `--quad-mesh` writes quads.obj: all quads, grouped by patch, with the report's

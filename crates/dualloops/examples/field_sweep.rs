@@ -1,6 +1,8 @@
 //! Singularity counts of the cross field on the paper's models for given options, to
 //! tune the field's defaults: `cargo run --release --example field_sweep -- MESHDIR
-//! [smoothing_length unit_length unit_iterations curvature_radius]`.
+//! [smoothing_length unit_length unit_iterations curvature_radius min_confidence
+//! curvature_smoothing scale_fraction]` (lengths in scales; the scale as a fraction of the
+//! bounding-box diagonal).
 
 use std::path::PathBuf;
 use std::time::Instant;
@@ -16,8 +18,10 @@ fn main() {
     options.smoothing_length = num(2, options.smoothing_length);
     options.unit_length = num(3, options.unit_length);
     options.unit_iterations = num(4, options.unit_iterations as f64) as usize;
-    options.curvature.radius = num(5, options.curvature.radius);
+    options.curvature_radius = num(5, options.curvature_radius);
     options.min_confidence = num(6, options.min_confidence);
+    options.curvature_smoothing = num(7, options.curvature_smoothing);
+    let fraction = num(8, dualloops::scale::DEFAULT_SCALE_FRACTION);
     let paper = [
         ("fertility.obj", 48),
         ("rockerarm.obj", 30),
@@ -33,6 +37,7 @@ fn main() {
             eprintln!("{name}: cannot load");
             continue;
         };
+        options.scale = Some(fraction * dualloops::scale::diagonal(&loaded.mesh));
         let start = Instant::now();
         let Ok(field) = cross_field(&loaded.mesh, &options) else {
             eprintln!("{name}: field failed");

@@ -1,9 +1,8 @@
-//! Times the curvature and the cross field on one mesh: `cargo run --release --example
-//! field_time -- MESH [unit_iterations]`.
+//! Times the cross field (shape smoothing, curvature and solve) on one mesh: `cargo run
+//! --release --example field_time -- MESH [unit_iterations]`.
 use std::time::Instant;
 
-use dualloops::curvature::principal_curvature;
-use dualloops::field::{FieldOptions, cross_field_with_curvature};
+use dualloops::field::{FieldOptions, cross_field};
 
 fn main() {
     let path = std::env::args().nth(1).expect("a mesh path");
@@ -15,13 +14,10 @@ fn main() {
         options.unit_iterations = n;
     }
     let t = Instant::now();
-    let curvature = principal_curvature(&mesh, &options.curvature);
-    let tc = t.elapsed().as_secs_f64();
-    let t = Instant::now();
-    let field = cross_field_with_curvature(&mesh, &curvature, &options).expect("field");
+    let field = cross_field(&mesh, &options).expect("field");
     let tf = t.elapsed().as_secs_f64();
     println!(
-        "{} faces: curvature {tc:.3}s, field {tf:.3}s, {} singularities",
+        "{} faces: field {tf:.3}s, {} singularities",
         mesh.n_faces(),
         field.singularities().len()
     );

@@ -34,15 +34,25 @@ use thiserror::Error;
 use crate::curvature::{CurvatureOptions, PrincipalCurvature, principal_curvature};
 use crate::features::{FeatureOptions, Features};
 use crate::mesh::TriMesh;
+use crate::scale;
 
-/// Options of [`cross_field`].
+/// Options of [`cross_field`]. Every length is a multiple of the scale (see
+/// [`crate::scale`]), so that the same shape gives the same field whatever its
+/// triangulation.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FieldOptions {
-    /// The smoothing length ℓ, in mean edge lengths. Default: `8.0`.
+    /// The scale: the feature size the field resolves, in model units, or `None` for
+    /// [`scale::default_scale`] (a fraction of the bounding-box diagonal). Default:
+    /// `None`.
+    pub scale: Option<f64>,
+    /// The Gaussian curvature that the field's connection carries is diffused over this
+    /// many scales ([`scale::diffused`]), so that bumps and noise below the scale need
+    /// no singularities; `0.0` keeps the surface's own (discrete Levi-Civita)
+    /// connection. Default: `1.0`.
+    pub curvature_smoothing: f64,
+    /// The smoothing length ℓ of the field, in scales. Default: `2.5`.
     ///
-    /// Curvature directions that vary on scales shorter than this are smoothed out;
-    /// larger values give smoother fields with fewer singularities, smaller values
-    /// follow the curvature more closely.
+    /// Curvature directions that vary on scales shorter than this are smoothed out.
     pub smoothing_length: f64,
     /// Confidence below which curvature directions are (almost) ignored, in [0, 1).
     /// Default: `0.0`. The alignment weight is confidence², so weak anisotropy already
@@ -55,26 +65,46 @@ pub struct FieldOptions {
     /// direction, which makes singularities cheap there; each round diffuses the
     /// normalised field by [`FieldOptions::unit_length`] and solves again.
     pub unit_iterations: usize,
-    /// Diffusion length of one unit-norm round, in mean edge lengths. Default: `4.0`.
+    /// Diffusion length of one unit-norm round, in scales. Default: `1.25`.
     pub unit_length: f64,
+    /// Radius of the curvature estimate's neighbourhood, in scales. Default: `0.75`.
+    pub curvature_radius: f64,
     /// Dihedral angle in degrees above which edges are sharp features that the field
     /// must follow exactly, or `None` for no feature constraints. Default: `None`.
     /// [`cross_field`] detects them with [`FeatureOptions::at_angle`];
     /// [`cross_field_with_features`] takes the curves instead and ignores this.
     pub feature_angle_deg: Option<f64>,
-    /// How the curvature is estimated. Default: [`CurvatureOptions::default`].
-    pub curvature: CurvatureOptions,
 }
 
 impl Default for FieldOptions {
     fn default() -> Self {
         FieldOptions {
-            smoothing_length: 8.0,
+            scale: None,
+            curvature_smoothing: 1.0,
+            smoothing_length: 2.5,
             min_confidence: 0.0,
             unit_iterations: 30,
-            unit_length: 4.0,
+            unit_length: 1.25,
+            curvature_radius: 0.75,
             feature_angle_deg: None,
-            curvature: CurvatureOptions::default(),
+        }
+    }
+}
+
+impl FieldOptions {
+    /// The scale in model units on `mesh`: [`FieldOptions::scale`] if it is positive,
+    /// else [`scale::default_scale`].
+    pub fn scale_on(&self, mesh: &TriMesh) -> f64 {
+        match self.scale {
+            Some(s) if s > 0.0 && s.is_finite() => s,
+            _ => scale::default_scale(mesh),
+        }
+    }
+    /// The curvature estimate's options on `mesh` (its radius in mean edge lengths).
+    pub fn curvature_on(&self, mesh: &TriMesh) -> CurvatureOptions {
+        let h = mesh.mean_edge_length().max(f64::MIN_POSITIVE);
+        CurvatureOptions {
+            radius: self.curvature_radius * self.scale_on(mesh) / h,
         }
     }
 }
@@ -122,6 +152,9 @@ pub struct CrossField {
     singularities: Vec<Singularity>,
     edges_split: usize,
     features: Features,
+    /// Per half-edge, what the connection adds to the surface's transport angle
+    /// (antisymmetric: a half-edge's twin has the negative).
+    correction: Vec<f64>,
 }
 
 impl CrossField {
@@ -145,9 +178,10 @@ impl CrossField {
         let a = self.angle[f as usize] + f64::from(k % 4) * FRAC_PI_2;
         e1 * a.cos() + e2 * a.sin()
     }
-    /// The transport angle ρ of half-edge `h`: a tangent direction at angle φ in
-    /// `face(h)`'s frame is, unfolded across the edge, at angle φ + ρ in the frame of
-    /// the face across. 0 on boundary half-edges.
+    /// The transport angle ρ of half-edge `h` in the field's connection: a tangent
+    /// direction at angle φ in `face(h)`'s frame is, unfolded across the edge and turned
+    /// by the connection's correction (see [`FieldOptions::curvature_smoothing`]), at
+    /// angle φ + ρ in the frame of the face across. 0 on boundary half-edges.
     pub fn transport(&self, h: u32) -> f64 {
         self.transport[h as usize]
     }
@@ -203,12 +237,27 @@ impl CrossField {
             .features
             .on_refined(&mesh)
             .map_err(|e| FieldError::Subdivide(e.to_string()))?;
+        // A child half-edge on a parent edge keeps the parent's correction; the edges
+        // inside a parent face get none, so every vertex keeps its holonomy.
+        const ON_PARENT: [[Option<u32>; 3]; 4] = [
+            [Some(0), None, Some(2)],
+            [Some(0), Some(1), None],
+            [None, Some(1), Some(2)],
+            [None, None, None],
+        ];
+        let correction = (0..mesh.n_halfedges())
+            .map(|h| {
+                let (child, i) = (h / 3, h % 3);
+                ON_PARENT[child % 4][i].map_or(0.0, |j| self.correction[3 * (child / 4) + j as usize])
+            })
+            .collect();
         Ok(finish(
             mesh,
             per_child(&self.frame),
             per_child(&self.angle),
             self.edges_split,
             features,
+            correction,
         ))
     }
     /// The smallest angle between `dir` (a tangent vector of face `f`) and any of the
@@ -219,10 +268,22 @@ impl CrossField {
     }
 }
 
-/// Computes the curvature-aligned cross field of `mesh`, its matchings and singularities.
+/// Computes the curvature-aligned cross field of `mesh`, its matchings and singularities;
+/// features as [`FieldOptions::feature_angle_deg`] says.
 pub fn cross_field(mesh: &TriMesh, options: &FieldOptions) -> Result<CrossField, FieldError> {
-    let curvature = principal_curvature(mesh, &options.curvature);
+    let curvature = principal_curvature(mesh, &options.curvature_on(mesh));
     cross_field_with_curvature(mesh, &curvature, options)
+}
+
+/// The cross field of `mesh` following the feature curves `features`, with the
+/// curvature estimated as `options` say ([`FieldOptions::curvature_on`]).
+pub fn cross_field_of_shape(
+    mesh: &TriMesh,
+    features: Features,
+    options: &FieldOptions,
+) -> Result<CrossField, FieldError> {
+    let curvature = principal_curvature(mesh, &options.curvature_on(mesh));
+    cross_field_with_features(mesh, &curvature, features, options)
 }
 
 /// As [`cross_field`], with a curvature estimate computed beforehand.
@@ -253,18 +314,25 @@ pub fn cross_field_with_features(
             (b - a).normalize()
         })
         .collect();
-    let transport = transport_angles(mesh, &frame);
+    let sigma = if options.curvature_smoothing > 0.0 {
+        (options.curvature_smoothing * options.scale_on(mesh))
+            .max(MIN_CURVATURE_SMOOTHING_EDGES * mesh.mean_edge_length())
+    } else {
+        0.0
+    };
+    let correction = connection_correction(mesh, sigma, &features);
+    let transport = transport_angles(mesh, &frame, &correction);
     let angle = solve_angles(mesh, &frame, &transport, curvature, &features, options)?;
-    let mut field = finish(mesh.clone(), frame, angle, 0, features);
+    let mut field = finish(mesh.clone(), frame, angle, 0, features, correction);
     // Split edges between singular vertices; a split never creates a new singularity
     // (the new vertex sees the same field on both halves of each face), so this ends.
-    while let Some((mesh, frame, angle, n)) = split_singular_edges(&field) {
+    while let Some((mesh, frame, angle, correction, n)) = split_singular_edges(&field) {
         let total = field.edges_split + n;
         let features = field
             .features
             .on_refined(&mesh)
             .map_err(|e| FieldError::Subdivide(e.to_string()))?;
-        field = finish(mesh, frame, angle, total, features);
+        field = finish(mesh, frame, angle, total, features, correction);
     }
     Ok(field)
 }
@@ -273,6 +341,17 @@ pub fn cross_field_with_features(
 fn per_child<T: Copy>(values: &[T]) -> Vec<T> {
     values.iter().flat_map(|&x| [x; 4]).collect()
 }
+
+/// The field's lengths never fall below a few mean edge lengths: a mesh too coarse for
+/// the scale cannot resolve it, and unit-norm rounds shorter than two edges leave ±
+/// pairs on a sphere (at the default scale, icospheres of 642 and 2562 vertices got 22
+/// and 26 singularities where 8 are needed). Only there does the field depend on the triangulation. The smoothing
+/// length's floor, in mean edge lengths.
+const MIN_SMOOTHING_EDGES: f64 = 4.0;
+/// The floor of the unit-norm rounds' diffusion length, in mean edge lengths.
+const MIN_UNIT_EDGES: f64 = 2.0;
+/// The floor of the curvature smoothing length, in mean edge lengths.
+const MIN_CURVATURE_SMOOTHING_EDGES: f64 = 1.0;
 
 /// The unit-norm rounds stop once no face's cross turns by more than this (degrees).
 const UNIT_TOLERANCE_DEG: f64 = 0.2;
@@ -294,16 +373,108 @@ fn angle_in_frame(mesh: &TriMesh, frame: &[DVec3], f: u32, d: DVec3) -> f64 {
     d.dot(e2).atan2(d.dot(e1))
 }
 
-/// The transport angle ρ of every interior half-edge.
-fn transport_angles(mesh: &TriMesh, frame: &[DVec3]) -> Vec<f64> {
+/// The transport angle ρ of every interior half-edge: the discrete Levi-Civita
+/// connection's plus `correction`.
+fn transport_angles(mesh: &TriMesh, frame: &[DVec3], correction: &[f64]) -> Vec<f64> {
     let angle_in = |f: u32, d: DVec3| angle_in_frame(mesh, frame, f, d);
     (0..mesh.n_halfedges() as u32)
         .map(|h| match mesh.twin(h) {
             Some(t) => {
                 let d = mesh.halfedge_vector(h);
-                angle_in(t / 3, d) - angle_in(h / 3, d)
+                angle_in(t / 3, d) - angle_in(h / 3, d) + correction[h as usize]
             }
             None => 0.0,
+        })
+        .collect()
+}
+
+/// The angle defect 2π − Σ corner angles of every vertex (0 on the boundary): the
+/// Gaussian curvature it carries.
+fn angle_defects(mesh: &TriMesh) -> Vec<f64> {
+    let mut corners = vec![0.0; mesh.n_vertices()];
+    for h in 0..mesh.n_halfedges() as u32 {
+        let p = mesh.prev(h);
+        let (a, b) = (mesh.halfedge_vector(h), -mesh.halfedge_vector(p));
+        corners[mesh.tail(h) as usize] += a.angle_between(b);
+    }
+    (0..mesh.n_vertices() as u32)
+        .map(|v| {
+            if mesh.is_boundary_vertex(v) {
+                0.0
+            } else {
+                TAU - corners[v as usize]
+            }
+        })
+        .collect()
+}
+
+/// Per half-edge corrections c of the transport that move the connection's curvature
+/// from the angle defects K to K diffused at length `sigma` (model units), in the
+/// spirit of "trivial connections" (Crane et al. 2010). The effective defect of vertex
+/// v becomes K_v + Σ c over the half-edges into v; the smallest such c is a gradient,
+/// c(a→b) = u_a − u_b, so that Σ c into v = −(Δu)_v for the graph Laplacian Δ (degree
+/// minus adjacency), and Δu = K − K_σ makes the effective defect K_σ. On a closed surface the total curvature, and so the index sum, stays
+/// 2πχ. The defects of feature vertices stay where they are: a machined part's
+/// curvature sits on its creases and corners, and spread onto its flat faces it would
+/// turn the field there away from the creases. All zero when `sigma` is 0 or the
+/// diffusion fails.
+fn connection_correction(mesh: &TriMesh, sigma: f64, features: &Features) -> Vec<f64> {
+    let zero = vec![0.0; mesh.n_halfedges()];
+    if sigma <= 0.0 {
+        return zero;
+    }
+    let defects = angle_defects(mesh);
+    let n = mesh.n_vertices();
+    let pinned = |v: usize| features.is_feature_vertex(v as u32);
+    let free: Vec<f64> = (0..n)
+        .map(|v| if pinned(v) { 0.0 } else { defects[v] })
+        .collect();
+    let Some(mut smooth) = scale::diffused(mesh, &free, sigma) else {
+        return zero;
+    };
+    for (v, s) in smooth.iter_mut().enumerate() {
+        if pinned(v) {
+            *s += defects[v];
+        }
+    }
+    let mut triplets: Vec<Triplet<usize, usize, f64>> = Vec::with_capacity(n + 2 * mesh.n_edges());
+    let mut degree = vec![0.0f64; n];
+    for e in 0..mesh.n_edges() as u32 {
+        let [a, b] = mesh.edge_vertices(e);
+        degree[a as usize] += 1.0;
+        degree[b as usize] += 1.0;
+        triplets.push(Triplet::new(a as usize, b as usize, -1.0));
+        triplets.push(Triplet::new(b as usize, a as usize, -1.0));
+    }
+    // The Laplacian's constant null space is lifted by a tiny shift; the right-hand side
+    // sums to zero there anyway (up to rounding).
+    for (i, d) in degree.iter().enumerate() {
+        triplets.push(Triplet::new(i, i, d + 1e-9));
+    }
+    let Ok(matrix) = SparseColMat::<usize, f64>::try_new_from_triplets(n, n, &triplets) else {
+        return zero;
+    };
+    let Ok(llt) = matrix.sp_cholesky(faer::Side::Lower) else {
+        return zero;
+    };
+    let mut u = faer::Col::<f64>::from_fn(n, |i| {
+        if mesh.is_boundary_vertex(i as u32) {
+            0.0
+        } else {
+            defects[i] - smooth[i]
+        }
+    });
+    llt.solve_in_place(u.as_mut());
+    if (0..n).any(|i| !u[i].is_finite()) {
+        return zero;
+    }
+    (0..mesh.n_halfedges() as u32)
+        .map(|h| {
+            if mesh.twin(h).is_some() {
+                u[mesh.tail(h) as usize] - u[mesh.head(h) as usize]
+            } else {
+                0.0
+            }
         })
         .collect()
 }
@@ -354,7 +525,9 @@ fn solve_angles(
         return Ok(angle);
     }
 
-    let ell = options.smoothing_length.max(1e-3) * mesh.mean_edge_length();
+    let scale = options.scale_on(mesh);
+    let h = mesh.mean_edge_length();
+    let ell = (options.smoothing_length * scale).max(MIN_SMOOTHING_EDGES * h).max(f64::MIN_POSITIVE);
     let inv_ell2 = 1.0 / (ell * ell);
     let mut triplets: Vec<Triplet<usize, usize, c64>> = Vec::with_capacity(n + 2 * mesh.n_edges());
     let mut diag = vec![0.0f64; n];
@@ -406,7 +579,7 @@ fn solve_angles(
         let q = power(angle_in(f, curvature.max_direction[f as usize]));
         rhs[i as usize] += q * weight;
     }
-    let ell_u = options.unit_length.max(1e-3) * mesh.mean_edge_length();
+    let ell_u = (options.unit_length * scale).max(MIN_UNIT_EDGES * h).max(f64::MIN_POSITIVE);
     let mut unit_weight = vec![0.0; n];
     if options.unit_iterations > 0 {
         for f in 0..nf as u32 {
@@ -473,8 +646,9 @@ fn finish(
     angle: Vec<f64>,
     edges_split: usize,
     features: Features,
+    correction: Vec<f64>,
 ) -> CrossField {
-    let transport = transport_angles(&mesh, &frame);
+    let transport = transport_angles(&mesh, &frame, &correction);
     let matching: Vec<u8> = (0..mesh.n_halfedges() as u32)
         .map(|h| match mesh.twin(h) {
             Some(t) => {
@@ -486,7 +660,7 @@ fn finish(
         })
         .collect();
     let vertex_index: Vec<i32> = (0..mesh.n_vertices() as u32)
-        .map(|v| vertex_index_quarters(&mesh, &angle, &transport, v))
+        .map(|v| vertex_index_quarters(&mesh, &angle, &transport, &correction, v))
         .collect();
     let singularities = vertex_index
         .iter()
@@ -507,28 +681,37 @@ fn finish(
         singularities,
         edges_split,
         features,
+        correction,
     }
 }
 
 /// The index of vertex `v` in quarter turns: the field's rotation relative to parallel
 /// transport on a small loop around `v`, plus the holonomy of the transport (the angle
-/// defect), over 2π.
-fn vertex_index_quarters(mesh: &TriMesh, angle: &[f64], transport: &[f64], v: u32) -> i32 {
+/// defect, plus what the connection's correction adds to it), over 2π.
+fn vertex_index_quarters(
+    mesh: &TriMesh,
+    angle: &[f64],
+    transport: &[f64],
+    correction: &[f64],
+    v: u32,
+) -> i32 {
     if mesh.is_boundary_vertex(v) {
         return 0;
     }
     let mut turn = 0.0;
     let mut corner_angles = 0.0;
+    let mut corrected = 0.0;
     for h in mesh.outgoing(v) {
         // From face(h) across prev(h) to the next face counter-clockwise.
         let p = mesh.prev(h);
         let Some(t) = mesh.twin(p) else { return 0 };
         let (f, g) = ((h / 3) as usize, (t / 3) as usize);
         turn += reduce_quarter(angle[g] - angle[f] - transport[p as usize]);
+        corrected += correction[p as usize];
         let (a, b) = (mesh.halfedge_vector(h), -mesh.halfedge_vector(p));
         corner_angles += a.angle_between(b);
     }
-    let defect = TAU - corner_angles;
+    let defect = TAU - corner_angles + corrected;
     let index = (turn + defect) / TAU;
     (4.0 * index).round() as i32
 }
@@ -536,7 +719,9 @@ fn vertex_index_quarters(mesh: &TriMesh, angle: &[f64], transport: &[f64], v: u3
 /// Splits every edge whose two ends are singular (one per face per round). Returns the
 /// refined mesh with frames and angles carried over, or `None` when there is none.
 #[allow(clippy::type_complexity)]
-fn split_singular_edges(field: &CrossField) -> Option<(TriMesh, Vec<DVec3>, Vec<f64>, usize)> {
+fn split_singular_edges(
+    field: &CrossField,
+) -> Option<(TriMesh, Vec<DVec3>, Vec<f64>, Vec<f64>, usize)> {
     let mesh = &field.mesh;
     let singular = |v: u32| field.vertex_index[v as usize] != 0;
     let mut face_used = vec![false; mesh.n_faces()];
@@ -562,6 +747,7 @@ fn split_singular_edges(field: &CrossField) -> Option<(TriMesh, Vec<DVec3>, Vec<
     let (mut positions, mut triangles) = mesh.clone().into_parts();
     let mut frame = field.frame.clone();
     let mut angle = field.angle.clone();
+    let mut correction = field.correction.clone();
     let n = splits.len();
     for halfedges in splits {
         let h = halfedges[0];
@@ -576,19 +762,71 @@ fn split_singular_edges(field: &CrossField) -> Option<(TriMesh, Vec<DVec3>, Vec<
             let c = mesh.tail(mesh.prev(x));
             triangles[f] = [a, m, c];
             triangles.push([m, b, c]);
+            // The halves of the split edge keep its correction, the new edges get none:
+            // (a, m, c) has a→m, m→c, c→a; (m, b, c) has m→b, b→c, c→m.
+            let cx = field.correction[x as usize];
+            let (cn, cp) = (
+                field.correction[mesh.next(x) as usize],
+                field.correction[mesh.prev(x) as usize],
+            );
+            correction[3 * f..3 * f + 3].copy_from_slice(&[cx, 0.0, cp]);
+            correction.extend_from_slice(&[cx, cn, 0.0]);
             frame.push(frame[f]);
             angle.push(angle[f]);
         }
     }
     // Midpoint splits keep a valid, consistently oriented mesh.
     let refined = TriMesh::new(positions, triangles).ok()?;
-    Some((refined, frame, angle, n))
+    Some((refined, frame, angle, correction, n))
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use std::f64::consts::FRAC_PI_4;
+
+    /// The corrected connection's curvature at each vertex, summed by walking the dual
+    /// cycle (the corrections of the half-edges into the vertex, from their own face), is
+    /// the diffused angle defect: the target, checked against `scale::diffused` itself.
+    #[test]
+    fn connection_carries_the_diffused_curvature() {
+        use crate::test_rng::Lcg;
+        let sphere = crate::mesh::shapes::icosphere(1.0, 3);
+        let mut rng = Lcg(5);
+        let h = sphere.mean_edge_length();
+        let bumpy: Vec<DVec3> = sphere
+            .positions()
+            .iter()
+            .map(|&p| p * (1.0 + 0.2 * h * (2.0 * rng.unit() - 1.0)))
+            .collect();
+        let mesh = TriMesh::new(bumpy, sphere.triangles().to_vec()).unwrap();
+        let sigma = 0.2;
+        let correction = connection_correction(&mesh, sigma, &Features::none(&mesh));
+        let defects = angle_defects(&mesh);
+        let target = scale::diffused(&mesh, &defects, sigma).unwrap();
+        for v in 0..mesh.n_vertices() as u32 {
+            let into: f64 = mesh
+                .outgoing(v)
+                .map(|h| correction[mesh.prev(h) as usize])
+                .sum();
+            let effective = defects[v as usize] + into;
+            assert!(
+                (effective - target[v as usize]).abs() < 1e-7,
+                "vertex {v}: {effective} != {}",
+                target[v as usize]
+            );
+        }
+        // Antisymmetric, and nothing without smoothing.
+        for h in 0..mesh.n_halfedges() as u32 {
+            let t = mesh.twin(h).unwrap();
+            assert!((correction[h as usize] + correction[t as usize]).abs() < 1e-12);
+        }
+        let none = Features::none(&mesh);
+        assert!(connection_correction(&mesh, 0.0, &none).iter().all(|&c| c == 0.0));
+        // The defects of a sphere sum to 4π, and so do the diffused ones.
+        let total: f64 = target.iter().sum();
+        assert!((total - 2.0 * TAU).abs() < 1e-9, "{total}");
+    }
 
     #[test]
     fn reduce_quarter_maps_into_range() {

@@ -9,6 +9,7 @@
 //!
 //! * [`mesh`]: the input surface as a [`TriMesh`] with half-edge connectivity, file
 //!   readers and writers, validation and repair, and procedural test shapes.
+//! * [`scale`]: the feature size the layout resolves, and the surface smoothed to it.
 //! * [`curvature`]: principal curvature directions per face, with a confidence.
 //! * [`features`]: sharp feature curves, chained from edges by dihedral angle.
 //! * [`field`]: the smooth cross field aligned with them, matchings and singularities.
@@ -44,6 +45,7 @@ pub mod primal;
 pub mod propagate;
 pub mod quadmesh;
 pub mod report;
+pub mod scale;
 pub mod separate;
 #[cfg(test)]
 mod test_rng;

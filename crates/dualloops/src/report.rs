@@ -8,9 +8,10 @@ use serde::Serialize;
 
 use crate::field::CrossField;
 use crate::mesh::TriMesh;
+use glam::DVec3;
 
 /// The report format version (`"version"` in the JSON).
-pub const REPORT_VERSION: u32 = 1;
+pub const REPORT_VERSION: u32 = 2;
 
 /// The dihedral angle, in degrees, above which `info` counts an edge as sharp.
 pub const INFO_SHARP_ANGLE_DEG: f64 = 60.0;
@@ -38,6 +39,28 @@ pub struct Report {
     pub timings_s: Timings,
     /// Peak resident memory of the process, if the platform tells.
     pub peak_memory_bytes: Option<u64>,
+    /// Per connected component, its main counts; `None` for one component (several are
+    /// not laid out yet).
+    pub components: Option<Vec<ComponentReport>>,
+}
+
+/// One entry of the `components` array.
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct ComponentReport {
+    /// Triangles of the component.
+    pub faces: usize,
+    /// Its genus.
+    pub genus: i64,
+    /// Its boundary loops.
+    pub boundary_loops: usize,
+    /// Singularities of its field.
+    pub singularities: usize,
+    /// Its dual loops.
+    pub loops: usize,
+    /// Its layout's patches.
+    pub patches: usize,
+    /// Whether its layout is valid.
+    pub valid: bool,
 }
 
 impl Report {
@@ -71,6 +94,11 @@ pub struct InputReport {
     pub sharp_edges: usize,
     /// Feature curves traced from the sharp edges; `None` until features are computed.
     pub feature_curves: Option<usize>,
+    /// Connected components.
+    pub components: usize,
+    /// Triangles of the working proxy the layout was computed on; `None` when it was
+    /// computed on the input itself (always, so far).
+    pub proxy_faces: Option<usize>,
 }
 
 impl InputReport {
@@ -86,6 +114,8 @@ impl InputReport {
             euler_characteristic: mesh.euler_characteristic(),
             sharp_edges: mesh.sharp_edges(sharp_angle_deg).len(),
             feature_curves: None,
+            components: mesh.components().count,
+            proxy_faces: None,
         }
     }
 }
@@ -99,6 +129,13 @@ pub struct ParamsReport {
     pub k_ring: u32,
     /// The feature angle in degrees, `None` with features off.
     pub feature_angle_deg: Option<f64>,
+    /// The scale the field resolved, in model units (also when chosen by default).
+    pub scale: f64,
+    /// The patch count asked for with `--patches`, `None` without it.
+    pub target_patches: Option<usize>,
+    /// Whether the delivered layout is the optimized one (paper 5.4); the layout
+    /// optimization is not built yet, so `false`.
+    pub optimized: bool,
 }
 
 /// The `field` section.
@@ -188,8 +225,43 @@ pub struct LayoutReport {
     pub arc_field_deviation_deg_mean: f64,
     /// Mean deviation of patch corner angles from their ideal, degrees.
     pub corner_angle_deviation_deg_mean: f64,
+    /// Mean turning angle, in degrees, at the interior vertices of the arcs' polylines
+    /// as written to `layout.obj`.
+    pub arc_turning_deg_mean: f64,
     /// Fraction of sharp-feature length on arcs; `None` with features off.
     pub feature_coverage: Option<f64>,
+    /// The fidelity measures of the initial embedding (the delivered one while the
+    /// layout is not optimized).
+    pub initial: Option<LayoutFidelity>,
+}
+
+/// The fidelity measures of one embedding of the layout (`layout.initial`).
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct LayoutFidelity {
+    /// See [`LayoutReport::arc_field_deviation_deg_mean`].
+    pub arc_field_deviation_deg_mean: f64,
+    /// See [`LayoutReport::corner_angle_deviation_deg_mean`].
+    pub corner_angle_deviation_deg_mean: f64,
+    /// See [`LayoutReport::arc_turning_deg_mean`].
+    pub arc_turning_deg_mean: f64,
+}
+
+/// The mean turning angle, in degrees, at the interior vertices of `polylines` (0 when
+/// none has an interior vertex). Repeated points turn by nothing and are skipped.
+pub fn turning_deg_mean<'a>(polylines: impl IntoIterator<Item = &'a [DVec3]>) -> f64 {
+    let (mut sum, mut count) = (0.0, 0usize);
+    for line in polylines {
+        let segments: Vec<DVec3> = line
+            .windows(2)
+            .map(|w| w[1] - w[0])
+            .filter(|d| d.length_squared() > 0.0)
+            .collect();
+        for w in segments.windows(2) {
+            sum += w[0].angle_between(w[1]).to_degrees();
+            count += 1;
+        }
+    }
+    if count == 0 { 0.0 } else { sum / count as f64 }
 }
 
 /// The `quad_mesh` section.
@@ -245,6 +317,19 @@ mod tests {
     use super::*;
 
     #[test]
+    fn turning_of_straight_bent_and_repeated_points() {
+        let straight = [DVec3::ZERO, DVec3::X, 2.0 * DVec3::X];
+        assert_eq!(turning_deg_mean([&straight[..]]), 0.0);
+        // A right angle, a repeated point (no turn of its own) and a straight stretch.
+        let bent = [DVec3::ZERO, DVec3::X, DVec3::X, DVec3::X + DVec3::Y, DVec3::X + 2.0 * DVec3::Y];
+        let t = turning_deg_mean([&bent[..]]);
+        assert!((t - 45.0).abs() < 1e-9, "{t}");
+        let both = turning_deg_mean([&straight[..], &bent[..]]);
+        assert!((both - 30.0).abs() < 1e-9, "{both}");
+        assert_eq!(turning_deg_mean(std::iter::empty::<&[DVec3]>()), 0.0);
+    }
+
+    #[test]
     fn empty_report_has_every_contract_key() {
         let json = serde_json::to_value(Report::new()).unwrap();
         for key in [
@@ -261,7 +346,8 @@ mod tests {
         ] {
             assert!(json.get(key).is_some(), "missing key {key}");
         }
-        assert_eq!(json["version"], 1);
+        assert_eq!(json["version"], 2);
+        assert!(json.get("components").is_some());
         for key in [
             "load",
             "field",

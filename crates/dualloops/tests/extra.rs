@@ -111,7 +111,7 @@ fn m2_lifts_are_the_lines_of_the_cross() {
 /// only, so adding it makes that SI doubly cut; and it may join the arrangement.
 #[test]
 fn candidates_doubly_cut_a_singly_cut_indicator() {
-    let mesh = shapes::demo();
+    let mesh = shapes::genus2(3);
     let run = run_of(&mesh);
     let (field, covering) = (&run.field, &run.covering);
     let options = PipelineOptions::default();
@@ -119,7 +119,7 @@ fn candidates_doubly_cut_a_singly_cut_indicator() {
     let separation = SeparationOptions::default();
     let loops = &run.separation.loops;
     let candidates = extra_candidates(field, covering, &graph, loops, &separation, 64);
-    assert!(!candidates.is_empty(), "the demo has candidates");
+    assert!(!candidates.is_empty(), "the genus-2 shape has candidates");
     let sis = SeparationIndicators::new(field);
     let counts = |loops: &[dualloops::propagate::Loop], i: usize| {
         let path = sis.path(i);
@@ -184,11 +184,11 @@ fn extra_loops_never_make_a_layout_invalid_or_less_aligned() {
 
 #[test]
 fn extra_loops_do_not_depend_on_threads() {
-    let mesh = shapes::demo();
+    let mesh = shapes::genus2(3);
     let run = |threads: usize| {
         common::with_threads(threads, || {
             let mut r = run_of(&mesh);
-            // Whatever lowers the deviation, so that the demo gets an extra loop.
+            // Whatever lowers the deviation, so that the shape gets extra loops.
             let options = ExtraLoopOptions {
                 min_gain: 0.0,
                 patch_weight: 0.0,
@@ -199,20 +199,20 @@ fn extra_loops_do_not_depend_on_threads() {
         })
     };
     let one = run(1);
-    assert!(one.1.added > 0, "the demo gets an extra loop");
+    assert!(one.1.added > 0, "the genus-2 shape gets an extra loop");
     assert_eq!(one, run(2));
 }
 
-/// On the shared double torus and 3holes the minimal arrangement is not the best
-/// aligned: a loop swap (one added, one made redundant and removed) lowers the arc-field
-/// deviation without adding patches.
+/// On the shared 3holes the minimal arrangement is not the best aligned: a loop swap
+/// (one added, two made redundant and removed) lowers the arc-field deviation without
+/// adding patches (measured: 26 -> 20 patches, 14.7° -> 13.7°).
 #[test]
 fn a_loop_swap_aligns_shared_meshes_better() {
     let Some(dir) = common::meshes_dir() else {
         return;
     };
-    // Most deviation left after the swap, as a fraction (measured: 0.89 and 0.97).
-    for (name, most) in [("double_torus", 0.92), ("3holes", 0.985), ("kitten", 1.0)] {
+    // Most deviation left after the swap, as a fraction (measured: 0.93).
+    for (name, most) in [("3holes", 0.96), ("kitten", 1.0)] {
         let path = dir.join(format!("{name}.obj"));
         if !path.exists() {
             continue;

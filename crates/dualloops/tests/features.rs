@@ -8,9 +8,8 @@ use std::collections::{HashMap, HashSet};
 
 use dualloops::DVec3;
 use dualloops::covering::Covering;
-use dualloops::curvature::principal_curvature;
 use dualloops::features::{FeatureOptions, Features};
-use dualloops::field::{CrossField, FieldOptions, cross_field_with_features};
+use dualloops::field::{CrossField, FieldOptions, cross_field_of_shape};
 use dualloops::mesh::{TriMesh, io, shapes};
 use dualloops::pipeline::{LayoutRun, PipelineOptions, loops_and_layout};
 use dualloops::propagate::Loop;
@@ -20,9 +19,7 @@ use common::quads::check_quad_mesh;
 
 /// The field of `mesh` following `features`.
 fn field_with(mesh: &TriMesh, features: Features) -> CrossField {
-    let options = FieldOptions::default();
-    let curvature = principal_curvature(mesh, &options.curvature);
-    cross_field_with_features(mesh, &curvature, features, &options).expect("a field")
+    cross_field_of_shape(mesh, features, &FieldOptions::default()).expect("a field")
 }
 
 /// Loops and layout of `mesh` with its default features.
@@ -332,7 +329,9 @@ fn shared_mechanical_parts_follow_their_sharp_edges() {
     // (no quad inverted or degenerate: fandisk 0.052, joint 0.054, block 0.0067; block
     // had 0.015 before singular nodes kept clear of the loops).
     for (name, least, least_sine) in [
-        ("fandisk", 0.95, 0.03),
+        // Fandisk 0.973 before the field's lengths were tied to the scale, 0.923 since
+        // (its edges are 0.65 scales long, so the field's lengths sit on their floors).
+        ("fandisk", 0.9, 0.03),
         ("joint", 0.95, 0.02),
         ("block", 0.6, 0.003),
         ("cube", 1.0, 0.5),

@@ -387,3 +387,68 @@ fn subdivided_field_keeps_singularities_and_crosses() {
         assert!((area(n) - area(m)).abs() < 1e-12 * area(m));
     }
 }
+
+/// The field follows the shape, not the triangulation (issue 25): the same surface at 4×
+/// the triangles (every triangle split in four) and with seeded noise of 15 % of the
+/// mean edge length along the normals has singularity counts within 15 % of the
+/// original's, and every variant keeps Poincaré–Hopf. With the surface's own connection
+/// and lengths in edge units, the noise alone took fertility from 58 to 122.
+#[test]
+fn singularities_follow_the_shape_not_the_triangulation() {
+    let mut meshes = vec![
+        ("rounded box", shapes::rounded_box(DVec3::ONE, 0.25, 12)),
+        ("genus 2", shapes::genus2(3)),
+        ("demo", shapes::demo()),
+    ];
+    if let Some(dir) = meshes_dir() {
+        // Meshes whose edges resolve the default scale (on coarser ones the field's
+        // lengths have floors in edge lengths, and the 1× and 4× fields differ more).
+        for name in ["fertility_9k", "rockerarm", "3holes", "bunny"] {
+            let mesh = io::load(&dir.join(format!("{name}.obj"))).unwrap().mesh;
+            meshes.push((name, mesh));
+        }
+    }
+    for (name, mesh) in meshes {
+        let f = field(&mesh);
+        check_field(name, &f);
+        let n = f.singularities().len() as f64;
+        let finer = field(&mesh.split_in_four().unwrap());
+        let rough = field(&common::noisy(&mesh, 0.15, 17));
+        for (what, g) in [("4x", &finer), ("noisy", &rough)] {
+            check_field(name, g);
+            let m = g.singularities().len() as f64;
+            eprintln!("{name}: {n} singularities, {m} {what}");
+            assert!(
+                (m - n).abs() <= 0.15 * n,
+                "{name}: {n} singularities, {m} {what}"
+            );
+        }
+    }
+}
+
+/// A larger scale resolves less: the singularity count does not grow with it.
+#[test]
+fn a_larger_scale_gives_no_more_singularities() {
+    let Some(dir) = meshes_dir() else {
+        return;
+    };
+    for name in ["fertility_9k", "rockerarm_5k", "spot", "bunny"] {
+        let mesh = io::load(&dir.join(format!("{name}.obj"))).unwrap().mesh;
+        let diagonal = dualloops::scale::diagonal(&mesh);
+        let counts: Vec<usize> = [0.01, 0.02, 0.04, 0.08]
+            .iter()
+            .map(|fraction| {
+                let options = FieldOptions {
+                    scale: Some(fraction * diagonal),
+                    ..FieldOptions::default()
+                };
+                let f = cross_field(&mesh, &options).unwrap();
+                check_field(name, &f);
+                f.singularities().len()
+            })
+            .collect();
+        eprintln!("{name}: singularities at 1, 2, 4, 8 % of the diagonal: {counts:?}");
+        assert!(counts.windows(2).all(|w| w[1] <= w[0]), "{name}: {counts:?}");
+        assert!(counts[3] < counts[0], "{name}: the scale changes nothing");
+    }
+}

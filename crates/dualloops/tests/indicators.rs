@@ -356,7 +356,13 @@ fn rank_mod2(mut rows: Vec<u64>) -> usize {
 
 #[test]
 fn genus_g_generators_form_a_homology_basis() {
-    for (name, mesh) in [("demo", shapes::demo()), ("genus 2", shapes::genus2(1))] {
+    // Genus 1 from the shared kitten when there is one (the generated genus-1 shapes,
+    // tori and the demo ring, have fields without singularities).
+    let mut meshes = vec![("genus 2", shapes::genus2(1)), ("genus 2, finer", shapes::genus2(2))];
+    if let Some(dir) = common::meshes_dir() {
+        meshes.push(("kitten", io::load(&dir.join("kitten.obj")).unwrap().mesh));
+    }
+    for (name, mesh) in meshes {
         let f = field(&mesh);
         let mesh = f.mesh();
         let g = mesh.genus() as usize;
@@ -805,7 +811,7 @@ fn cut_by_matches_the_materialised_filter() {
     let mut meshes = vec![
         ("rounded box", rounded_box()),
         ("genus 2", shapes::genus2(1)),
-        ("demo", shapes::demo()),
+        ("genus 2, finer", shapes::genus2(2)),
     ];
     if let Some(dir) = common::meshes_dir() {
         for name in ["double_torus.obj", "kitten.obj"] {

@@ -134,6 +134,27 @@ impl Rng {
     }
 }
 
+/// `mesh` with every vertex moved along its (area-weighted) normal by a uniform amount in
+/// ±`amount` mean edge lengths, from seed `seed`: the same shape, made rough.
+pub fn noisy(mesh: &TriMesh, amount: f64, seed: u64) -> TriMesh {
+    let mut normals = vec![dualloops::DVec3::ZERO; mesh.n_vertices()];
+    for f in 0..mesh.n_faces() as u32 {
+        let n = mesh.face_area_vector(f);
+        for v in mesh.triangle(f) {
+            normals[v as usize] += n;
+        }
+    }
+    let h = mesh.mean_edge_length();
+    let mut rng = Rng(seed);
+    let positions = mesh
+        .positions()
+        .iter()
+        .zip(&normals)
+        .map(|(&p, n)| p + n.normalize_or_zero() * (2.0 * rng.unit() - 1.0) * amount * h)
+        .collect();
+    TriMesh::new(positions, mesh.triangles().to_vec()).expect("the same connectivity")
+}
+
 /// The unit octahedron's corners: ±x, ±y, ±z.
 pub const OCTAHEDRON_POSITIONS: [[f64; 3]; 6] = [
     [1.0, 0.0, 0.0],
