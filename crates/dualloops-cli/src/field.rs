@@ -29,11 +29,10 @@ pub fn compute(
     options: &FieldOptions,
 ) -> Result<FieldRun, CliError> {
     let start = Instant::now();
-    let field = cross_field_of_shape(&surface.mesh, features, options).map_err(|e| {
-            CliError::Stage {
-                stage: "field",
-                message: e.to_string(),
-            }
+    let field =
+        cross_field_of_shape(&surface.mesh, features, options).map_err(|e| CliError::Stage {
+            stage: "field",
+            message: e.to_string(),
         })?;
     Ok(FieldRun {
         field,

@@ -543,12 +543,20 @@ fn the_papers_table() {
     for ((name, report), (_, singularities, patches)) in reports.iter().zip(PAPER_TABLE) {
         let ours_s = report["field"]["singularities"].as_u64().unwrap();
         let ours_p = report["layout"]["patches"].as_u64().unwrap();
-        eprintln!("{name}: singularities {ours_s} (paper {singularities}), patches {ours_p} (paper {patches})");
+        eprintln!(
+            "{name}: singularities {ours_s} (paper {singularities}), patches {ours_p} (paper {patches})"
+        );
         assert_eq!(report["layout"]["valid"], true, "{name}");
-        assert!(10 * ours_s <= 11 * singularities, "{name}: {ours_s} singularities");
+        assert!(
+            10 * ours_s <= 11 * singularities,
+            "{name}: {ours_s} singularities"
+        );
         match MORE_PATCHES_THAN_THE_PAPER.iter().find(|r| r.0 == name) {
             Some(&(_, most)) => {
-                assert!(ours_p > patches, "{name} now has the paper's patches: unlist it");
+                assert!(
+                    ours_p > patches,
+                    "{name} now has the paper's patches: unlist it"
+                );
                 assert!(ours_p <= most, "{name}: {ours_p} patches");
             }
             None => assert!(ours_p <= patches, "{name}: {ours_p} patches"),
@@ -572,7 +580,14 @@ fn a_larger_scale_gives_no_more_patches() {
             .map(|scale| {
                 let out = dualloops_in(
                     out_dir.path(),
-                    &["layout", path.to_str().unwrap(), "--scale", scale, "--json", "--quiet"],
+                    &[
+                        "layout",
+                        path.to_str().unwrap(),
+                        "--scale",
+                        scale,
+                        "--json",
+                        "--quiet",
+                    ],
                 );
                 assert!(out.status.success(), "{name} at {scale}: {}", stderr(&out));
                 let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
@@ -581,7 +596,10 @@ fn a_larger_scale_gives_no_more_patches() {
             })
             .collect();
         eprintln!("{name}: patches at 1, 2, 4, 8 %: {patches:?}");
-        assert!(patches.windows(2).all(|w| w[1] <= w[0]), "{name}: {patches:?}");
+        assert!(
+            patches.windows(2).all(|w| w[1] <= w[0]),
+            "{name}: {patches:?}"
+        );
         assert!(patches[3] < patches[0], "{name}: the scale changes nothing");
     }
 }
@@ -600,12 +618,22 @@ fn patches_finds_a_scale_for_the_count_asked() {
         let t = target.to_string();
         let out = dualloops_in(
             out_dir.path(),
-            &["layout", path.to_str().unwrap(), "--patches", &t, "--json", "--quiet"],
+            &[
+                "layout",
+                path.to_str().unwrap(),
+                "--patches",
+                &t,
+                "--json",
+                "--quiet",
+            ],
         );
         assert!(out.status.success(), "{target}: {}", stderr(&out));
         let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
         let patches = report["layout"]["patches"].as_u64().unwrap();
-        eprintln!("rockerarm --patches {target}: {patches} at scale {}", report["params"]["scale"]);
+        eprintln!(
+            "rockerarm --patches {target}: {patches} at scale {}",
+            report["params"]["scale"]
+        );
         assert_eq!(report["params"]["target_patches"], target);
         assert!(
             4 * patches.abs_diff(target) <= target,

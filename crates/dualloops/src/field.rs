@@ -248,7 +248,8 @@ impl CrossField {
         let correction = (0..mesh.n_halfedges())
             .map(|h| {
                 let (child, i) = (h / 3, h % 3);
-                ON_PARENT[child % 4][i].map_or(0.0, |j| self.correction[3 * (child / 4) + j as usize])
+                ON_PARENT[child % 4][i]
+                    .map_or(0.0, |j| self.correction[3 * (child / 4) + j as usize])
             })
             .collect();
         Ok(finish(
@@ -527,7 +528,9 @@ fn solve_angles(
 
     let scale = options.scale_on(mesh);
     let h = mesh.mean_edge_length();
-    let ell = (options.smoothing_length * scale).max(MIN_SMOOTHING_EDGES * h).max(f64::MIN_POSITIVE);
+    let ell = (options.smoothing_length * scale)
+        .max(MIN_SMOOTHING_EDGES * h)
+        .max(f64::MIN_POSITIVE);
     let inv_ell2 = 1.0 / (ell * ell);
     let mut triplets: Vec<Triplet<usize, usize, c64>> = Vec::with_capacity(n + 2 * mesh.n_edges());
     let mut diag = vec![0.0f64; n];
@@ -579,7 +582,9 @@ fn solve_angles(
         let q = power(angle_in(f, curvature.max_direction[f as usize]));
         rhs[i as usize] += q * weight;
     }
-    let ell_u = (options.unit_length * scale).max(MIN_UNIT_EDGES * h).max(f64::MIN_POSITIVE);
+    let ell_u = (options.unit_length * scale)
+        .max(MIN_UNIT_EDGES * h)
+        .max(f64::MIN_POSITIVE);
     let mut unit_weight = vec![0.0; n];
     if options.unit_iterations > 0 {
         for f in 0..nf as u32 {
@@ -822,7 +827,11 @@ mod tests {
             assert!((correction[h as usize] + correction[t as usize]).abs() < 1e-12);
         }
         let none = Features::none(&mesh);
-        assert!(connection_correction(&mesh, 0.0, &none).iter().all(|&c| c == 0.0));
+        assert!(
+            connection_correction(&mesh, 0.0, &none)
+                .iter()
+                .all(|&c| c == 0.0)
+        );
         // The defects of a sphere sum to 4π, and so do the diffused ones.
         let total: f64 = target.iter().sum();
         assert!((total - 2.0 * TAU).abs() < 1e-9, "{total}");

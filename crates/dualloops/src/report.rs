@@ -321,7 +321,13 @@ mod tests {
         let straight = [DVec3::ZERO, DVec3::X, 2.0 * DVec3::X];
         assert_eq!(turning_deg_mean([&straight[..]]), 0.0);
         // A right angle, a repeated point (no turn of its own) and a straight stretch.
-        let bent = [DVec3::ZERO, DVec3::X, DVec3::X, DVec3::X + DVec3::Y, DVec3::X + 2.0 * DVec3::Y];
+        let bent = [
+            DVec3::ZERO,
+            DVec3::X,
+            DVec3::X,
+            DVec3::X + DVec3::Y,
+            DVec3::X + 2.0 * DVec3::Y,
+        ];
         let t = turning_deg_mean([&bent[..]]);
         assert!((t - 45.0).abs() < 1e-9, "{t}");
         let both = turning_deg_mean([&straight[..], &bent[..]]);

@@ -65,7 +65,11 @@ pub fn diffused(mesh: &TriMesh, integrated: &[f64], sigma: f64) -> Option<Vec<f6
     }
     for i in 0..n {
         // A vertex of zero area (only degenerate faces) still gets a definite row.
-        let m = if mass[i] > 0.0 { mass[i] } else { f64::MIN_POSITIVE };
+        let m = if mass[i] > 0.0 {
+            mass[i]
+        } else {
+            f64::MIN_POSITIVE
+        };
         mass[i] = m;
         triplets.push(Triplet::new(i, i, diag[i] + m));
     }

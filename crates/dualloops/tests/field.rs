@@ -448,7 +448,10 @@ fn a_larger_scale_gives_no_more_singularities() {
             })
             .collect();
         eprintln!("{name}: singularities at 1, 2, 4, 8 % of the diagonal: {counts:?}");
-        assert!(counts.windows(2).all(|w| w[1] <= w[0]), "{name}: {counts:?}");
+        assert!(
+            counts.windows(2).all(|w| w[1] <= w[0]),
+            "{name}: {counts:?}"
+        );
         assert!(counts[3] < counts[0], "{name}: the scale changes nothing");
     }
 }

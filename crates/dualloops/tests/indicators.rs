@@ -358,7 +358,10 @@ fn rank_mod2(mut rows: Vec<u64>) -> usize {
 fn genus_g_generators_form_a_homology_basis() {
     // Genus 1 from the shared kitten when there is one (the generated genus-1 shapes,
     // tori and the demo ring, have fields without singularities).
-    let mut meshes = vec![("genus 2", shapes::genus2(1)), ("genus 2, finer", shapes::genus2(2))];
+    let mut meshes = vec![
+        ("genus 2", shapes::genus2(1)),
+        ("genus 2, finer", shapes::genus2(2)),
+    ];
     if let Some(dir) = common::meshes_dir() {
         meshes.push(("kitten", io::load(&dir.join("kitten.obj")).unwrap().mesh));
     }

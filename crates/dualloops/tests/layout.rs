@@ -295,15 +295,16 @@ fn distance_to_loops(layout: &Layout) -> Vec<f64> {
 /// a node sits at its singularity where that is at least the clearance times its
 /// region's greatest distance from the loops away from them, and elsewhere at a vertex
 /// of its region that is. With clearance 0 every one sits at its singularity, as in the
-/// paper. Rockerarm_5k's loops pass close to many of its singularities, so some move;
-/// the greedy leaves some of them together, and those regions' nodes start as
-/// `LayoutOptions::crowded_node` says.
+/// paper. Spot's loops pass close to many of its singularities, so some move; the
+/// greedy leaves some of them together, and those regions' nodes start as
+/// `LayoutOptions::crowded_node` says. (Rockerarm_5k served until the field at the
+/// shape's scale let its loops separate every singularity.)
 #[test]
 fn singular_nodes_keep_clear_of_the_loops() {
     let Some(dir) = common::meshes_dir() else {
         return;
     };
-    let mesh = dualloops::mesh::io::load(&dir.join("rockerarm_5k.obj"))
+    let mesh = dualloops::mesh::io::load(&dir.join("spot.obj"))
         .unwrap()
         .mesh;
     let (field, sep) = common::separated(&mesh);
@@ -321,7 +322,7 @@ fn singular_nodes_keep_clear_of_the_loops() {
         };
         let what = format!("clearance {clearance}, {crowded_node:?}");
         let layout = build_layout(&field, &sep.loops, &options).unwrap();
-        check_valid("rockerarm_5k", field.mesh(), &layout);
+        check_valid("spot", field.mesh(), &layout);
         let dist = distance_to_loops(&layout);
         let arr = &layout.arrangement;
         let mut widest = vec![0.0f64; layout.nodes.len()];

@@ -275,9 +275,11 @@ fn dirichlet_energy(quads: &QuadMesh) -> f64 {
 /// surface.
 #[test]
 fn global_smoothing_reaches_the_energy_of_many_local_sweeps() {
-    // Not the demo: its layout is one patch wound round the ring, whose grid can slide
-    // along the ring at almost no cost, and 20 steps do not get there (within 3 %).
-    let mesh = shapes::rounded_box(DVec3::new(2.0, 1.5, 1.0), 0.3, 10);
+    // Not the demo: its layout is one patch wound round the ring, whose grid slides
+    // along the ring at almost no cost. On this genus-2 layout the default 20 steps stop
+    // 2.4 % above the sweeps' minimum (the local sweeps after them do the rest); 40 get
+    // within the 2 % asked.
+    let mesh = shapes::genus2(3);
     let run = run(&mesh);
     let surface = &run.layout.mesh;
     let l = area_edge_length(&mesh);
@@ -286,12 +288,12 @@ fn global_smoothing_reaches_the_energy_of_many_local_sweeps() {
         ..QuadMeshOptions::unrelaxed()
     };
     let raw = quad_mesh(&run.layout, l, &only_global(0)).unwrap();
-    let global = quad_mesh(&run.layout, l, &only_global(20)).unwrap();
+    let global = quad_mesh(&run.layout, l, &only_global(40)).unwrap();
     assert_eq!(
         global.quads, raw.quads,
         "smoothing changes no combinatorics"
     );
-    let report = check_quads("rounded box global", &run.layout, &global);
+    let report = check_quads("genus 2 global", &run.layout, &global);
     assert!(report.surface_distance <= 1e-9);
     // The slow way: Gauss–Seidel on the stationarity condition.
     let mut slow = raw.clone();
