@@ -345,9 +345,9 @@ fn per_child<T: Copy>(values: &[T]) -> Vec<T> {
 
 /// The field's lengths never fall below a few mean edge lengths: a mesh too coarse for
 /// the scale cannot resolve it, and unit-norm rounds shorter than two edges leave ±
-/// pairs on a sphere (at the default scale, icospheres of 642 and 2562 vertices got 22
-/// and 26 singularities where 8 are needed). Only there does the field depend on the triangulation. The smoothing
-/// length's floor, in mean edge lengths.
+/// pairs on a coarse sphere (the test `sphere_has_only_positive_singularities`). Only
+/// there does the field depend on the triangulation. The smoothing length's floor, in
+/// mean edge lengths.
 const MIN_SMOOTHING_EDGES: f64 = 4.0;
 /// The floor of the unit-norm rounds' diffusion length, in mean edge lengths.
 const MIN_UNIT_EDGES: f64 = 2.0;

@@ -205,13 +205,13 @@ fn extra_loops_do_not_depend_on_threads() {
 
 /// On the shared 3holes the minimal arrangement is not the best aligned: a loop swap
 /// (one added, two made redundant and removed) lowers the arc-field deviation without
-/// adding patches (measured: 26 -> 20 patches, 14.7° -> 13.7°).
+/// adding patches.
 #[test]
 fn a_loop_swap_aligns_shared_meshes_better() {
     let Some(dir) = common::meshes_dir() else {
         return;
     };
-    // Most deviation left after the swap, as a fraction (measured: 0.93).
+    // Most deviation left after the swap, as a fraction, with some slack.
     for (name, most) in [("3holes", 0.96), ("kitten", 1.0)] {
         let path = dir.join(format!("{name}.obj"));
         if !path.exists() {

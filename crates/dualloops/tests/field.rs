@@ -391,8 +391,7 @@ fn subdivided_field_keeps_singularities_and_crosses() {
 /// The field follows the shape, not the triangulation (issue 25): the same surface at 4×
 /// the triangles (every triangle split in four) and with seeded noise of 15 % of the
 /// mean edge length along the normals has singularity counts within 15 % of the
-/// original's, and every variant keeps Poincaré–Hopf. With the surface's own connection
-/// and lengths in edge units, the noise alone took fertility from 58 to 122.
+/// original's, and every variant keeps Poincaré–Hopf.
 #[test]
 fn singularities_follow_the_shape_not_the_triangulation() {
     let mut meshes = vec![
