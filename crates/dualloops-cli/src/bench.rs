@@ -41,6 +41,7 @@ pub fn run(args: &BenchArgs) -> Result<(), CliError> {
                 DEFAULT_ALPHA,
                 FeatureChoice::Auto,
                 None,
+                0,
                 false,
                 start,
                 &mut progress,

@@ -19,6 +19,7 @@ use dualloops::report::{
     ArrangementReport, LayoutFidelity, LayoutReport, LoopsReport, ParamsReport, QuadMeshReport,
     Report, peak_memory_bytes, turning_deg_mean,
 };
+use dualloops::separate::SeparationOptions;
 use dualloops::separate::{Separation, loop_deviation};
 
 use crate::cli::{FeatureChoice, LayoutArgs, ScaleChoice};
@@ -59,12 +60,16 @@ pub struct Stages {
     pub report: Report,
 }
 
-/// Runs the field, loop and layout stages on `surface`, showing each on `progress`.
+/// Runs the field, loop and layout stages on `surface`, showing each on `progress`;
+/// with `min_patches` above the layout's own count, loops are added until it has that
+/// many ([`SeparationOptions::min_intersections`]).
+#[allow(clippy::too_many_arguments)]
 pub fn run_stages(
     surface: &Surface,
     alpha: f64,
     features: FeatureChoice,
     scale: Option<ScaleChoice>,
+    min_patches: usize,
     extra_loops: bool,
     start: Instant,
     progress: &mut Progress,
@@ -87,6 +92,10 @@ pub fn run_stages(
         propagation: PropagationOptions {
             alpha,
             k_ring: K_RING,
+        },
+        separation: SeparationOptions {
+            min_intersections: min_patches,
+            ..SeparationOptions::default()
         },
         ..PipelineOptions::default()
     };
@@ -159,17 +168,19 @@ fn pipeline(args: &LayoutArgs) -> Result<(), CliError> {
             args.alpha,
             args.features,
             args.scale,
+            0,
             args.extra_loops,
             start,
             &mut progress,
         )?,
         Some(target) => {
-            let mut run = |scale: ScaleChoice, progress: &mut Progress| {
+            let mut run = |scale: ScaleChoice, min_patches: usize, progress: &mut Progress| {
                 run_stages(
                     &surface,
                     args.alpha,
                     args.features,
                     Some(scale),
+                    min_patches,
                     args.extra_loops,
                     start,
                     progress,
@@ -262,10 +273,12 @@ const PATCH_SEARCH_RUNS: usize = 8;
 /// [`PATCH_SEARCH_RUNS`] runs of `run`: a bisection on the logarithm of the scale,
 /// which gives fewer patches the larger it is (not strictly: the count is a step
 /// function with small dips, so the best run seen is kept, not the last). Valid layouts
-/// are preferred over invalid ones.
+/// are preferred over invalid ones. When no scale gives enough patches (the field has
+/// too few singularities for them at any scale), the best run's scale is run again with
+/// loops added up to `target` patches ([`SeparationOptions::min_intersections`]).
 fn search_patches(
     target: usize,
-    run: &mut impl FnMut(ScaleChoice, &mut Progress) -> Result<Stages, CliError>,
+    run: &mut impl FnMut(ScaleChoice, usize, &mut Progress) -> Result<Stages, CliError>,
     progress: &mut Progress,
 ) -> Result<Stages, CliError> {
     let miss = |patches: usize| {
@@ -280,7 +293,7 @@ fn search_patches(
     };
     for _ in 0..PATCH_SEARCH_RUNS {
         let mid = 0.5 * (lo + hi);
-        let stages = run(ScaleChoice::Percent(mid.exp()), progress)?;
+        let stages = run(ScaleChoice::Percent(mid.exp()), 0, progress)?;
         let patches = stages.run.layout.patches.len();
         if patches > target {
             lo = mid;
@@ -295,11 +308,29 @@ fn search_patches(
             break;
         }
     }
-    best.ok_or_else(|| CliError::Stage {
+    let best = best.ok_or_else(|| CliError::Stage {
         stage: "layout",
         message: "the patch search made no run".into(),
+    })?;
+    let patches = best.run.layout.patches.len();
+    if (patches as f64) >= REFINE_BELOW * target as f64 {
+        return Ok(best);
+    }
+    let scale = best.report.params.as_ref().map(|p| p.scale);
+    let Some(scale) = scale else {
+        return Ok(best);
+    };
+    let refined = run(ScaleChoice::Length(scale), target, progress)?;
+    Ok(if better(&refined, &best) {
+        refined
+    } else {
+        best
     })
 }
+
+/// `--patches` adds loops when the best scale gives fewer than this fraction of the
+/// patches asked for.
+const REFINE_BELOW: f64 = 0.8;
 
 /// The name and contents of every output file but `report.json`, all computed before
 /// any is written, so that a failure leaves the output folder as it was.

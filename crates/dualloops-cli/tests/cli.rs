@@ -527,12 +527,7 @@ const PAPER_TABLE: [(&str, u64, u64); 7] = [
 
 /// Models whose layouts still have more patches than the paper's, with the most
 /// patches they may have: the test says when one gets there.
-const MORE_PATCHES_THAN_THE_PAPER: [(&str, u64); 4] = [
-    ("3holes", 28),
-    ("block", 96),
-    ("fertility", 105),
-    ("elk", 139),
-];
+const MORE_PATCHES_THAN_THE_PAPER: [(&str, u64); 1] = [("elk", 130)];
 
 /// Heavy tier (`.ci/run` runs it): at the default scale, every one of the paper's
 /// models has a valid layout with at most 1.1 × the paper's singularities, and at most
@@ -611,11 +606,11 @@ fn a_larger_scale_gives_no_more_patches() {
     }
 }
 
-/// Heavy tier: `--patches N` lands within 25 % of N on rockerarm, and says so in the
-/// report. Only N up to about the count at the finest scale the mesh resolves can be
-/// reached: below about an edge length the field's lengths sit on their floors
-/// (rockerarm: about 50 patches at 1 % of the diagonal and below), so the 100 and
-/// 200 are out of reach yet and not asked for here.
+/// Heavy tier: `--patches N` lands within 25 % of N on rockerarm for the 50,
+/// 100 and 200, and says so in the report. Rockerarm's field has too few singularities
+/// for 100 or 200 patches at any scale, so these are reached by the loops added to the
+/// best scale's layout (`SeparationOptions::min_intersections`); its layout must stay
+/// valid.
 #[test]
 #[ignore = "heavy: three scale searches; run by .ci/run"]
 fn patches_finds_a_scale_for_the_count_asked() {
@@ -624,7 +619,7 @@ fn patches_finds_a_scale_for_the_count_asked() {
     };
     let path = dir.join("rockerarm.obj");
     let out_dir = tempfile::tempdir().unwrap();
-    for target in [20u64, 30, 45] {
+    for target in [50u64, 100, 200] {
         let t = target.to_string();
         let out = dualloops_in(
             out_dir.path(),
@@ -645,6 +640,7 @@ fn patches_finds_a_scale_for_the_count_asked() {
             report["params"]["scale"]
         );
         assert_eq!(report["params"]["target_patches"], target);
+        assert_eq!(report["layout"]["valid"], true, "--patches {target}");
         assert!(
             4 * patches.abs_diff(target) <= target,
             "--patches {target} gave {patches}"

@@ -203,38 +203,30 @@ fn extra_loops_do_not_depend_on_threads() {
     assert_eq!(one, run(2));
 }
 
-/// On the shared 3holes the minimal arrangement is not the best aligned: a loop swap
-/// (one added, two made redundant and removed) lowers the arc-field deviation without
-/// adding patches.
+/// On the shared genus3 the greedy's arrangement is not the best aligned: extra loops
+/// (with one of the greedy's made redundant and removed: a swap) lower the arc-field
+/// deviation by more than their extra patches cost ([`ExtraLoopOptions::patch_weight`]).
+/// (3holes, the earlier fixture, now gets the fewest patches its singularities allow
+/// from the greedy's pruning, and no extra loop pays for its patches there.)
 #[test]
 fn a_loop_swap_aligns_shared_meshes_better() {
     let Some(dir) = common::meshes_dir() else {
         return;
     };
-    // Most deviation left after the swap, as a fraction, with some slack.
-    for (name, most) in [("3holes", 0.96), ("kitten", 1.0)] {
-        let path = dir.join(format!("{name}.obj"));
-        if !path.exists() {
-            continue;
-        }
-        let mesh = io::load(&path).unwrap().mesh;
-        let (before, after, outcome) = check_extra(name, &mesh, &ExtraLoopOptions::default());
-        eprintln!(
-            "{name}: +{} -{} loops, {} -> {} patches, deviation {:.2} -> {:.2}",
-            outcome.added,
-            outcome.removed,
-            before.layout.patches.len(),
-            after.layout.patches.len(),
-            outcome.deviation_before_deg,
-            outcome.deviation_after_deg
-        );
-        if name != "kitten" {
-            assert!(
-                outcome.added >= 1 && outcome.removed >= 1,
-                "{name}: {outcome:?}"
-            );
-            assert!(outcome.deviation_after_deg < most * outcome.deviation_before_deg);
-            assert!(after.layout.patches.len() <= before.layout.patches.len());
-        }
-    }
+    let path = dir.join("genus3.obj");
+    let mesh = io::load(&path).unwrap().mesh;
+    let options = ExtraLoopOptions::default();
+    let (before, after, outcome) = check_extra("genus3", &mesh, &options);
+    let (pb, pa) = (before.layout.patches.len(), after.layout.patches.len());
+    eprintln!(
+        "genus3: +{} -{} loops, {pb} -> {pa} patches, deviation {:.2} -> {:.2}",
+        outcome.added, outcome.removed, outcome.deviation_before_deg, outcome.deviation_after_deg
+    );
+    assert!(outcome.added >= 1 && outcome.removed >= 1, "{outcome:?}");
+    let more_patches = (pa as f64 - pb as f64) / pb as f64;
+    let gain = 1.0 - outcome.deviation_after_deg / outcome.deviation_before_deg;
+    assert!(
+        gain > options.min_gain + options.patch_weight * more_patches.max(0.0),
+        "gain {gain} for {more_patches} more patches"
+    );
 }

@@ -14,6 +14,7 @@ use dualloops::primal::{CrowdedNode, Layout, LayoutOptions};
 use dualloops::quadmesh::{
     QuadMesh, QuadMeshOptions, closest_point_near, default_edge_length, quad_mesh,
 };
+use dualloops::separate::SeparationOptions;
 
 fn run(mesh: &TriMesh) -> LayoutRun {
     let field = cross_field(mesh, &FieldOptions::default()).unwrap();
@@ -349,9 +350,9 @@ fn combinatorics(layout: &Layout) -> Combinatorics {
 }
 
 /// Where the quad mesh folds, the same loops are laid out again with the crowded
-/// regions' nodes started otherwise, and the best quad mesh is kept. Spot with those
-/// nodes at their regions' first singularities folds a corner (a survey of the small
-/// shared meshes found it); the search finds an embedding with none, of the same layout.
+/// regions' nodes started otherwise, and the best quad mesh is kept. Spot's greedy
+/// loops (unpruned) with those nodes at their regions' first singularities fold a
+/// corner (a survey of the small shared meshes found it); the search finds an embedding with none, of the same layout.
 /// Where nothing folds (the demo), it is the plain quad mesh, and the layout is left
 /// alone.
 #[test]
@@ -376,7 +377,15 @@ fn a_folded_quad_mesh_is_refined_from_another_embedding_of_the_layout() {
     };
     let mesh = io::load(&dir.join("spot.obj")).unwrap().mesh;
     let field = cross_field(&mesh, &FieldOptions::default()).unwrap();
+    // The greedy's loops alone: with pruning and swapping, no small shared mesh folds a
+    // corner at any crowded-node start (fold_survey example), so the fixture is the
+    // arrangement before them.
     let options = PipelineOptions {
+        separation: SeparationOptions {
+            prune: false,
+            swap_trials: 0,
+            ..SeparationOptions::default()
+        },
         layout: LayoutOptions {
             crowded_node: CrowdedNode::First,
             ..LayoutOptions::default()

@@ -6,6 +6,7 @@ mod common;
 use common::quads::check_quad_mesh;
 use common::setup;
 use dualloops::DVec3;
+use dualloops::arrange::Arrangement;
 use dualloops::crossing::{PathRef, count_crossings, count_self_crossings};
 use dualloops::field::CrossField;
 use dualloops::field::{FieldOptions, cross_field};
@@ -14,6 +15,11 @@ use dualloops::mesh::{TriMesh, shapes};
 use dualloops::pipeline::{PipelineOptions, loops_and_layout, quad_mesh_of_run};
 use dualloops::quadmesh;
 use dualloops::separate::{Separation, SeparationOptions, separate};
+
+/// The separation of a setup's field with `options`.
+fn separate_with(s: &common::Setup, options: &SeparationOptions) -> Separation {
+    separate(&s.field, &s.covering, &s.graph, options).unwrap()
+}
 
 fn run(mesh: &TriMesh) -> (CrossField, Separation) {
     common::separated(mesh)
@@ -139,7 +145,15 @@ fn singularity_free_torus_two_loops_one_disc() {
 
 #[test]
 fn the_greedy_adds_the_largest_candidate_first() {
-    let (field, sep) = run(&shapes::rounded_box(DVec3::new(1.4, 1.0, 0.7), 0.2, 8));
+    let s = setup(&shapes::rounded_box(DVec3::new(1.4, 1.0, 0.7), 0.2, 8));
+    // The greedy alone: pruning and swapping would change the loops after the picks.
+    let greedy_only = SeparationOptions {
+        prune: false,
+        swap_trials: 0,
+        ..SeparationOptions::default()
+    };
+    let sep = separate_with(&s, &greedy_only);
+    let field = s.field;
     check("box", &field, &sep);
     assert!(!sep.stats.picks.is_empty());
     for (k, &(cost, runner_up)) in sep.stats.picks.iter().enumerate() {
@@ -148,6 +162,125 @@ fn the_greedy_adds_the_largest_candidate_first() {
             "pick {k}: {cost} < another candidate's {runner_up}"
         );
         assert_eq!(cost, sep.loops[k].cost);
+    }
+}
+
+/// What an arrangement lacks, least is best, counted independently of the greedy's own
+/// count: regions that are no disc, singularity pairs sharing a region, discs against
+/// Theorem 4.1.
+fn lacks(arr: &Arrangement) -> (usize, usize, usize) {
+    let regions = arr.regions();
+    let pairs = regions
+        .iter()
+        .map(|r| r.singularities.len() * r.singularities.len().saturating_sub(1) / 2)
+        .sum();
+    (
+        regions.iter().filter(|r| r.euler != 1).count(),
+        pairs,
+        regions
+            .iter()
+            .filter(|r| r.euler == 1 && 4 - r.corners as i32 != r.index_quarters)
+            .count(),
+    )
+}
+
+/// Pruning and swapping after the greedy (paper section 6: redundant loops removed):
+/// the arrangement lacks nothing the greedy's lacked and has no more intersections,
+/// and none of its loops can be left out without it lacking more (each one left out in
+/// turn: the slow, obvious check of the pruning). The loops are still M2-simple.
+#[test]
+fn pruned_loops_keep_the_separation_with_fewer_intersections() {
+    let mut meshes = vec![
+        (
+            "box".to_string(),
+            shapes::rounded_box(DVec3::new(1.4, 1.0, 0.7), 0.2, 8),
+        ),
+        ("genus2".to_string(), shapes::genus2(2)),
+    ];
+    if let Some(dir) = common::meshes_dir() {
+        for name in ["3holes", "rockerarm_5k", "fertility_9k", "block"] {
+            let mesh = io::load(&dir.join(format!("{name}.obj"))).unwrap().mesh;
+            meshes.push((name.to_string(), mesh));
+        }
+    }
+    let greedy_only = SeparationOptions {
+        prune: false,
+        swap_trials: 0,
+        ..SeparationOptions::default()
+    };
+    let mut changed = 0;
+    for (name, mesh) in &meshes {
+        let s = setup(mesh);
+        let before = separate_with(&s, &greedy_only);
+        let after = separate_with(&s, &SeparationOptions::default());
+        let (b, a) = (&before.arrangement, &after.arrangement);
+        eprintln!(
+            "{name}: {} loops, {} intersections -> {} loops, {} intersections \
+             (pruned {}, swapped {})",
+            before.loops.len(),
+            b.intersections(),
+            after.loops.len(),
+            a.intersections(),
+            after.stats.pruned,
+            after.stats.swapped,
+        );
+        let (lb, la) = (lacks(b), lacks(a));
+        assert!(
+            la.0 <= lb.0 && la.1 <= lb.1 && la.2 <= lb.2,
+            "{name}: lacks {la:?}, the greedy's {lb:?}"
+        );
+        assert!(a.intersections() <= b.intersections(), "{name}");
+        assert_eq!(
+            after.stats.pruned + after.stats.swapped > 0,
+            after.loops != before.loops,
+            "{name}: the stats say what changed"
+        );
+        changed += usize::from(after.loops != before.loops);
+        check_arrangement(name, &s.field, &after);
+        for i in 0..after.loops.len() {
+            let rest: Vec<_> = (0..after.loops.len())
+                .filter(|&j| j != i)
+                .map(|j| after.loops[j].clone())
+                .collect();
+            let without = Arrangement::new(s.field.mesh(), s.field.singularities(), &rest).unwrap();
+            let lw = lacks(&without);
+            assert!(
+                lw.0 > la.0 || lw.1 > la.1 || lw.2 > la.2,
+                "{name}: loop {i} is not needed ({lw:?} without it, {la:?} with)"
+            );
+        }
+    }
+    if meshes.len() > 2 {
+        assert!(changed > 0, "no mesh had a loop pruned or swapped");
+    }
+}
+
+/// Loops added for a patch count (`min_intersections`): the count is reached within a
+/// quarter, the arrangement lacks nothing the plain one did not (M2-simple, every
+/// region a disc, Theorem 4.1), and asking for more gives no fewer intersections.
+#[test]
+fn refining_reaches_the_intersections_asked_and_keeps_the_layout_valid() {
+    let s = setup(&shapes::rounded_box(DVec3::new(1.4, 1.0, 0.7), 0.2, 12));
+    let plain = separate_with(&s, &SeparationOptions::default());
+    let mut last = plain.arrangement.intersections();
+    for target in [20, 40, 80] {
+        let options = SeparationOptions {
+            min_intersections: target,
+            ..SeparationOptions::default()
+        };
+        let sep = separate_with(&s, &options);
+        let got = sep.arrangement.intersections();
+        eprintln!(
+            "box: {target} asked, {got} intersections from {} loops ({} added)",
+            sep.loops.len(),
+            sep.stats.refined
+        );
+        assert!(4 * got.abs_diff(target) <= target, "{target} asked, {got}");
+        assert!(got >= last, "{target} asked: {got} < {last}");
+        assert_eq!(sep.loops.len(), plain.loops.len() + sep.stats.refined);
+        assert_eq!(&sep.loops[..plain.loops.len()], &plain.loops[..]);
+        check("refined box", &s.field, &sep);
+        last = got;
     }
 }
 
@@ -284,15 +417,7 @@ fn separation_does_not_depend_on_threads() {
     let mesh = shapes::demo();
     let s = setup(&mesh);
     let in_pool = |threads: usize| {
-        common::with_threads(threads, || {
-            separate(
-                &s.field,
-                &s.covering,
-                &s.graph,
-                &SeparationOptions::default(),
-            )
-            .unwrap()
-        })
+        common::with_threads(threads, || separate_with(&s, &SeparationOptions::default()))
     };
     let (one, three) = (in_pool(1), in_pool(3));
     assert!(!one.loops.is_empty());

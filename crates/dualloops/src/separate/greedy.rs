@@ -10,6 +10,12 @@
 //! ([`crate::arrange`]): two singularities in one region, or a region that is not a disc
 //! (singularity-free ones included, so that a torus without singularities gets its two
 //! loops), become new SIs, and the greedy goes on.
+//!
+//! Then the arrangement is made more economical, as paper section 6 allows: loops that
+//! others made redundant are dropped ([`prune`]), and loops are replaced by others that
+//! cross fewer loops ([`swap`]). Patches are the loops' intersections, so this is what
+//! makes the layout simple: the greedy alone leaves regular regions (valence 4, no
+//! singularity) that a better choice of loops does not need.
 
 use std::sync::atomic::{AtomicU64, Ordering};
 
@@ -44,6 +50,17 @@ pub struct SeparationOptions {
     /// other; apart, the arrangement's regions all hold triangles, which the layout's
     /// embedding needs. Default: `true`.
     pub keep_loops_apart: bool,
+    /// After the greedy, drop loops the arrangement does not need ([`prune`]).
+    /// Default: `true`.
+    pub prune: bool,
+    /// After pruning, the most loops taken out in turn to be replaced by others that give
+    /// fewer intersections ([`swap`]); each trial costs a few loop searches per SI left
+    /// unseparated. `0` for none. Default: `12`.
+    pub swap_trials: usize,
+    /// After swapping, add loops until the arrangement has at least this many
+    /// intersections (patches), for layouts finer than the singularities need
+    /// ([`refine`]). Default: `0` (none added).
+    pub min_intersections: usize,
 }
 
 impl Default for SeparationOptions {
@@ -53,6 +70,9 @@ impl Default for SeparationOptions {
             max_rounds: 16,
             start_stride: 3,
             keep_loops_apart: true,
+            prune: true,
+            swap_trials: 12,
+            min_intersections: 0,
         }
     }
 }
@@ -87,6 +107,12 @@ pub struct SeparationStats {
     pub hopeless: usize,
     /// Candidate searches that needed the odd-crossing constraint.
     pub odd_searches: usize,
+    /// Loops dropped after the greedy as not needed ([`prune`]).
+    pub pruned: usize,
+    /// Loops replaced after pruning ([`swap`]).
+    pub swapped: usize,
+    /// Loops added for [`SeparationOptions::min_intersections`] ([`refine`]).
+    pub refined: usize,
 }
 
 /// The greedy's result: the dual loops and their arrangement.
@@ -122,6 +148,11 @@ struct Greedy<'a> {
     /// The return classes of the lifted graph with the obstacles, and the loop count
     /// they are for: they let searches skip what cannot close a loop.
     classes: Option<(usize, ReturnClasses)>,
+    /// Whether post-validation SIs that no minimal loop cuts get the odd-crossing
+    /// search (slow: every start, on a doubled graph).
+    odd_fallback: bool,
+    /// No candidate costs more (c_α): searches stop there.
+    max_cost: f64,
 }
 
 /// Runs the greedy on a field, its covering and propagation graph.
@@ -157,8 +188,39 @@ pub fn separate(
         arrangement = Arrangement::new(mesh, field.singularities(), &greedy.loops)?;
     }
     greedy.stats.hopeless = greedy.hopeless.iter().filter(|&&h| h).count();
+    if options.prune {
+        greedy.stats.pruned = prune(
+            mesh,
+            field.singularities(),
+            &mut greedy.loops,
+            &mut arrangement,
+        )?;
+    }
+    let mut loops = std::mem::take(&mut greedy.loops);
+    if options.swap_trials > 0 {
+        let sis = greedy.sis.clone();
+        greedy.stats.swapped = swap(
+            field,
+            covering,
+            graph,
+            options,
+            &sis,
+            &mut loops,
+            &mut arrangement,
+        )?;
+    }
+    if arrangement.intersections() < options.min_intersections {
+        greedy.stats.refined = refine(
+            field,
+            covering,
+            graph,
+            options,
+            &mut loops,
+            &mut arrangement,
+        )?;
+    }
     Ok(Separation {
-        loops: greedy.loops,
+        loops,
         arrangement,
         stats: greedy.stats,
     })
@@ -309,6 +371,44 @@ impl<'a> Greedy<'a> {
             candidates: Vec::new(),
             start_stride: options.start_stride,
             classes: None,
+            odd_fallback: true,
+            max_cost: f64::INFINITY,
+        }
+    }
+
+    /// A greedy resumed on `loops`, with every SI of `sis` taken as cut (new ones come
+    /// from the post-validation), whose candidates cost at most `max_cost`.
+    fn resumed(
+        field: &'a CrossField,
+        covering: &'a Covering,
+        graph: &'a PropagationGraph,
+        options: &SeparationOptions,
+        sis: SeparationIndicators,
+        loops: Vec<Loop>,
+        max_cost: f64,
+    ) -> Greedy<'a> {
+        let n = sis.len();
+        let mut obstacles = Obstacles::new(field.mesh(), graph.k_ring())
+            .keep_apart(options.keep_loops_apart)
+            .along_features(field, covering);
+        for l in &loops {
+            obstacles.add_loop(field.mesh(), l);
+        }
+        Greedy {
+            field,
+            covering,
+            graph,
+            stats: SeparationStats::default(),
+            sis,
+            uncut: vec![false; n],
+            hopeless: vec![false; n],
+            obstacles,
+            loops,
+            candidates: Vec::new(),
+            start_stride: options.start_stride,
+            classes: None,
+            odd_fallback: false,
+            max_cost,
         }
     }
 
@@ -431,7 +531,7 @@ impl<'a> Greedy<'a> {
         let (mesh, covering) = (self.field.mesh(), self.covering);
         let cuts = |lp: &Loop| LoopCut::new(mesh, covering, lp).cuts(path);
         let (found, searches) = self.cheapest_cut(search, &cuts, starts, self.start_stride);
-        if found.is_some() || i < self.stats.indicators {
+        if found.is_some() || i < self.stats.indicators || !self.odd_fallback {
             return (found, searches, false);
         }
         let crossed: Vec<u32> = path.crossed.iter().map(|&h| mesh.edge(h)).collect();
@@ -503,7 +603,7 @@ impl<'a> Greedy<'a> {
         let stride = stride.max(1);
         if stride == 1 || vertices <= 4 * stride {
             let all: Vec<usize> = (0..starts.len()).collect();
-            let best = self.search_starts(search, accept, starts, &all, f64::INFINITY);
+            let best = self.search_starts(search, accept, starts, &all, self.max_cost);
             return (best.map(|b| b.2), all.len());
         }
         let coarse: Vec<usize> = (0..vertices)
@@ -511,13 +611,13 @@ impl<'a> Greedy<'a> {
             .flat_map(|v| [2 * v, 2 * v + 1])
             .collect();
         let mut searches = coarse.len();
-        let Some(first) = self.search_starts(search, accept, starts, &coarse, f64::INFINITY) else {
+        let Some(first) = self.search_starts(search, accept, starts, &coarse, self.max_cost) else {
             // Nothing cuts from the coarse starts: try the others before giving up.
             let rest: Vec<usize> = (0..starts.len())
                 .filter(|k| (k / 2) % stride != 0)
                 .collect();
             searches += rest.len();
-            let best = self.search_starts(search, accept, starts, &rest, f64::INFINITY);
+            let best = self.search_starts(search, accept, starts, &rest, self.max_cost);
             return (best.map(|b| b.2), searches);
         };
         let centre = first.1 / 2;
@@ -595,6 +695,273 @@ impl<'a> Greedy<'a> {
         }
         added
     }
+}
+
+/// What a loop arrangement still lacks, least is best: regions that are no disc, pairs
+/// of singularities sharing a region, and disc regions whose valence does not match
+/// their index (Theorem 4.1).
+fn shortfall(arrangement: &Arrangement) -> (usize, usize, usize) {
+    let regions = arrangement.regions();
+    let non_discs = regions.iter().filter(|r| !r.is_disc()).count();
+    let mismatched = regions
+        .iter()
+        .filter(|r| r.is_disc() && !r.valence_matches_index())
+        .count();
+    (
+        non_discs,
+        arrangement.unseparated_singularity_pairs(),
+        mismatched,
+    )
+}
+
+/// The indices of `n` loops, the one with the most intersections in `arrangement` first
+/// (the latest on a tie).
+fn most_crossed_first(arrangement: &Arrangement, n: usize) -> Vec<usize> {
+    let mut crossings = vec![0usize; n];
+    for &(_, a, b) in arrangement.crossings() {
+        crossings[a as usize] += 1;
+        crossings[b as usize] += 1;
+    }
+    let mut order: Vec<usize> = (0..n).collect();
+    order.sort_by_key(|&i| (std::cmp::Reverse(crossings[i]), std::cmp::Reverse(i)));
+    order
+}
+
+/// The loops but the `i`-th.
+fn all_but(loops: &[Loop], i: usize) -> Vec<Loop> {
+    let mut rest = loops.to_vec();
+    rest.remove(i);
+    rest
+}
+
+/// Drops loops the arrangement does not need, and returns how many (paper section 6:
+/// a loop may be removed when others make it redundant).
+///
+/// The greedy adds loops one at a time, each for SIs not cut yet; a later loop can cut
+/// everything an earlier one was added for. Such a loop only adds intersections, hence
+/// patches, and a regular region on one of its sides. Loops are tried in turn, the one
+/// with the most intersections first (the latest on a tie), and one is removed when the
+/// arrangement without it lacks nothing more ([`shortfall`]) than with it. Removing loops
+/// keeps the arrangement M2-simple, so the rest of the greedy's guarantees hold.
+fn prune(
+    mesh: &TriMesh,
+    singularities: &[crate::field::Singularity],
+    loops: &mut Vec<Loop>,
+    arrangement: &mut Arrangement,
+) -> Result<usize, SeparateError> {
+    let mut removed = 0;
+    loop {
+        let now = shortfall(arrangement);
+        let mut dropped = None;
+        for i in most_crossed_first(arrangement, loops.len()) {
+            let without = Arrangement::new(mesh, singularities, &all_but(loops, i))?;
+            let after = shortfall(&without);
+            if after.0 <= now.0 && after.1 <= now.1 && after.2 <= now.2 {
+                dropped = Some((i, without));
+                break;
+            }
+        }
+        let Some((i, without)) = dropped else {
+            return Ok(removed);
+        };
+        loops.remove(i);
+        *arrangement = without;
+        removed += 1;
+    }
+}
+
+/// The most a loop found in a [`swap`] trial may cost, relative to the loop taken out:
+/// replacements are loops of about its size, and the bound keeps the searches short.
+const SWAP_MAX_COST: f64 = 1.5;
+
+/// Replaces loops by others that give fewer intersections, and returns how many were
+/// replaced.
+///
+/// Max-first picks each loop for the SIs uncut when it was added; once all are in, what
+/// a loop is the only one to separate may be separated by a loop crossing fewer others.
+/// A loop (most intersections first, each loop once) is taken out, the greedy resumed
+/// on what its absence leaves unseparated (the post-validation SIs of the flood fill,
+/// without the slow odd-crossing search), and the result pruned; it is kept when it
+/// lacks nothing more ([`shortfall`]) and has fewer intersections, and the next trial
+/// starts from it. At most [`SeparationOptions::swap_trials`] trials are made.
+fn swap(
+    field: &CrossField,
+    covering: &Covering,
+    graph: &PropagationGraph,
+    options: &SeparationOptions,
+    sis: &SeparationIndicators,
+    loops: &mut Vec<Loop>,
+    arrangement: &mut Arrangement,
+) -> Result<usize, SeparateError> {
+    let mesh = field.mesh();
+    let mut swapped = 0;
+    let mut tried: Vec<Vec<u32>> = Vec::new();
+    'outer: while tried.len() < options.swap_trials {
+        let now = shortfall(arrangement);
+        for i in most_crossed_first(arrangement, loops.len()) {
+            let mut key = loops[i].vertices.clone();
+            key.sort_unstable();
+            if tried.contains(&key) {
+                continue;
+            }
+            if tried.len() >= options.swap_trials {
+                break 'outer;
+            }
+            tried.push(key);
+            let rest = all_but(loops, i);
+            let max_cost = SWAP_MAX_COST * loops[i].cost;
+            let mut greedy =
+                Greedy::resumed(field, covering, graph, options, sis.clone(), rest, max_cost);
+            let mut trial = Arrangement::new(mesh, field.singularities(), &greedy.loops)?;
+            for _ in 0..options.max_rounds {
+                if greedy.post_validation_indicators(&trial) == 0 {
+                    break;
+                }
+                let before = greedy.loops.len();
+                greedy.run(options);
+                if greedy.loops.len() == before {
+                    break;
+                }
+                trial = Arrangement::new(mesh, field.singularities(), &greedy.loops)?;
+            }
+            let mut new_loops = greedy.loops;
+            prune(mesh, field.singularities(), &mut new_loops, &mut trial)?;
+            let after = shortfall(&trial);
+            if after.0 <= now.0
+                && after.1 <= now.1
+                && after.2 <= now.2
+                && trial.intersections() < arrangement.intersections()
+            {
+                *loops = new_loops;
+                *arrangement = trial;
+                swapped += 1;
+                continue 'outer;
+            }
+        }
+        break;
+    }
+    Ok(swapped)
+}
+
+/// How many places [`refine`] tries in all, per intersection asked for.
+const REFINE_TRIES_PER_PATCH: usize = 1;
+
+/// Adds loops until the arrangement has [`SeparationOptions::min_intersections`]
+/// intersections, and returns how many were added.
+///
+/// Each new loop is one of the two minimal loops (one per field direction) through the
+/// vertex farthest from every loop, that may join the arrangement, crosses at least one
+/// loop and brings the count nearer the one asked for (the nearer of the two): the
+/// widest patch is split first. A loop that crosses
+/// others splits each disc region it passes into two discs, so the layout stays
+/// valid; it is checked anyway ([`shortfall`]). A place where no loop fits is not
+/// tried again.
+fn refine(
+    field: &CrossField,
+    covering: &Covering,
+    graph: &PropagationGraph,
+    options: &SeparationOptions,
+    loops: &mut Vec<Loop>,
+    arrangement: &mut Arrangement,
+) -> Result<usize, SeparateError> {
+    let mesh = field.mesh();
+    let mut obstacles = Obstacles::new(mesh, graph.k_ring())
+        .keep_apart(options.keep_loops_apart)
+        .along_features(field, covering);
+    for l in loops.iter() {
+        obstacles.add_loop(mesh, l);
+    }
+    let mut tried: Vec<u32> = Vec::new();
+    let mut added = 0;
+    let mut scratch = SearchScratch::default();
+    let budget = REFINE_TRIES_PER_PATCH * options.min_intersections.max(1);
+    while arrangement.intersections() < options.min_intersections && tried.len() < budget {
+        let sources = loops
+            .iter()
+            .flat_map(|l| l.vertices.iter().copied())
+            .chain(tried.iter().copied());
+        let dist = distances_from(mesh, sources);
+        let Some(v) = (0..mesh.n_vertices() as u32)
+            .filter(|&v| !covering.is_branch_point(v) && dist[v as usize].is_finite())
+            .max_by(|&a, &b| {
+                dist[a as usize]
+                    .total_cmp(&dist[b as usize])
+                    .then(b.cmp(&a))
+            })
+        else {
+            break;
+        };
+        if dist[v as usize] <= 0.0 {
+            break;
+        }
+        tried.push(v);
+        let search = LoopSearch::new(mesh, covering, graph).avoiding(&obstacles);
+        let now = shortfall(arrangement);
+        // How far an arrangement is from the count asked for.
+        let target = options.min_intersections;
+        let miss = |a: &Arrangement| a.intersections().abs_diff(target);
+        let mut best: Option<(Loop, Arrangement)> = None;
+        for sheet in [0u8, 1] {
+            let Some(lp) = search.minimal_loop(v, sheet, f64::INFINITY, &mut scratch) else {
+                continue;
+            };
+            if !admissible(mesh, &lp)
+                || !obstacles.admits(mesh, &lp)
+                || !obstacles.admits_itself(mesh, &lp)
+                || !loops.iter().all(|l| compatible(mesh, &lp, l))
+            {
+                continue;
+            }
+            let mut with: Vec<Loop> = loops.clone();
+            with.push(lp.clone());
+            let trial = Arrangement::new(mesh, field.singularities(), &with)?;
+            let after = shortfall(&trial);
+            let closer = best.as_ref().map_or(miss(arrangement), |b| miss(&b.1));
+            if trial.intersections() > arrangement.intersections()
+                && miss(&trial) < closer
+                && after.0 <= now.0
+                && after.1 <= now.1
+                && after.2 <= now.2
+            {
+                best = Some((lp, trial));
+            }
+        }
+        if let Some((lp, trial)) = best {
+            obstacles.add_loop(mesh, &lp);
+            loops.push(lp);
+            *arrangement = trial;
+            added += 1;
+        }
+    }
+    Ok(added)
+}
+
+/// Shortest distances along mesh edges from `sources` to every vertex.
+fn distances_from(mesh: &TriMesh, sources: impl Iterator<Item = u32>) -> Vec<f64> {
+    use std::cmp::Reverse;
+    use std::collections::BinaryHeap;
+    let mut dist = vec![f64::INFINITY; mesh.n_vertices()];
+    let mut heap = BinaryHeap::new();
+    for v in sources {
+        if dist[v as usize] > 0.0 {
+            dist[v as usize] = 0.0;
+            heap.push((Reverse(OrdF64(0.0)), v));
+        }
+    }
+    while let Some((Reverse(OrdF64(d)), v)) = heap.pop() {
+        if d > dist[v as usize] {
+            continue;
+        }
+        for h in mesh.outgoing(v) {
+            let w = mesh.head(h);
+            let nd = d + mesh.halfedge_vector(h).length();
+            if nd < dist[w as usize] {
+                dist[w as usize] = nd;
+                heap.push((Reverse(OrdF64(nd)), w));
+            }
+        }
+    }
+    dist
 }
 
 /// Whether a loop may join the arrangement: no crossing with itself on M2, and never
