@@ -527,7 +527,7 @@ const PAPER_TABLE: [(&str, u64, u64); 7] = [
 
 /// Models whose layouts still have more patches than the paper's, with the most
 /// patches they may have: the test says when one gets there.
-const MORE_PATCHES_THAN_THE_PAPER: [(&str, u64); 1] = [("elk", 130)];
+const MORE_PATCHES_THAN_THE_PAPER: [(&str, u64); 1] = [("elk", 125)];
 
 /// Heavy tier (`.ci/run` runs it): at the default scale, every one of the paper's
 /// models has a valid layout with at most 1.1 × the paper's singularities, and at most
