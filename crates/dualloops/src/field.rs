@@ -526,9 +526,9 @@ fn solve_angles(
         return Ok(angle);
     }
 
-    let scale = options.scale_on(mesh);
+    let length_scale = options.scale_on(mesh);
     let h = mesh.mean_edge_length();
-    let ell = (options.smoothing_length * scale)
+    let ell = (options.smoothing_length * length_scale)
         .max(MIN_SMOOTHING_EDGES * h)
         .max(f64::MIN_POSITIVE);
     let inv_ell2 = 1.0 / (ell * ell);
@@ -582,7 +582,7 @@ fn solve_angles(
         let q = power(angle_in(f, curvature.max_direction[f as usize]));
         rhs[i as usize] += q * weight;
     }
-    let ell_u = (options.unit_length * scale)
+    let ell_u = (options.unit_length * length_scale)
         .max(MIN_UNIT_EDGES * h)
         .max(f64::MIN_POSITIVE);
     let mut unit_weight = vec![0.0; n];

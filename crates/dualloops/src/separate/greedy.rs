@@ -334,13 +334,26 @@ pub fn may_join(
     if !admissible(mesh, lp) || !loops.iter().all(|l| compatible(mesh, lp, l)) {
         return false;
     }
-    let mut obstacles = Obstacles::new(mesh, k_ring)
+    let obstacles = obstacles_of(field, covering, k_ring, options, loops);
+    obstacles.admits(mesh, lp) && obstacles.admits_itself(mesh, lp)
+}
+
+/// `loops` as obstacles for new loops, as the greedy sets them up: kept apart as
+/// `options` say, with the feature curves.
+fn obstacles_of(
+    field: &CrossField,
+    covering: &Covering,
+    k_ring: u32,
+    options: &SeparationOptions,
+    loops: &[Loop],
+) -> Obstacles {
+    let mut obstacles = Obstacles::new(field.mesh(), k_ring)
         .keep_apart(options.keep_loops_apart)
         .along_features(field, covering);
     for l in loops {
-        obstacles.add_loop(mesh, l);
+        obstacles.add_loop(field.mesh(), l);
     }
-    obstacles.admits(mesh, lp) && obstacles.admits_itself(mesh, lp)
+    obstacles
 }
 
 impl<'a> Greedy<'a> {
@@ -364,9 +377,7 @@ impl<'a> Greedy<'a> {
             sis,
             uncut: vec![true; n],
             hopeless: vec![false; n],
-            obstacles: Obstacles::new(field.mesh(), graph.k_ring())
-                .keep_apart(options.keep_loops_apart)
-                .along_features(field, covering),
+            obstacles: obstacles_of(field, covering, graph.k_ring(), options, &[]),
             loops: Vec::new(),
             candidates: Vec::new(),
             start_stride: options.start_stride,
@@ -388,12 +399,7 @@ impl<'a> Greedy<'a> {
         max_cost: f64,
     ) -> Greedy<'a> {
         let n = sis.len();
-        let mut obstacles = Obstacles::new(field.mesh(), graph.k_ring())
-            .keep_apart(options.keep_loops_apart)
-            .along_features(field, covering);
-        for l in &loops {
-            obstacles.add_loop(field.mesh(), l);
-        }
+        let obstacles = obstacles_of(field, covering, graph.k_ring(), options, &loops);
         Greedy {
             field,
             covering,
@@ -865,12 +871,7 @@ fn refine(
     arrangement: &mut Arrangement,
 ) -> Result<usize, SeparateError> {
     let mesh = field.mesh();
-    let mut obstacles = Obstacles::new(mesh, graph.k_ring())
-        .keep_apart(options.keep_loops_apart)
-        .along_features(field, covering);
-    for l in loops.iter() {
-        obstacles.add_loop(mesh, l);
-    }
+    let mut obstacles = obstacles_of(field, covering, graph.k_ring(), options, loops);
     let mut tried: Vec<u32> = Vec::new();
     let mut added = 0;
     let mut scratch = SearchScratch::default();
