@@ -7,11 +7,12 @@ use dualloops::report::Report;
 use crate::cli::{BenchArgs, FeatureChoice};
 use crate::error::CliError;
 use crate::input;
-use crate::layout::{DEFAULT_ALPHA, run_stages};
+use crate::layout::{DEFAULT_ALPHA, optimize_stage, run_stages};
 use crate::output::print_json;
 use crate::progress::Progress;
 
-/// Runs `dualloops bench` (default parameters) on every file. An invalid layout is a
+/// Runs `dualloops bench` (default parameters, the layout optimized as `dualloops
+/// layout` delivers it) on every file. An invalid layout is a
 /// `false` in the valid column, not an error. A mesh that cannot be read, or on which
 /// a stage cannot finish, gets an `error` row and its message on stderr; the other
 /// meshes are still run, and the run then fails with the first such error.
@@ -36,7 +37,7 @@ pub fn run(args: &BenchArgs) -> Result<(), CliError> {
         progress.stage("load");
         let outcome = input::load(Some(path)).and_then(|surface| {
             surface.require_closed_connected()?;
-            let report = run_stages(
+            let mut stages = run_stages(
                 &surface,
                 DEFAULT_ALPHA,
                 FeatureChoice::Auto,
@@ -45,9 +46,13 @@ pub fn run(args: &BenchArgs) -> Result<(), CliError> {
                 false,
                 start,
                 &mut progress,
-            )?
-            .report;
-            Ok((surface, report))
+            )?;
+            // As `dualloops layout` delivers it: optimized.
+            progress.stage("optimize");
+            optimize_stage(&mut stages, surface.mesh.n_faces(), start, &mut |message| {
+                eprintln!("warning: {name}: {message}");
+            });
+            Ok((surface, stages.report))
         });
         progress.finish();
         let (surface, report) = match outcome {

@@ -67,6 +67,11 @@ pub struct LayoutArgs {
     /// Add extra loops that improve alignment (paper section 6).
     #[arg(long)]
     pub extra_loops: bool,
+    /// Deliver the layout's initial embedding (arcs along the surface's edges), without
+    /// the optimization of paper 5.4 that moves the nodes and smooths the arcs on a quad
+    /// mesh refined from the layout: faster.
+    #[arg(long)]
+    pub no_optimize: bool,
     /// Also refine the layout into a quad mesh (quads.obj).
     #[arg(long)]
     pub quad_mesh: bool,

@@ -9,15 +9,18 @@ use dualloops::extra::{ExtraLoopOptions, ExtraLoops, add_extra_loops};
 use dualloops::features::{FeatureOptions, Features};
 use dualloops::field::{CrossField, FieldOptions};
 use dualloops::mesh::io::ObjWriter;
+use dualloops::optimize::{Fidelity, OptimizeOptions, OptimizedLayout, optimized_of};
 use dualloops::pipeline::{
     LayoutRun, PipelineError, PipelineOptions, Stage, loops_and_layout, quad_mesh_of_run,
 };
 use dualloops::primal::{Layout, LayoutOptions};
 use dualloops::propagate::{Loop, PropagationOptions};
-use dualloops::quadmesh::{QuadMesh, QuadMeshOptions, default_edge_length};
+use dualloops::quadmesh::{
+    QuadMesh, QuadMeshError, QuadMeshOptions, default_edge_length, quad_mesh,
+};
 use dualloops::report::{
     ArrangementReport, LayoutFidelity, LayoutReport, LoopsReport, ParamsReport, QuadMeshReport,
-    Report, peak_memory_bytes, turning_deg_mean,
+    Report, peak_memory_bytes,
 };
 use dualloops::separate::SeparationOptions;
 use dualloops::separate::{Separation, loop_deviation};
@@ -25,8 +28,10 @@ use dualloops::separate::{Separation, loop_deviation};
 use crate::cli::{FeatureChoice, LayoutArgs, ScaleChoice};
 use crate::error::CliError;
 use crate::input::Surface;
+use crate::layout_files::Delivered;
 use crate::output::{OutputDir, print_json};
 use crate::progress::Progress;
+use crate::view::{self, ViewScene};
 use crate::{field, input, layout_files};
 
 /// The k of the k-ring propagation graph (paper: 4).
@@ -58,6 +63,18 @@ pub struct Stages {
     pub layout_options: LayoutOptions,
     /// The report.
     pub report: Report,
+    /// The layout's optimized geometry (paper 5.4), once [`optimize_stage`] made it.
+    pub optimized: Option<OptimizedLayout>,
+}
+
+impl Stages {
+    /// The layout as delivered: optimized if it was, else the initial embedding.
+    pub fn delivered(&self) -> Delivered<'_> {
+        Delivered {
+            layout: &self.run.layout,
+            optimized: self.optimized.as_ref(),
+        }
+    }
 }
 
 /// Runs the field, loop and layout stages on `surface`, showing each on `progress`;
@@ -142,7 +159,7 @@ pub fn run_stages(
         max_abs_deviation_deg: max_dev,
     });
     report.arrangement = Some(arrangement_report(&run.separation));
-    report.layout = Some(layout_report(&run.layout));
+    report.layout = Some(layout_report(&run.layout, None));
     report.timings_s.covering = Some(run.seconds.covering);
     report.timings_s.loops = Some(run.seconds.loops);
     // The arrangement is rebuilt inside `build_layout`, so its time is in `primal`.
@@ -153,7 +170,65 @@ pub fn run_stages(
         run,
         layout_options: options.layout,
         report,
+        optimized: None,
     })
+}
+
+/// Optimizes the layout of `stages` (paper 5.4): refines it into the optimization's quad
+/// mesh for `input_faces` triangles ([`OptimizeOptions::quads_per_triangle`], with
+/// [`quad_mesh_of_run`], which may lay the same loops out again where corners fold) and
+/// reads the optimized layout off it. The report's `layout` section then describes the
+/// optimized layout, with the initial embedding's measures in `layout.initial`, and the
+/// time goes to `primal`.
+///
+/// Returns the quad mesh, for `--quad-mesh` at the same edge length. When the quad mesh
+/// cannot be made or folds, the initial embedding stays the delivered layout, and
+/// `warn` is told why.
+pub fn optimize_stage(
+    stages: &mut Stages,
+    input_faces: usize,
+    start: Instant,
+    warn: &mut dyn FnMut(&str),
+) -> Option<QuadMesh> {
+    if !stages.run.layout.checks.valid {
+        return None;
+    }
+    let t = Instant::now();
+    let options = OptimizeOptions::default();
+    let edge = options.edge_length_for(&stages.run.layout, input_faces);
+    let outcome = quad_mesh_of_run(
+        &mut stages.run,
+        &stages.layout_options,
+        edge,
+        &options.quad_mesh,
+    )
+    .map_err(Into::into)
+    .and_then(|quads| optimized_of(&stages.run.layout, quads, &stages.run.field, &options));
+    let seconds = t.elapsed().as_secs_f64();
+    let report = &mut stages.report;
+    if let Some(p) = report.timings_s.primal.as_mut() {
+        *p += seconds;
+    }
+    report.timings_s.total = Some(start.elapsed().as_secs_f64());
+    report.peak_memory_bytes = peak_memory_bytes();
+    match outcome {
+        Ok((optimized, quads)) => {
+            report.layout = Some(layout_report(&stages.run.layout, Some(&optimized)));
+            if let Some(p) = report.params.as_mut() {
+                p.optimized = true;
+            }
+            stages.optimized = Some(optimized);
+            Some(quads)
+        }
+        Err(e) => {
+            // The layout may have been laid out again: its report is that of the new one.
+            report.layout = Some(layout_report(&stages.run.layout, None));
+            warn(&format!(
+                "the layout optimization failed ({e}); the initial embedding is delivered"
+            ));
+            None
+        }
+    }
 }
 
 fn pipeline(args: &LayoutArgs) -> Result<(), CliError> {
@@ -193,22 +268,42 @@ fn pipeline(args: &LayoutArgs) -> Result<(), CliError> {
             stages
         }
     };
+    let input_faces = surface.mesh.n_faces();
+    let optimization_quads = if args.no_optimize {
+        None
+    } else {
+        progress.stage("optimize");
+        let quiet = args.quiet;
+        optimize_stage(&mut stages, input_faces, start, &mut |message| {
+            if !quiet {
+                eprintln!("warning: {message}");
+            }
+        })
+    };
     // The quad mesh of a valid layout; a failure is reported after the layout's files
     // are written.
     let quads = (args.quad_mesh && stages.run.layout.checks.valid).then(|| {
         progress.stage("quad mesh");
         let edge = args.edge_length.unwrap_or_else(|| {
-            default_edge_length(
-                &stages.run.layout,
-                surface.mesh.n_faces(),
-                &QuadMeshOptions::default(),
-            )
+            default_edge_length(&stages.run.layout, input_faces, &QuadMeshOptions::default())
         });
-        quad_stage(&mut stages, edge, start)
+        match optimization_quads {
+            // The optimization's quad mesh is the one asked for.
+            Some(quads) if quads.edge_length == edge => {
+                let t = Instant::now();
+                quad_report(&mut stages, &quads, t, start);
+                Ok(quads)
+            }
+            _ => quad_stage(&mut stages, edge, start),
+        }
     });
     progress.stage("writing");
-    let mut files = files(&stages, &args.output)?;
-    if let Some(Ok(q)) = &quads {
+    let quad_mesh = match &quads {
+        Some(Ok(q)) => Some(q),
+        _ => None,
+    };
+    let mut files = files(&stages, quad_mesh, &args.output)?;
+    if let Some(q) = quad_mesh {
         files.push(("quads.obj", quads_obj(q)));
     }
     let out = OutputDir::create(&args.output)?;
@@ -334,22 +429,52 @@ const REFINE_BELOW: f64 = 0.8;
 
 /// The name and contents of every output file but `report.json`, all computed before
 /// any is written, so that a failure leaves the output folder as it was.
-fn files(stages: &Stages, output: &Path) -> Result<Vec<(&'static str, Vec<u8>)>, CliError> {
-    let (field, layout) = (&stages.run.field, &stages.run.layout);
-    let colours = layout_files::face_colours(layout);
-    let ply = layout_files::patches_ply(layout, &colours).map_err(|source| CliError::Output {
-        path: output.join("patches.ply"),
-        source,
+///
+/// `view.html` shows `quads` too, and the report as it stands (complete but for the
+/// writing's own time).
+fn files(
+    stages: &Stages,
+    quads: Option<&QuadMesh>,
+    output: &Path,
+) -> Result<Vec<(&'static str, Vec<u8>)>, CliError> {
+    let field = &stages.run.field;
+    let delivered = stages.delivered();
+    let colours = layout_files::face_colours(delivered);
+    let ply =
+        layout_files::patches_ply(delivered, &colours).map_err(|source| CliError::Output {
+            path: output.join("patches.ply"),
+            source,
+        })?;
+    let arcs = delivered.arc_polylines();
+    let nodes = delivered.node_positions();
+    let singularities: Vec<(DVec3, i32)> = field
+        .singularities()
+        .iter()
+        .map(|s| (field.mesh().position(s.vertex), s.index_quarters))
+        .collect();
+    let view = view::view_html(&ViewScene {
+        mesh: &delivered.layout.mesh,
+        face_colours: &colours,
+        arcs: &arcs,
+        nodes: &nodes,
+        singularities: &singularities,
+        quads: quads.map(|q| (q.positions.as_slice(), q.quads.as_slice())),
+        report: &stages.report,
+    })
+    .map_err(|e| CliError::Stage {
+        stage: "viewer",
+        message: e.to_string(),
     })?;
     Ok(vec![
         ("singularities.obj", field::singularities_obj(field)),
         ("loops.obj", loops_obj(field, &stages.run.separation.loops)),
-        ("layout.obj", layout_files::layout_obj(layout)),
+        ("layout.obj", layout_files::layout_obj(delivered)),
         ("patches.ply", ply),
         (
             "preview.png",
-            layout_files::layout_preview(layout, field, &colours)?,
+            layout_files::layout_preview(delivered, field, &colours)?,
         ),
+        ("view.html", view),
     ])
 }
 
@@ -375,22 +500,35 @@ fn problems_summary(problems: &[String]) -> String {
 /// Builds the quad mesh of the layout with quads of about `edge_length`, and fills the
 /// report's `quad_mesh` section and timing. Where that lays the layout out again
 /// ([`quad_mesh_of_run`]), the report's `layout` section is that of the new one (the
-/// files are written afterwards, from it too).
+/// files are written afterwards, from it too). An optimized layout is not laid out
+/// again: its geometry belongs to its own layout.
 fn quad_stage(stages: &mut Stages, edge_length: f64, start: Instant) -> Result<QuadMesh, CliError> {
     let t = Instant::now();
     let options = QuadMeshOptions::default();
-    let quads = quad_mesh_of_run(
-        &mut stages.run,
-        &stages.layout_options,
-        edge_length,
-        &options,
-    )
-    .map_err(|e| CliError::Stage {
+    let stage_error = |e: QuadMeshError| CliError::Stage {
         stage: "quad mesh",
         message: e.to_string(),
-    })?;
+    };
+    let quads = if stages.optimized.is_some() {
+        quad_mesh(&stages.run.layout, edge_length, &options).map_err(stage_error)?
+    } else {
+        let quads = quad_mesh_of_run(
+            &mut stages.run,
+            &stages.layout_options,
+            edge_length,
+            &options,
+        )
+        .map_err(stage_error)?;
+        stages.report.layout = Some(layout_report(&stages.run.layout, None));
+        quads
+    };
+    quad_report(stages, &quads, t, start);
+    Ok(quads)
+}
+
+/// Fills the report's `quad_mesh` section for `quads`, made since `t`, and the timings.
+fn quad_report(stages: &mut Stages, quads: &QuadMesh, t: Instant, start: Instant) {
     let layout = &stages.run.layout;
-    stages.report.layout = Some(layout_report(layout));
     let quality = quads.quality(&layout.mesh);
     let (arc_dev, corner_dev) = quads.layout_fidelity(layout, &stages.run.field);
     let report = &mut stages.report;
@@ -405,7 +543,6 @@ fn quad_stage(stages: &mut Stages, edge_length: f64, start: Instant) -> Result<Q
     report.timings_s.quad_mesh = Some(t.elapsed().as_secs_f64());
     report.timings_s.total = Some(start.elapsed().as_secs_f64());
     report.peak_memory_bytes = peak_memory_bytes();
-    Ok(quads)
 }
 
 /// `quads.obj`: the quad mesh, its quads grouped `g patch_N` by layout patch.
@@ -431,15 +568,11 @@ fn quads_obj(quads: &QuadMesh) -> Vec<u8> {
     obj.finish()
 }
 
-/// The `layout` section.
-fn layout_report(layout: &Layout) -> LayoutReport {
-    let mesh = &layout.mesh;
-    let polylines: Vec<Vec<DVec3>> = layout
-        .arcs
-        .iter()
-        .map(|a| a.path.iter().map(|&v| mesh.position(v)).collect())
-        .collect();
-    let turning = turning_deg_mean(polylines.iter().map(Vec::as_slice));
+/// The `layout` section: of the optimized layout when there is one, with the initial
+/// embedding's measures in `initial` either way.
+fn layout_report(layout: &Layout, optimized: Option<&OptimizedLayout>) -> LayoutReport {
+    let initial = Fidelity::initial(layout);
+    let delivered = optimized.map_or(initial, |o| o.fidelity);
     LayoutReport {
         nodes: layout.nodes.len(),
         irregular_nodes: layout.irregular_nodes(),
@@ -448,15 +581,14 @@ fn layout_report(layout: &Layout) -> LayoutReport {
         all_patches_quads: layout.checks.all_patches_quads,
         euler_characteristic: layout.checks.euler_characteristic,
         valid: layout.checks.valid,
-        arc_field_deviation_deg_mean: layout.arc_field_deviation_deg_mean,
-        corner_angle_deviation_deg_mean: layout.corner_angle_deviation_deg_mean,
-        arc_turning_deg_mean: turning,
+        arc_field_deviation_deg_mean: delivered.arc_field_deviation_deg_mean,
+        corner_angle_deviation_deg_mean: delivered.corner_angle_deviation_deg_mean,
+        arc_turning_deg_mean: delivered.arc_turning_deg_mean,
         feature_coverage: layout.feature_coverage(),
-        // Not optimized yet: the delivered embedding is the initial one.
         initial: Some(LayoutFidelity {
-            arc_field_deviation_deg_mean: layout.arc_field_deviation_deg_mean,
-            corner_angle_deviation_deg_mean: layout.corner_angle_deviation_deg_mean,
-            arc_turning_deg_mean: turning,
+            arc_field_deviation_deg_mean: initial.arc_field_deviation_deg_mean,
+            corner_angle_deviation_deg_mean: initial.corner_angle_deviation_deg_mean,
+            arc_turning_deg_mean: initial.arc_turning_deg_mean,
         }),
     }
 }

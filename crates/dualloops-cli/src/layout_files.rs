@@ -1,8 +1,10 @@
 //! The files that show a quad layout: `layout.obj`, `patches.ply` and `preview.png`,
 //! built in memory so that a run writes nothing until everything is computed.
 
+use dualloops::DVec3;
 use dualloops::field::CrossField;
 use dualloops::mesh::io::{ObjWriter, PlyWriter};
+use dualloops::optimize::OptimizedLayout;
 use dualloops::preview::{PreviewOptions, Scene, render_png};
 use dualloops::primal::{Layout, NO_PATCH};
 
@@ -16,10 +18,69 @@ const UNASSIGNED_COLOUR: [u8; 3] = [90, 90, 90];
 /// get a colour of their own off the palette.
 const PALETTE_SIZE: usize = 12;
 
+/// The layout a run delivers: the combinatorics of `layout`, with the optimized
+/// geometry (paper 5.4) when there is one, else the initial embedding.
+#[derive(Clone, Copy)]
+pub struct Delivered<'a> {
+    /// The layout: its surface, combinatorics and initial embedding.
+    pub layout: &'a Layout,
+    /// Its optimized geometry, if it was optimized.
+    pub optimized: Option<&'a OptimizedLayout>,
+}
+
+impl Delivered<'_> {
+    /// The patch of every triangle of the layout's surface.
+    fn face_patch(&self) -> &[u32] {
+        self.optimized
+            .map_or(&self.layout.face_patch, |o| &o.face_patch)
+    }
+
+    /// The patch of triangle `f`, if it is in one (an id out of range counts as none,
+    /// so that an inconsistent layout still gets its files).
+    fn patch_of(&self, f: usize) -> Option<usize> {
+        self.face_patch()
+            .get(f)
+            .copied()
+            .filter(|&p| p != NO_PATCH)
+            .map(|p| p as usize)
+            .filter(|&p| p < self.layout.patches.len())
+    }
+
+    /// Every arc as a polyline of at least two points.
+    pub fn arc_polylines(&self) -> Vec<Vec<DVec3>> {
+        match self.optimized {
+            Some(o) => o.arcs.clone(),
+            None => (0..self.layout.arcs.len())
+                .map(|a| {
+                    arc_vertices(self.layout, a)
+                        .iter()
+                        .map(|&v| self.layout.mesh.position(v))
+                        .collect()
+                })
+                .collect(),
+        }
+    }
+
+    /// Where every node lies.
+    pub fn node_positions(&self) -> Vec<DVec3> {
+        match self.optimized {
+            Some(o) => o.nodes.clone(),
+            None => self
+                .layout
+                .nodes
+                .iter()
+                .map(|n| self.layout.mesh.position(n.vertex))
+                .collect(),
+        }
+    }
+}
+
 /// `layout.obj`: the refined surface's triangles grouped `g patch_N` (then
-/// `g unassigned` for triangles in no patch, if any), and the arcs as `l` polylines in
-/// `o arcs`, on the surface's own vertices.
-pub fn layout_obj(layout: &Layout) -> Vec<u8> {
+/// `g unassigned` for triangles in no patch, if any), the arcs as `l` polylines in
+/// `o arcs` (on the surface's own vertices for the initial embedding, on points of their
+/// own for the optimized one), and the nodes as `p` points in `o nodes`.
+pub fn layout_obj(delivered: Delivered<'_>) -> Vec<u8> {
+    let layout = delivered.layout;
     let mesh = &layout.mesh;
     let mut obj = ObjWriter::new();
     obj.comment(&format!(
@@ -33,8 +94,14 @@ pub fn layout_obj(layout: &Layout) -> Vec<u8> {
         mesh.n_vertices(),
         mesh.n_faces()
     ));
+    if delivered.optimized.is_some() {
+        obj.comment(
+            "optimized (paper 5.4): the nodes and arcs where the relaxation of the quad mesh \
+             refined from the layout put them, the triangles by the optimized patch they lie in",
+        );
+    }
     let base = obj.vertices(mesh.positions());
-    let (patch_faces, unassigned) = faces_by_patch(layout);
+    let (patch_faces, unassigned) = faces_by_patch(delivered);
     for (p, faces) in patch_faces.iter().enumerate() {
         // Every patch gets its group, even an empty one, so that group N is patch N.
         obj.group(&format!("patch_{p}"));
@@ -49,18 +116,44 @@ pub fn layout_obj(layout: &Layout) -> Vec<u8> {
         }
     }
     obj.object("arcs");
-    for a in 0..layout.arcs.len() {
-        let ids: Vec<u32> = arc_vertices(layout, a).iter().map(|&v| base + v).collect();
-        obj.polyline(&ids);
+    match delivered.optimized {
+        None => {
+            for a in 0..layout.arcs.len() {
+                let ids: Vec<u32> = arc_vertices(layout, a).iter().map(|&v| base + v).collect();
+                obj.polyline(&ids);
+            }
+        }
+        Some(o) => {
+            for line in &o.arcs {
+                let first = obj.vertices(line);
+                let ids: Vec<u32> = (first..first + line.len() as u32).collect();
+                obj.polyline(&ids);
+            }
+        }
+    }
+    obj.object("nodes");
+    match delivered.optimized {
+        None => {
+            for node in &layout.nodes {
+                obj.point(base + node.vertex);
+            }
+        }
+        Some(o) => {
+            let first = obj.vertices(&o.nodes);
+            for k in 0..o.nodes.len() as u32 {
+                obj.point(first + k);
+            }
+        }
     }
     obj.finish()
 }
 
 /// `patches.ply`: the refined surface with a per-face `patch` id (−1 for none) and the
 /// preview's per-face colour.
-pub fn patches_ply(layout: &Layout, face_colours: &[[u8; 3]]) -> std::io::Result<Vec<u8>> {
+pub fn patches_ply(delivered: Delivered<'_>, face_colours: &[[u8; 3]]) -> std::io::Result<Vec<u8>> {
+    let layout = delivered.layout;
     let ids: Vec<i32> = (0..layout.mesh.n_faces())
-        .map(|f| patch_of(layout, f).map_or(-1, |p| p as i32))
+        .map(|f| delivered.patch_of(f).map_or(-1, |p| p as i32))
         .collect();
     PlyWriter::new(&layout.mesh)
         .comment(&format!(
@@ -75,21 +168,17 @@ pub fn patches_ply(layout: &Layout, face_colours: &[[u8; 3]]) -> std::io::Result
 /// `preview.png`: the refined surface coloured by patch, the arcs in black, the
 /// singularities as dots.
 pub fn layout_preview(
-    layout: &Layout,
+    delivered: Delivered<'_>,
     field: &CrossField,
     face_colours: &[[u8; 3]],
 ) -> Result<Vec<u8>, CliError> {
-    let polylines = (0..layout.arcs.len())
-        .map(|a| {
-            let points = arc_vertices(layout, a)
-                .iter()
-                .map(|&v| layout.mesh.position(v))
-                .collect();
-            (points, [0, 0, 0], 2.0)
-        })
+    let polylines = delivered
+        .arc_polylines()
+        .into_iter()
+        .map(|points| (points, [0, 0, 0], 2.0))
         .collect();
     let scene = Scene {
-        mesh: Some(&layout.mesh),
+        mesh: Some(&delivered.layout.mesh),
         face_colors: Some(face_colours),
         polylines,
         points: field::singularity_points(field),
@@ -102,10 +191,14 @@ pub fn layout_preview(
 
 /// A colour per refined triangle: its patch's colour (see [`patch_colours`]), or
 /// [`UNASSIGNED_COLOUR`].
-pub fn face_colours(layout: &Layout) -> Vec<[u8; 3]> {
-    let colours = patch_colours(layout);
-    (0..layout.mesh.n_faces())
-        .map(|f| patch_of(layout, f).map_or(UNASSIGNED_COLOUR, |p| colours[p]))
+pub fn face_colours(delivered: Delivered<'_>) -> Vec<[u8; 3]> {
+    let colours = patch_colours(delivered);
+    (0..delivered.layout.mesh.n_faces())
+        .map(|f| {
+            delivered
+                .patch_of(f)
+                .map_or(UNASSIGNED_COLOUR, |p| colours[p])
+        })
         .collect()
 }
 
@@ -113,9 +206,9 @@ pub fn face_colours(layout: &Layout) -> Vec<[u8; 3]> {
 /// with: a greedy colouring over patch adjacency with a palette of light, moderately
 /// saturated hues. Each patch starts its search at a different palette entry so that
 /// the palette is used evenly instead of a checkerboard of the first two colours.
-fn patch_colours(layout: &Layout) -> Vec<[u8; 3]> {
-    let n = layout.patches.len();
-    let neighbours = patch_adjacency(layout);
+fn patch_colours(delivered: Delivered<'_>) -> Vec<[u8; 3]> {
+    let n = delivered.layout.patches.len();
+    let neighbours = patch_adjacency(delivered);
     let palette: Vec<[u8; 3]> = (0..PALETTE_SIZE).map(golden_hue).collect();
     let mut choice: Vec<Option<usize>> = vec![None; n];
     let mut colours = Vec::with_capacity(n);
@@ -132,13 +225,13 @@ fn patch_colours(layout: &Layout) -> Vec<[u8; 3]> {
 }
 
 /// For every patch, the patches it shares a surface edge with (sorted, no repeats).
-fn patch_adjacency(layout: &Layout) -> Vec<Vec<usize>> {
-    let mesh = &layout.mesh;
-    let mut neighbours = vec![Vec::new(); layout.patches.len()];
+fn patch_adjacency(delivered: Delivered<'_>) -> Vec<Vec<usize>> {
+    let mesh = &delivered.layout.mesh;
+    let mut neighbours = vec![Vec::new(); delivered.layout.patches.len()];
     for h in 0..mesh.n_halfedges() as u32 {
         let Some(t) = mesh.twin(h) else { continue };
-        let a = patch_of(layout, mesh.face(h) as usize);
-        let b = patch_of(layout, mesh.face(t) as usize);
+        let a = delivered.patch_of(mesh.face(h) as usize);
+        let b = delivered.patch_of(mesh.face(t) as usize);
         if let (Some(a), Some(b)) = (a, b)
             && a != b
         {
@@ -152,24 +245,13 @@ fn patch_adjacency(layout: &Layout) -> Vec<Vec<usize>> {
     neighbours
 }
 
-/// The patch of refined triangle `f`, if it is in one (an id out of range counts as
-/// none, so that an inconsistent layout still gets its files).
-fn patch_of(layout: &Layout, f: usize) -> Option<usize> {
-    layout
-        .face_patch
-        .get(f)
-        .copied()
-        .filter(|&p| p != NO_PATCH)
-        .map(|p| p as usize)
-        .filter(|&p| p < layout.patches.len())
-}
-
 /// The refined triangles of each patch, and those in none.
-fn faces_by_patch(layout: &Layout) -> (Vec<Vec<u32>>, Vec<u32>) {
+fn faces_by_patch(delivered: Delivered<'_>) -> (Vec<Vec<u32>>, Vec<u32>) {
+    let layout = delivered.layout;
     let mut patches = vec![Vec::new(); layout.patches.len()];
     let mut unassigned = Vec::new();
     for f in 0..layout.mesh.n_faces() {
-        match patch_of(layout, f) {
+        match delivered.patch_of(f) {
             Some(p) => patches[p].push(f as u32),
             None => unassigned.push(f as u32),
         }

@@ -10,6 +10,7 @@ mod layout;
 mod layout_files;
 mod output;
 mod progress;
+mod view;
 
 use std::process::ExitCode;
 

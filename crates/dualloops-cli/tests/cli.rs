@@ -167,12 +167,13 @@ fn bad_usage_exits_2() {
 }
 
 /// The files of a layout run, besides `report.json`.
-const LAYOUT_FILES: [&str; 5] = [
+const LAYOUT_FILES: [&str; 6] = [
     "loops.obj",
     "layout.obj",
     "patches.ply",
     "singularities.obj",
     "preview.png",
+    "view.html",
 ];
 
 /// The files in `dir` (none if it does not exist).
@@ -409,7 +410,13 @@ fn layout_on_the_demo_writes_every_file_and_a_valid_layout() {
     let ply_path = out_dir.join("patches.ply");
     let ply = dualloops::mesh::io::read_soup(&ply_path).expect("patches.ply reads back");
     assert_eq!(ply.triangles.len(), refined_faces);
-    assert_eq!(ply.positions.len(), soup.positions.len());
+    // (layout.obj's vertices after its triangles are the arcs' and nodes' own points.)
+    let surface_vertices = obj
+        .lines()
+        .take_while(|l| *l != "o arcs")
+        .filter(|l| l.starts_with("v "))
+        .count();
+    assert_eq!(ply.positions.len(), surface_vertices);
     let ids = ply_face_patches(&std::fs::read(&ply_path).unwrap());
     assert_eq!(ids.len(), refined_faces);
     let mut seen = vec![false; patches as usize];
@@ -433,9 +440,124 @@ fn layout_on_the_demo_writes_every_file_and_a_valid_layout() {
     by_obj.sort_unstable();
     by_ply.sort_unstable();
     assert_eq!(by_obj, by_ply, "the same patch sizes in both files");
+    // The nodes, as points.
+    assert_eq!(obj.lines().filter(|l| *l == "o nodes").count(), 1);
+    let points = obj.lines().filter(|l| l.starts_with("p ")).count() as u64;
+    assert_eq!(points, nodes);
 
     let png = std::fs::read(out_dir.join("preview.png")).unwrap();
     assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+
+    // view.html: self-contained, and it holds the report.
+    let html = std::fs::read_to_string(out_dir.join("view.html")).unwrap();
+    assert!(!html.contains("src=\"http") && !html.contains("fetch("));
+    assert_eq!(view_report(&html), on_disk);
+}
+
+/// The report embedded in a `view.html`.
+fn view_report(html: &str) -> serde_json::Value {
+    let start = r#"<script type="application/json" id="report">"#;
+    let from = html.find(start).expect("view.html embeds the report") + start.len();
+    let to = from
+        + html[from..]
+            .find("</script>")
+            .expect("the report's block ends");
+    serde_json::from_str(&html[from..to]).expect("the embedded report is JSON")
+}
+
+/// The arcs of a `layout.obj` (its `l` lines) as point lists.
+fn obj_arcs(obj: &str) -> Vec<Vec<[f64; 3]>> {
+    let vertices: Vec<[f64; 3]> = obj
+        .lines()
+        .filter_map(|l| l.strip_prefix("v "))
+        .map(|l| {
+            let c: Vec<f64> = l.split_whitespace().map(|t| t.parse().unwrap()).collect();
+            [c[0], c[1], c[2]]
+        })
+        .collect();
+    obj.lines()
+        .filter_map(|l| l.strip_prefix("l "))
+        .map(|l| {
+            l.split_whitespace()
+                .map(|t| vertices[t.parse::<usize>().unwrap() - 1])
+                .collect()
+        })
+        .collect()
+}
+
+/// The mean turning angle at the interior points of `arcs`, degrees.
+fn turning_of(arcs: &[Vec<[f64; 3]>]) -> f64 {
+    let (mut sum, mut count) = (0.0, 0);
+    let len = |d: &[f64; 3]| d.iter().map(|x| x * x).sum::<f64>().sqrt();
+    for arc in arcs {
+        let seg: Vec<[f64; 3]> = arc
+            .windows(2)
+            .map(|w| [0, 1, 2].map(|k| w[1][k] - w[0][k]))
+            .filter(|d| len(d) > 0.0)
+            .collect();
+        for w in seg.windows(2) {
+            let dot: f64 = (0..3).map(|k| w[0][k] * w[1][k]).sum();
+            let cos = (dot / (len(&w[0]) * len(&w[1]))).clamp(-1.0, 1.0);
+            sum += cos.acos().to_degrees();
+            count += 1;
+        }
+    }
+    if count == 0 {
+        0.0
+    } else {
+        sum / f64::from(count)
+    }
+}
+
+/// Runs `args` (with `--json` and `-o FOLDER`) in `dir`, which must succeed: its report
+/// and the text of `file` in the output folder.
+fn report_and_file(dir: &Path, args: &[&str], file: &str) -> (serde_json::Value, String) {
+    let out = dualloops_in(dir, args);
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let folder = args[args.iter().position(|&a| a == "-o").unwrap() + 1];
+    let text = std::fs::read_to_string(dir.join(folder).join(file)).unwrap();
+    (report, text)
+}
+
+#[test]
+fn the_delivered_layout_is_the_optimized_one_unless_no_optimize() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = |args: &[&str]| report_and_file(dir.path(), args, "layout.obj");
+    let args = ["--json", "--patches", "20", "--quiet"];
+    let (optimized, opt_obj) = run(&[&args[..], &["-o", "opt"]].concat());
+    let (initial, init_obj) = run(&[&args[..], &["--no-optimize", "-o", "init"]].concat());
+    assert_eq!(optimized["params"]["optimized"], true);
+    assert_eq!(initial["params"]["optimized"], false);
+    // The same layout either way: only its geometry differs.
+    for key in ["nodes", "arcs", "patches", "valid", "irregular_nodes"] {
+        assert_eq!(optimized["layout"][key], initial["layout"][key], "{key}");
+    }
+    assert_eq!(optimized["layout"]["valid"], true);
+    // The initial embedding's measures are in layout.initial either way, and are the
+    // delivered ones with --no-optimize.
+    let (l, i) = (&initial["layout"], &initial["layout"]["initial"]);
+    for key in [
+        "arc_field_deviation_deg_mean",
+        "corner_angle_deviation_deg_mean",
+        "arc_turning_deg_mean",
+    ] {
+        assert_eq!(l[key], i[key], "{key}");
+        assert_eq!(optimized["layout"]["initial"][key], i[key], "{key}");
+    }
+    // The optimized arcs are smooth where the initial ones are staircases of edges,
+    // and meet at their nodes nearer the ideal angles.
+    let o = &optimized["layout"];
+    let turning = |r: &serde_json::Value| r["arc_turning_deg_mean"].as_f64().unwrap();
+    let corner = |r: &serde_json::Value| r["corner_angle_deviation_deg_mean"].as_f64().unwrap();
+    assert!(turning(o) < 5.0 && turning(o) < turning(l), "{o}");
+    assert!(corner(o) < corner(l), "{o}");
+    // arc_turning_deg_mean is that of the arcs as written (whose coordinates are
+    // rounded, the report's are not).
+    for (obj, report) in [(&opt_obj, o), (&init_obj, l)] {
+        let mean = turning_of(&obj_arcs(obj));
+        assert!((mean - turning(report)).abs() < 0.05, "{mean} {report}");
+    }
 }
 
 #[test]
@@ -474,8 +596,9 @@ fn layout_options_take_effect() {
         plain["loops"]["count"].as_u64().unwrap() + added - removed
     );
     assert_eq!(extra["layout"]["valid"], plain["layout"]["valid"]);
+    // Of the loops' own layout: the initial embedding.
     let dev = |r: &serde_json::Value| {
-        r["layout"]["arc_field_deviation_deg_mean"]
+        r["layout"]["initial"]["arc_field_deviation_deg_mean"]
             .as_f64()
             .unwrap()
     };
@@ -496,7 +619,7 @@ fn layout_options_take_effect() {
     let used = percent["params"]["scale"].as_f64().unwrap();
     assert!((used - 0.04 * diagonal).abs() < 1e-12 * diagonal, "{used}");
     assert_eq!(plain["params"]["target_patches"], serde_json::Value::Null);
-    assert_eq!(plain["params"]["optimized"], false);
+    assert_eq!(plain["params"]["optimized"], true);
 }
 
 /// The shared meshes' `dualloops bench --json` reports, by file stem.
@@ -653,14 +776,7 @@ fn patches_finds_a_scale_for_the_count_asked() {
 #[test]
 fn quad_mesh_is_written_and_agrees_with_the_report() {
     let dir = tempfile::tempdir().unwrap();
-    let run = |args: &[&str]| -> (serde_json::Value, String) {
-        let out = dualloops_in(dir.path(), args);
-        assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
-        let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-        let folder = args[args.iter().position(|&a| a == "-o").unwrap() + 1];
-        let obj = std::fs::read_to_string(dir.path().join(folder).join("quads.obj")).unwrap();
-        (report, obj)
-    };
+    let run = |args: &[&str]| report_and_file(dir.path(), args, "quads.obj");
     let (report, obj) = run(&["--json", "--quad-mesh", "-o", "q"]);
     let q = &report["quad_mesh"];
     let count = |prefix: &str| obj.lines().filter(|l| l.starts_with(prefix)).count();

@@ -21,6 +21,8 @@
 //! * [`primal`]: the quad layout: nodes, arcs and patches embedded on the surface.
 //! * [`quadmesh`]: the quad mesh refined from the layout: a grid per patch, relaxed on
 //!   the surface.
+//! * [`optimize`]: the optimized layout (paper 5.4), read off the quad mesh: nodes and
+//!   arcs where its relaxation put them, triangles labelled by patch.
 //! * [`extra`]: additional loops that improve the layout's alignment (paper section 6).
 //! * [`pipeline`]: the loop and layout stages together, with the surface subdivided
 //!   when its loops give no valid layout.
@@ -38,6 +40,7 @@ pub mod extra;
 pub mod features;
 pub mod field;
 pub mod mesh;
+pub mod optimize;
 mod ord_f64;
 pub mod pipeline;
 pub mod preview;

@@ -4,11 +4,12 @@
 
 mod common;
 
-use common::quads::{area_edge_length, check_quad_mesh, check_quads};
+use common::quads::{area_edge_length, check_quad_mesh, check_quads, point_triangle_distance};
 use dualloops::DVec3;
 use dualloops::field::{FieldOptions, cross_field};
 use dualloops::mesh::io;
 use dualloops::mesh::{TriMesh, shapes};
+use dualloops::optimize::{Fidelity, OptimizeOptions, OptimizedLayout, optimize};
 use dualloops::pipeline::{LayoutRun, PipelineOptions, loops_and_layout, quad_mesh_of_run};
 use dualloops::primal::{CrowdedNode, Layout, LayoutOptions};
 use dualloops::quadmesh::{
@@ -409,4 +410,192 @@ fn a_folded_quad_mesh_is_refined_from_another_embedding_of_the_layout() {
          the search",
         report.inverted_corners
     );
+}
+
+// ------------------------------------------------------------- the optimized layout
+
+/// The optimized layout (paper 5.4) of `mesh`'s default run, and the run.
+fn optimized(mesh: &TriMesh) -> (LayoutRun, OptimizedLayout) {
+    let run = run(mesh);
+    let (optimized, _) = optimize(
+        &run.layout,
+        &run.field,
+        mesh.n_faces(),
+        &OptimizeOptions::default(),
+    )
+    .unwrap();
+    (run, optimized)
+}
+
+/// The distance from `p` to the nearest triangle of `mesh` and that triangle's normal,
+/// by brute force.
+fn nearest_triangle(mesh: &TriMesh, p: DVec3) -> (f64, DVec3) {
+    (0..mesh.n_faces() as u32)
+        .map(|f| {
+            let [a, b, c] = mesh.triangle_positions(f);
+            (point_triangle_distance(p, a, b, c), mesh.face_normal(f))
+        })
+        .min_by(|x, y| x.0.total_cmp(&y.0))
+        .unwrap()
+}
+
+/// Whether segments `ab` and `cd`, projected on the plane normal to `n`, cross at a
+/// point inside both (not at an end).
+fn segments_cross(a: DVec3, b: DVec3, c: DVec3, d: DVec3, n: DVec3) -> bool {
+    let u = n.any_orthonormal_vector();
+    let v = n.cross(u);
+    let flat = |p: DVec3| (p.dot(u), p.dot(v));
+    let [a, b, c, d] = [a, b, c, d].map(flat);
+    let orient = |p: (f64, f64), q: (f64, f64), r: (f64, f64)| {
+        (q.0 - p.0) * (r.1 - p.1) - (q.1 - p.1) * (r.0 - p.0)
+    };
+    let (o1, o2) = (orient(a, b, c), orient(a, b, d));
+    let (o3, o4) = (orient(c, d, a), orient(c, d, b));
+    o1 * o2 < 0.0 && o3 * o4 < 0.0
+}
+
+/// The optimized layout's own invariants: arcs on the surface, from node to node, not
+/// crossing each other; every triangle in one patch, each patch's triangles connected.
+fn check_optimized(name: &str, run: &LayoutRun, opt: &OptimizedLayout) {
+    let (layout, mesh) = (&run.layout, &run.layout.mesh);
+    let (lo, hi) = mesh.bounding_box();
+    let tol = 1e-6 * lo.distance(hi);
+    assert_eq!(opt.nodes.len(), layout.nodes.len(), "{name}: nodes");
+    assert_eq!(opt.arcs.len(), layout.arcs.len(), "{name}: arcs");
+    for (k, p) in opt.nodes.iter().enumerate() {
+        let (d, _) = nearest_triangle(mesh, *p);
+        assert!(d <= tol, "{name}: node {k} is {d} off the surface");
+    }
+    // Segments with the normal of the surface at their middle.
+    let mut segments = Vec::new();
+    for (a, line) in opt.arcs.iter().enumerate() {
+        let arc = &layout.arcs[a];
+        assert!(line.len() >= 2, "{name}: arc {a} has {} points", line.len());
+        assert_eq!(
+            line[0], opt.nodes[arc.nodes[0] as usize],
+            "{name}: arc {a} start"
+        );
+        assert_eq!(
+            line[line.len() - 1],
+            opt.nodes[arc.nodes[1] as usize],
+            "{name}: arc {a} end"
+        );
+        for (i, p) in line.iter().enumerate() {
+            let (d, _) = nearest_triangle(mesh, *p);
+            assert!(d <= tol, "{name}: arc {a} point {i} is {d} off the surface");
+        }
+        for (i, w) in line.windows(2).enumerate() {
+            let (_, n) = nearest_triangle(mesh, 0.5 * (w[0] + w[1]));
+            segments.push((a, i, w[0], w[1], n));
+        }
+    }
+    // Crossings, between segments near each other (the plane test is meaningless
+    // between far-apart parts of the surface).
+    for (x, &(a, i, p, q, n)) in segments.iter().enumerate() {
+        for &(b, j, r, s, _) in &segments[x + 1..] {
+            if a == b && i.abs_diff(j) <= 1 {
+                continue;
+            }
+            let reach = p.distance(q).max(r.distance(s));
+            if (0.5 * (p + q)).distance(0.5 * (r + s)) > reach {
+                continue;
+            }
+            assert!(
+                !segments_cross(p, q, r, s, n),
+                "{name}: arc {a} segment {i} crosses arc {b} segment {j}"
+            );
+        }
+    }
+    // Every triangle in exactly one patch, and each patch's triangles one piece.
+    let n = layout.patches.len();
+    assert_eq!(
+        opt.face_patch.len(),
+        mesh.n_faces(),
+        "{name}: a patch per triangle"
+    );
+    assert!(
+        opt.face_patch.iter().all(|&p| (p as usize) < n),
+        "{name}: a triangle in no patch"
+    );
+    let mut area = vec![0.0; n];
+    for (f, &p) in opt.face_patch.iter().enumerate() {
+        area[p as usize] += mesh.face_area(f as u32);
+    }
+    let total: f64 = area.iter().sum();
+    assert!(
+        (total - mesh.area()).abs() <= 1e-9 * mesh.area(),
+        "{name}: areas"
+    );
+    for p in 0..n as u32 {
+        let faces: Vec<u32> = (0..mesh.n_faces() as u32)
+            .filter(|&f| opt.face_patch[f as usize] == p)
+            .collect();
+        assert!(!faces.is_empty(), "{name}: patch {p} has no triangle");
+        let mut seen = std::collections::HashSet::from([faces[0]]);
+        let mut stack = vec![faces[0]];
+        while let Some(f) = stack.pop() {
+            for g in mesh.face_neighbours(f) {
+                if opt.face_patch[g as usize] == p && seen.insert(g) {
+                    stack.push(g);
+                }
+            }
+        }
+        assert_eq!(seen.len(), faces.len(), "{name}: patch {p} is in pieces");
+    }
+}
+
+#[test]
+fn optimized_arcs_lie_on_the_surface_join_their_nodes_and_do_not_cross() {
+    for (name, mesh) in [
+        (
+            "rounded box",
+            shapes::rounded_box(DVec3::new(1.0, 0.8, 0.6), 0.2, 8),
+        ),
+        ("genus 2", shapes::genus2(3)),
+        ("torus", shapes::torus(1.0, 0.4, 48, 16)),
+        ("ellipsoid", shapes::ellipsoid(1.0, 0.7, 0.5, 12)),
+    ] {
+        let (run, opt) = optimized(&mesh);
+        assert!(run.layout.checks.valid, "{name}: the layout is valid");
+        check_optimized(name, &run, &opt);
+    }
+}
+
+#[test]
+fn optimized_rounded_box_has_six_patches_with_right_corners_and_smooth_arcs() {
+    let mesh = shapes::rounded_box(DVec3::ONE, 0.25, 16);
+    let (run, opt) = optimized(&mesh);
+    check_optimized("rounded box", &run, &opt);
+    assert_eq!(run.layout.patches.len(), 6);
+    // Its corners are valence-3 nodes: 120° is ideal there.
+    let initial = Fidelity::initial(&run.layout);
+    let f = opt.fidelity;
+    assert!(f.corner_angle_deviation_deg_mean < 5.0, "{f:?}");
+    assert!(f.arc_turning_deg_mean < 5.0, "{f:?}");
+    assert!(
+        f.corner_angle_deviation_deg_mean < initial.corner_angle_deviation_deg_mean
+            && f.arc_turning_deg_mean < initial.arc_turning_deg_mean,
+        "{f:?} against the initial {initial:?}"
+    );
+}
+
+#[test]
+fn optimized_layout_does_not_depend_on_threads() {
+    let mesh = shapes::genus2(3);
+    let run = run(&mesh);
+    let go = || {
+        optimize(
+            &run.layout,
+            &run.field,
+            mesh.n_faces(),
+            &OptimizeOptions::default(),
+        )
+        .unwrap()
+        .0
+    };
+    let one = common::with_threads(1, go);
+    let two = common::with_threads(2, go);
+    assert_eq!(one.nodes, two.nodes);
+    assert_eq!(one.arcs, two.arcs);
+    assert_eq!(one.face_patch, two.face_patch);
 }

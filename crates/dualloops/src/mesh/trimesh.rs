@@ -147,6 +147,18 @@ impl TriMesh {
     pub fn twins(&self) -> &[u32] {
         &self.twin
     }
+    /// The three half-edges of face `f`, in order (the first starts at its first
+    /// vertex).
+    #[inline]
+    pub fn face_halfedges(&self, f: u32) -> [u32; 3] {
+        [3 * f, 3 * f + 1, 3 * f + 2]
+    }
+    /// The faces sharing an edge with face `f` (fewer than three on the boundary).
+    pub fn face_neighbours(&self, f: u32) -> impl Iterator<Item = u32> + '_ {
+        self.face_halfedges(f)
+            .into_iter()
+            .filter_map(|h| self.twin(h).map(|t| self.face(t)))
+    }
     /// The face of half-edge `h`.
     #[inline]
     pub fn face(&self, h: u32) -> u32 {

@@ -679,19 +679,10 @@ impl QuadMesh {
                 match edge_quads.remove(&key) {
                     Some(other) if self.quad_patch[other as usize] != self.quad_patch[k] => {
                         let d = self.positions[b as usize] - self.positions[a as usize];
-                        let l = d.length();
-                        let mut s = 0.0;
-                        let mut n = 0.0;
-                        for v in [a, b] {
-                            let f = layout.face_parent[self.anchors[v as usize] as usize];
-                            let normal = field.mesh().face_normal(f);
-                            let t = d - normal * normal.dot(d);
-                            if t.length_squared() > 0.0 {
-                                s += field.deviation(f, t);
-                                n += 1.0;
-                            }
-                        }
+                        let ends = [a, b].map(|v| self.anchors[v as usize]);
+                        let (s, n) = segment_deviation(layout, field, d, ends);
                         if n > 0.0 {
+                            let l = d.length();
                             dev += l * s / n;
                             length += l;
                         }
@@ -730,6 +721,30 @@ impl QuadMesh {
         let corner_dev = if count > 0 { total / count as f64 } else { 0.0 };
         (arc_dev, corner_dev)
     }
+}
+
+/// The angle (radians) between segment `d` and the nearest field direction, measured in
+/// the tangent planes of its ends' triangles `ends` (on [`Layout::mesh`], whose parents
+/// carry `field`): the sum of the measures and their count (0 where `d` is normal to
+/// both), for the caller to average.
+pub(crate) fn segment_deviation(
+    layout: &Layout,
+    field: &CrossField,
+    d: DVec3,
+    ends: [u32; 2],
+) -> (f64, f64) {
+    let mut s = 0.0;
+    let mut n = 0.0;
+    for face in ends {
+        let f = layout.face_parent[face as usize];
+        let normal = field.mesh().face_normal(f);
+        let t = d - normal * normal.dot(d);
+        if t.length_squared() > 0.0 {
+            s += field.deviation(f, t);
+            n += 1.0;
+        }
+    }
+    (s, n)
 }
 
 /// The scaled Jacobians of the four corners of a quad and their angles (degrees), in
