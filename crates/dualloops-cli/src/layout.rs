@@ -9,7 +9,7 @@ use dualloops::extra::{ExtraLoopOptions, ExtraLoops, add_extra_loops};
 use dualloops::features::{FeatureOptions, Features};
 use dualloops::field::{CrossField, FieldOptions};
 use dualloops::mesh::io::ObjWriter;
-use dualloops::optimize::{Fidelity, OptimizeOptions, OptimizedLayout, optimized_of};
+use dualloops::optimize::{OptimizeOptions, OptimizedLayout, initial_fidelity, optimized_of};
 use dualloops::pipeline::{
     LayoutRun, PipelineError, PipelineOptions, Stage, loops_and_layout, quad_mesh_of_run,
 };
@@ -19,8 +19,8 @@ use dualloops::quadmesh::{
     QuadMesh, QuadMeshError, QuadMeshOptions, default_edge_length, quad_mesh,
 };
 use dualloops::report::{
-    ArrangementReport, LayoutFidelity, LayoutReport, LoopsReport, ParamsReport, QuadMeshReport,
-    Report, peak_memory_bytes,
+    ArrangementReport, LayoutReport, LoopsReport, ParamsReport, QuadMeshReport, Report,
+    peak_memory_bytes,
 };
 use dualloops::separate::SeparationOptions;
 use dualloops::separate::{Separation, loop_deviation};
@@ -571,7 +571,7 @@ fn quads_obj(quads: &QuadMesh) -> Vec<u8> {
 /// The `layout` section: of the optimized layout when there is one, with the initial
 /// embedding's measures in `initial` either way.
 fn layout_report(layout: &Layout, optimized: Option<&OptimizedLayout>) -> LayoutReport {
-    let initial = Fidelity::initial(layout);
+    let initial = initial_fidelity(layout);
     let delivered = optimized.map_or(initial, |o| o.fidelity);
     LayoutReport {
         nodes: layout.nodes.len(),
@@ -585,11 +585,7 @@ fn layout_report(layout: &Layout, optimized: Option<&OptimizedLayout>) -> Layout
         corner_angle_deviation_deg_mean: delivered.corner_angle_deviation_deg_mean,
         arc_turning_deg_mean: delivered.arc_turning_deg_mean,
         feature_coverage: layout.feature_coverage(),
-        initial: Some(LayoutFidelity {
-            arc_field_deviation_deg_mean: initial.arc_field_deviation_deg_mean,
-            corner_angle_deviation_deg_mean: initial.corner_angle_deviation_deg_mean,
-            arc_turning_deg_mean: initial.arc_turning_deg_mean,
-        }),
+        initial: Some(initial),
     }
 }
 

@@ -1,6 +1,8 @@
 //! The files that show a quad layout: `layout.obj`, `patches.ply` and `preview.png`,
 //! built in memory so that a run writes nothing until everything is computed.
 
+use std::borrow::Cow;
+
 use dualloops::DVec3;
 use dualloops::field::CrossField;
 use dualloops::mesh::io::{ObjWriter, PlyWriter};
@@ -47,17 +49,19 @@ impl Delivered<'_> {
     }
 
     /// Every arc as a polyline of at least two points.
-    pub fn arc_polylines(&self) -> Vec<Vec<DVec3>> {
+    pub fn arc_polylines(&self) -> Cow<'_, [Vec<DVec3>]> {
         match self.optimized {
-            Some(o) => o.arcs.clone(),
-            None => (0..self.layout.arcs.len())
-                .map(|a| {
-                    arc_vertices(self.layout, a)
-                        .iter()
-                        .map(|&v| self.layout.mesh.position(v))
-                        .collect()
-                })
-                .collect(),
+            Some(o) => Cow::Borrowed(&o.arcs),
+            None => Cow::Owned(
+                (0..self.layout.arcs.len())
+                    .map(|a| {
+                        arc_vertices(self.layout, a)
+                            .iter()
+                            .map(|&v| self.layout.mesh.position(v))
+                            .collect()
+                    })
+                    .collect(),
+            ),
         }
     }
 
@@ -174,8 +178,8 @@ pub fn layout_preview(
 ) -> Result<Vec<u8>, CliError> {
     let polylines = delivered
         .arc_polylines()
-        .into_iter()
-        .map(|points| (points, [0, 0, 0], 2.0))
+        .iter()
+        .map(|points| (points.clone(), [0, 0, 0], 2.0))
         .collect();
     let scene = Scene {
         mesh: Some(&delivered.layout.mesh),

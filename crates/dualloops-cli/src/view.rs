@@ -431,22 +431,16 @@ mod tests {
         let page = String::from_utf8(view_html(&owned.scene(true)).unwrap()).unwrap();
         let s: serde_json::Value = serde_json::from_str(json_block(&page, "scene")).unwrap();
         let mesh = &owned.mesh;
-        let min = DVec3::from_slice(
-            &s["box_min"]
+        let vec3 = |v: &serde_json::Value| {
+            let c: Vec<f64> = v
                 .as_array()
                 .unwrap()
                 .iter()
-                .map(|v| v.as_f64().unwrap())
-                .collect::<Vec<_>>(),
-        );
-        let size = DVec3::from_slice(
-            &s["box_size"]
-                .as_array()
-                .unwrap()
-                .iter()
-                .map(|v| v.as_f64().unwrap())
-                .collect::<Vec<_>>(),
-        );
+                .map(|x| x.as_f64().unwrap())
+                .collect();
+            DVec3::from_slice(&c)
+        };
+        let (min, size) = (vec3(&s["box_min"]), vec3(&s["box_size"]));
         let points = |v: &serde_json::Value| -> Vec<DVec3> {
             u16s(&decode(v))
                 .chunks_exact(3)

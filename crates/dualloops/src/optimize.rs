@@ -33,7 +33,7 @@ use crate::quadmesh::segment_deviation;
 use crate::quadmesh::{
     QuadMesh, QuadMeshError, QuadMeshOptions, closest_point_near, edge_length_for_quads, quad_mesh,
 };
-use crate::report::turning_deg_mean;
+use crate::report::{LayoutFidelity, turning_deg_mean};
 
 /// Options of [`optimize`].
 #[derive(Debug, Clone, PartialEq)]
@@ -101,33 +101,18 @@ pub enum OptimizeError {
     Mismatch(&'static str),
 }
 
-/// The fidelity measures of one embedding of a layout.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct Fidelity {
-    /// Length-weighted mean angle between the arcs and the nearest field direction,
-    /// degrees.
-    pub arc_field_deviation_deg_mean: f64,
-    /// Mean |corner angle − ideal| over the patch corners (90°, or 360°/valence at
-    /// irregular nodes), degrees.
-    pub corner_angle_deviation_deg_mean: f64,
-    /// Mean turning angle at the interior vertices of the arcs' polylines, degrees.
-    pub arc_turning_deg_mean: f64,
-}
-
-impl Fidelity {
-    /// The measures of the layout's initial embedding (arcs along surface edges).
-    pub fn initial(layout: &Layout) -> Self {
-        let mesh = &layout.mesh;
-        let polylines: Vec<Vec<DVec3>> = layout
-            .arcs
-            .iter()
-            .map(|a| a.path.iter().map(|&v| mesh.position(v)).collect())
-            .collect();
-        Self {
-            arc_field_deviation_deg_mean: layout.arc_field_deviation_deg_mean,
-            corner_angle_deviation_deg_mean: layout.corner_angle_deviation_deg_mean,
-            arc_turning_deg_mean: turning_deg_mean(polylines.iter().map(Vec::as_slice)),
-        }
+/// The fidelity measures of the layout's initial embedding (arcs along surface edges).
+pub fn initial_fidelity(layout: &Layout) -> LayoutFidelity {
+    let mesh = &layout.mesh;
+    let polylines: Vec<Vec<DVec3>> = layout
+        .arcs
+        .iter()
+        .map(|a| a.path.iter().map(|&v| mesh.position(v)).collect())
+        .collect();
+    LayoutFidelity {
+        arc_field_deviation_deg_mean: layout.arc_field_deviation_deg_mean,
+        corner_angle_deviation_deg_mean: layout.corner_angle_deviation_deg_mean,
+        arc_turning_deg_mean: turning_deg_mean(polylines.iter().map(Vec::as_slice)),
     }
 }
 
@@ -142,7 +127,7 @@ pub struct OptimizedLayout {
     /// The patch of every triangle of [`Layout::mesh`].
     pub face_patch: Vec<u32>,
     /// Its fidelity measures.
-    pub fidelity: Fidelity,
+    pub fidelity: LayoutFidelity,
 }
 
 impl OptimizedLayout {
@@ -190,7 +175,7 @@ impl OptimizedLayout {
             .map(|(line, anchor)| smooth_polyline(&layout.mesh, line, anchor, options))
             .unzip();
         let (_, corner_dev) = quads.layout_fidelity(layout, field);
-        let fidelity = Fidelity {
+        let fidelity = LayoutFidelity {
             arc_field_deviation_deg_mean: field_deviation(layout, field, &arcs, &anchors),
             corner_angle_deviation_deg_mean: corner_dev,
             arc_turning_deg_mean: turning_deg_mean(arcs.iter().map(Vec::as_slice)),

@@ -235,8 +235,9 @@ pub struct LayoutReport {
     pub initial: Option<LayoutFidelity>,
 }
 
-/// The fidelity measures of one embedding of the layout (`layout.initial`).
-#[derive(Debug, Clone, Default, Serialize)]
+/// The fidelity measures of one embedding of the layout (`layout.initial`, and those
+/// of the optimized layout, [`crate::optimize::OptimizedLayout::fidelity`]).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
 pub struct LayoutFidelity {
     /// See [`LayoutReport::arc_field_deviation_deg_mean`].
     pub arc_field_deviation_deg_mean: f64,

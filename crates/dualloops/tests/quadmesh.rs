@@ -9,7 +9,7 @@ use dualloops::DVec3;
 use dualloops::field::{FieldOptions, cross_field};
 use dualloops::mesh::io;
 use dualloops::mesh::{TriMesh, shapes};
-use dualloops::optimize::{Fidelity, OptimizeOptions, OptimizedLayout, optimize};
+use dualloops::optimize::{OptimizeOptions, OptimizedLayout, initial_fidelity, optimize};
 use dualloops::pipeline::{LayoutRun, PipelineOptions, loops_and_layout, quad_mesh_of_run};
 use dualloops::primal::{CrowdedNode, Layout, LayoutOptions};
 use dualloops::quadmesh::{
@@ -568,7 +568,7 @@ fn optimized_rounded_box_has_six_patches_with_right_corners_and_smooth_arcs() {
     check_optimized("rounded box", &run, &opt);
     assert_eq!(run.layout.patches.len(), 6);
     // Its corners are valence-3 nodes: 120° is ideal there.
-    let initial = Fidelity::initial(&run.layout);
+    let initial = initial_fidelity(&run.layout);
     let f = opt.fidelity;
     assert!(f.corner_angle_deviation_deg_mean < 5.0, "{f:?}");
     assert!(f.arc_turning_deg_mean < 5.0, "{f:?}");
