@@ -291,8 +291,7 @@ fn label_faces(layout: &Layout, quads: &QuadMesh, max_per_side: u32) -> Vec<u32>
             }
         }
     }
-    let label = front.label;
-    label
+    front.label
 }
 
 /// The front of [`label_faces`]: per triangle, the sample nearest its centroid so far,

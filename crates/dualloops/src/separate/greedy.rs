@@ -12,8 +12,8 @@
 //! loops), become new SIs, and the greedy goes on.
 //!
 //! Then the arrangement is made more economical, as paper section 6 allows: loops that
-//! others made redundant are dropped ([`prune`]), and loops are replaced by others that
-//! cross fewer loops ([`swap`]). Patches are the loops' intersections, so this is what
+//! others made redundant are dropped (`prune`), and loops are replaced by others that
+//! cross fewer loops (`swap`). Patches are the loops' intersections, so this is what
 //! makes the layout simple: the greedy alone leaves regular regions (valence 4, no
 //! singularity) that a better choice of loops does not need.
 
@@ -50,16 +50,16 @@ pub struct SeparationOptions {
     /// other; apart, the arrangement's regions all hold triangles, which the layout's
     /// embedding needs. Default: `true`.
     pub keep_loops_apart: bool,
-    /// After the greedy, drop loops the arrangement does not need ([`prune`]).
+    /// After the greedy, drop loops the arrangement does not need (`prune`).
     /// Default: `true`.
     pub prune: bool,
     /// After pruning, the most loops taken out in turn to be replaced by others that give
-    /// fewer intersections ([`swap`]); each trial costs a few loop searches per SI left
+    /// fewer intersections (`swap`); each trial costs a few loop searches per SI left
     /// unseparated. `0` for none. Default: `12`.
     pub swap_trials: usize,
     /// After swapping, add loops until the arrangement has at least this many
     /// intersections (patches), for layouts finer than the singularities need
-    /// ([`refine`]). Default: `0` (none added).
+    /// (`refine`). Default: `0` (none added).
     pub min_intersections: usize,
 }
 
@@ -107,11 +107,11 @@ pub struct SeparationStats {
     pub hopeless: usize,
     /// Candidate searches that needed the odd-crossing constraint.
     pub odd_searches: usize,
-    /// Loops dropped after the greedy as not needed ([`prune`]).
+    /// Loops dropped after the greedy as not needed (`prune`).
     pub pruned: usize,
-    /// Loops replaced after pruning ([`swap`]).
+    /// Loops replaced after pruning (`swap`).
     pub swapped: usize,
-    /// Loops added for [`SeparationOptions::min_intersections`] ([`refine`]).
+    /// Loops added for [`SeparationOptions::min_intersections`] (`refine`).
     pub refined: usize,
 }
 
@@ -776,7 +776,7 @@ fn prune(
     }
 }
 
-/// The most a loop found in a [`swap`] trial may cost, relative to the loop taken out:
+/// The most a loop found in a `swap` trial may cost, relative to the loop taken out:
 /// replacements are loops of about its size, and the bound keeps the searches short.
 const SWAP_MAX_COST: f64 = 1.5;
 
@@ -849,7 +849,7 @@ fn swap(
     Ok(swapped)
 }
 
-/// How many places [`refine`] tries in all, per intersection asked for.
+/// How many places `refine` tries in all, per intersection asked for.
 const REFINE_TRIES_PER_PATCH: usize = 1;
 
 /// Adds loops until the arrangement has [`SeparationOptions::min_intersections`]

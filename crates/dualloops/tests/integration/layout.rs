@@ -2,14 +2,12 @@
 //! own invariants (dual of the arrangement, every triangle in one patch, patches discs,
 //! arcs joining their nodes) on the generated shapes.
 
-mod common;
-
 use dualloops::DVec3;
 use dualloops::mesh::{TriMesh, shapes};
 use dualloops::primal::{CrowdedNode, Layout, LayoutOptions, NO_PATCH, build_layout};
 
 fn layout_of(mesh: &TriMesh) -> Layout {
-    let (field, sep) = common::separated(mesh);
+    let (field, sep) = crate::common::separated(mesh);
     build_layout(&field, &sep.loops, &LayoutOptions::default()).unwrap()
 }
 
@@ -164,7 +162,7 @@ fn demo_and_genus_two_give_valid_layouts() {
 #[test]
 fn layout_does_not_depend_on_threads() {
     let mesh = shapes::demo();
-    let in_pool = |threads: usize| common::with_threads(threads, || layout_of(&mesh));
+    let in_pool = |threads: usize| crate::common::with_threads(threads, || layout_of(&mesh));
     let (a, b) = (in_pool(1), in_pool(3));
     assert_eq!(a.face_patch, b.face_patch);
     assert_eq!(a.arcs, b.arcs);
@@ -239,8 +237,9 @@ fn nodes_with_shared_arcs(layout: &Layout) -> usize {
 /// vertex has fewer neighbours in the region than it has arcs, or regions of a few
 /// vertices).
 #[test]
+#[ignore = "heavy: bumpy_cube and rockerarm, a minute or two; run by .ci/run"]
 fn arcs_are_disjoint_where_regions_have_room() {
-    let Some(dir) = common::meshes_dir() else {
+    let Some(dir) = crate::common::meshes_dir() else {
         return;
     };
     for (name, most) in [("bumpy_cube", 4), ("rockerarm", 3)] {
@@ -301,13 +300,13 @@ fn distance_to_loops(layout: &Layout) -> Vec<f64> {
 /// shape's scale let its loops separate every singularity.)
 #[test]
 fn singular_nodes_keep_clear_of_the_loops() {
-    let Some(dir) = common::meshes_dir() else {
+    let Some(dir) = crate::common::meshes_dir() else {
         return;
     };
     let mesh = dualloops::mesh::io::load(&dir.join("spot.obj"))
         .unwrap()
         .mesh;
-    let (field, sep) = common::separated(&mesh);
+    let (field, sep) = crate::common::separated(&mesh);
     for (clearance, crowded_node) in [
         (0.0, CrowdedNode::Last),
         (0.5, CrowdedNode::Last),

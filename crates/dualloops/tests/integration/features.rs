@@ -2,8 +2,6 @@
 //! reading of the sharp edges; their constraint on the loops; and layouts whose arcs lie
 //! on them.
 
-mod common;
-
 use std::collections::{HashMap, HashSet};
 
 use dualloops::DVec3;
@@ -15,7 +13,7 @@ use dualloops::pipeline::{LayoutRun, PipelineOptions, loops_and_layout};
 use dualloops::propagate::Loop;
 use dualloops::quadmesh::{QuadMeshOptions, default_edge_length, quad_mesh};
 
-use common::quads::check_quad_mesh;
+use crate::common::quads::check_quad_mesh;
 
 /// The field of `mesh` following `features`.
 fn field_with(mesh: &TriMesh, features: Features) -> CrossField {
@@ -186,7 +184,7 @@ fn smooth_shapes_have_no_features_by_default() {
 /// brute-force reading of the sharp edges.
 #[test]
 fn chains_agree_with_the_sharp_edges_on_random_shapes() {
-    let mut rng = common::Rng(0x5eed_f00d);
+    let mut rng = crate::common::Rng(0x5eed_f00d);
     for case in 0..24 {
         let base = if case % 2 == 0 {
             shapes::sharp_box(DVec3::new(1.0, 1.3, 0.8), 3 + rng.below(4) as u32)
@@ -320,8 +318,9 @@ fn a_sharp_box_layout_lies_on_its_edges() {
 /// Feature curves on the shared mechanical parts: the layout stays valid, loops cross
 /// the curves and never run along them, and the arcs cover nearly all of them.
 #[test]
+#[ignore = "heavy: the shared mechanical parts, a minute or two; run by .ci/run"]
 fn shared_mechanical_parts_follow_their_sharp_edges() {
-    let Some(dir) = common::meshes_dir() else {
+    let Some(dir) = crate::common::meshes_dir() else {
         return;
     };
     // Least coverage measured (fraction of feature length on arcs), with some slack,

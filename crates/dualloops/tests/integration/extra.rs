@@ -2,8 +2,6 @@
 //! field worse, every candidate doubly cuts an SI that was singly cut, and a loop swap
 //! improves a shape where the minimal arrangement is not the best aligned.
 
-mod common;
-
 use dualloops::DVec3;
 use dualloops::arrange::Arrangement;
 use dualloops::crossing::{PathRef, count_crossings};
@@ -186,7 +184,7 @@ fn extra_loops_never_make_a_layout_invalid_or_less_aligned() {
 fn extra_loops_do_not_depend_on_threads() {
     let mesh = shapes::genus2(3);
     let run = |threads: usize| {
-        common::with_threads(threads, || {
+        crate::common::with_threads(threads, || {
             let mut r = run_of(&mesh);
             // Whatever lowers the deviation, so that the shape gets extra loops.
             let options = ExtraLoopOptions {
@@ -209,8 +207,9 @@ fn extra_loops_do_not_depend_on_threads() {
 /// (3holes, the earlier fixture, now gets the fewest patches its singularities allow
 /// from the greedy's pruning, and no extra loop pays for its patches there.)
 #[test]
+#[ignore = "heavy: extra loops on a shared mesh, a minute; run by .ci/run"]
 fn a_loop_swap_aligns_shared_meshes_better() {
-    let Some(dir) = common::meshes_dir() else {
+    let Some(dir) = crate::common::meshes_dir() else {
         return;
     };
     let path = dir.join("genus3.obj");

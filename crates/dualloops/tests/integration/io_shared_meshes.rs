@@ -4,8 +4,7 @@
 //! the workspace is used if it exists, else the tests are skipped with a note. A variable
 //! naming a missing folder is an error (a misconfigured CI must not pass silently).
 
-mod common;
-use common::{meshes_dir, obj_files};
+use crate::common::{meshes_dir, obj_files};
 
 use dualloops::mesh::io::{self, Format};
 

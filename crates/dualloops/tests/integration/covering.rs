@@ -1,8 +1,7 @@
 //! The branched covering M4: monodromy around singular and regular vertices, and
 //! consistency of the sheet transitions.
 
-mod common;
-use common::meshes_dir;
+use crate::common::meshes_dir;
 
 use dualloops::DVec3;
 use dualloops::covering::Covering;

@@ -2,9 +2,9 @@
 //! Euler characteristic, on the surface, with the layout's irregular nodes as its only
 //! irregular vertices, whose traced base complex is the layout; resolution scaling.
 
-mod common;
-
-use common::quads::{area_edge_length, check_quad_mesh, check_quads, point_triangle_distance};
+use crate::common::quads::{
+    area_edge_length, check_quad_mesh, check_quads, point_triangle_distance,
+};
 use dualloops::DVec3;
 use dualloops::field::{FieldOptions, cross_field};
 use dualloops::mesh::io;
@@ -118,7 +118,7 @@ fn relaxation_keeps_quads_valid_and_does_not_depend_on_threads() {
         q1.scaled_jacobian_mean >= q0.scaled_jacobian_mean - 1e-3,
         "relaxation made quads worse on average: {q0:?} → {q1:?}"
     );
-    let one = common::with_threads(1, || {
+    let one = crate::common::with_threads(1, || {
         quad_mesh(&run.layout, l, &QuadMeshOptions::default()).unwrap()
     });
     assert_eq!(one.positions, relaxed.positions);
@@ -128,7 +128,7 @@ fn relaxation_keeps_quads_valid_and_does_not_depend_on_threads() {
 /// triangle, for points just off the surface near their anchor.
 #[test]
 fn closest_point_walk_matches_brute_force() {
-    let mut rng = common::Rng(7);
+    let mut rng = crate::common::Rng(7);
     for mesh in [
         shapes::rounded_box(DVec3::new(1.0, 0.7, 0.5), 0.2, 6),
         shapes::icosphere(1.0, 3),
@@ -150,11 +150,11 @@ fn closest_point_walk_matches_brute_force() {
             let brute = (0..mesh.n_faces() as u32)
                 .map(|h| {
                     let [a, b, c] = mesh.triangle_positions(h);
-                    common::quads::point_triangle_distance(p, a, b, c)
+                    crate::common::quads::point_triangle_distance(p, a, b, c)
                 })
                 .fold(f64::INFINITY, f64::min);
             let [a, b, c] = mesh.triangle_positions(g);
-            let on_g = common::quads::point_triangle_distance(q, a, b, c);
+            let on_g = crate::common::quads::point_triangle_distance(q, a, b, c);
             assert!(on_g < 1e-12, "the point is not on its triangle");
             assert!(
                 (p.distance(q) - brute).abs() <= 1e-12 * (1.0 + brute),
@@ -246,8 +246,9 @@ fn variational_untangling_alone_opens_the_placed_grid() {
     assert!(report.surface_distance <= 1e-9);
     // The regions around the inverted corners are untangled in parallel: one worker
     // (one after another) and three give the same mesh, to the bit.
-    let with =
-        |threads| common::with_threads(threads, || quad_mesh(&run.layout, l, &only(40)).unwrap());
+    let with = |threads| {
+        crate::common::with_threads(threads, || quad_mesh(&run.layout, l, &only(40)).unwrap())
+    };
     let (one, three) = (with(1), with(3));
     assert_eq!(one.positions, three.positions);
     assert_eq!(one.anchors, three.anchors);
@@ -373,7 +374,7 @@ fn a_folded_quad_mesh_is_refined_from_another_embedding_of_the_layout() {
         "the demo's layout changed"
     );
 
-    let Some(dir) = common::meshes_dir() else {
+    let Some(dir) = crate::common::meshes_dir() else {
         return;
     };
     let mesh = io::load(&dir.join("spot.obj")).unwrap().mesh;
@@ -593,8 +594,8 @@ fn optimized_layout_does_not_depend_on_threads() {
         .unwrap()
         .0
     };
-    let one = common::with_threads(1, go);
-    let two = common::with_threads(2, go);
+    let one = crate::common::with_threads(1, go);
+    let two = crate::common::with_threads(2, go);
     assert_eq!(one.nodes, two.nodes);
     assert_eq!(one.arcs, two.arcs);
     assert_eq!(one.face_patch, two.face_patch);

@@ -2,8 +2,7 @@
 //! seeded random meshes: edges, boundary loops, components, fans, one-ring order,
 //! orientation repair.
 
-mod common;
-use common::Rng;
+use crate::common::Rng;
 
 use std::collections::{BTreeMap, BTreeSet, HashMap};
 

@@ -1,9 +1,7 @@
 //! The loop arrangement: known region structures, and invariants checked against the
 //! independent crossing checker on greedy loop sets.
 
-mod common;
-
-use common::{Setup, random_loops, setup};
+use crate::common::{Setup, random_loops, setup};
 
 use dualloops::DVec3;
 use dualloops::arrange::{ArrangeError, Arrangement};

@@ -4,8 +4,7 @@
 //! turning-number parity for self crossings, intersection numbers of homology classes
 //! on the torus, evenness on spheres).
 
-mod common;
-use common::Rng;
+use crate::common::Rng;
 
 use std::collections::VecDeque;
 use std::f64::consts::TAU;

@@ -2,8 +2,6 @@
 //! triangles identically (OBJ, PLY ASCII, PLY binary); OFF and STL files generated here
 //! read back to the surfaces they were made from.
 
-mod common;
-
 use std::path::{Path, PathBuf};
 
 use dualloops::DVec3;
@@ -21,13 +19,13 @@ fn tetrahedron() -> TriMesh {
 }
 
 fn octahedron_positions() -> Vec<DVec3> {
-    common::OCTAHEDRON_POSITIONS
+    crate::common::OCTAHEDRON_POSITIONS
         .iter()
         .map(|&p| DVec3::from_array(p))
         .collect()
 }
 
-use common::OCTAHEDRON_FACES as OCTAHEDRON;
+use crate::common::OCTAHEDRON_FACES as OCTAHEDRON;
 
 /// An octahedron with awkward coordinates: thirds, tiny and huge magnitudes, subnormal
 /// offsets, so that any lossy float formatting would show.

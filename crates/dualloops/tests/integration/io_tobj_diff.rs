@@ -5,8 +5,7 @@
 //! through their corner positions (bitwise) and through the vertex renumbering, which
 //! must be one-to-one.
 
-mod common;
-use common::meshes_dir;
+use crate::common::meshes_dir;
 
 use std::collections::HashMap;
 
@@ -54,7 +53,7 @@ fn assert_same(name: &str, ours: &PolygonSoup, models: &[tobj::Model]) {
 fn shared_meshes_read_exactly_like_tobj() {
     let Some(dir) = meshes_dir() else { return };
     let mut checked = 0;
-    for path in common::obj_files(&dir) {
+    for path in crate::common::obj_files(&dir) {
         let name = path.display().to_string();
         let ours = io::read_soup(&path).unwrap_or_else(|e| panic!("{name}: {e}"));
         let (models, _) = tobj::load_obj(&path, &tobj_options()).expect("tobj reads it");

@@ -1,10 +1,8 @@
 //! Singularity separation: known answers on the rounded cube and the torus, the greedy's
 //! max-first order, and the region checks on the shared meshes.
 
-mod common;
-
-use common::quads::check_quad_mesh;
-use common::setup;
+use crate::common::quads::check_quad_mesh;
+use crate::common::setup;
 use dualloops::DVec3;
 use dualloops::arrange::Arrangement;
 use dualloops::crossing::{PathRef, count_crossings, count_self_crossings};
@@ -17,12 +15,12 @@ use dualloops::quadmesh;
 use dualloops::separate::{Separation, SeparationOptions, separate};
 
 /// The separation of a setup's field with `options`.
-fn separate_with(s: &common::Setup, options: &SeparationOptions) -> Separation {
+fn separate_with(s: &crate::common::Setup, options: &SeparationOptions) -> Separation {
     separate(&s.field, &s.covering, &s.graph, options).unwrap()
 }
 
 fn run(mesh: &TriMesh) -> (CrossField, Separation) {
-    common::separated(mesh)
+    crate::common::separated(mesh)
 }
 
 /// The checks every separation must pass: M2-simple (independent checker), exact
@@ -197,7 +195,7 @@ fn pruned_loops_keep_the_separation_with_fewer_intersections() {
         ),
         ("genus2".to_string(), shapes::genus2(2)),
     ];
-    if let Some(dir) = common::meshes_dir() {
+    if let Some(dir) = crate::common::meshes_dir() {
         for name in ["3holes", "rockerarm_5k", "fertility_9k", "block"] {
             let mesh = io::load(&dir.join(format!("{name}.obj"))).unwrap().mesh;
             meshes.push((name.to_string(), mesh));
@@ -310,13 +308,14 @@ const KEPT_APART: &str = "loops kept apart (SeparationOptions::keep_loops_apart)
 /// measured by the `separation_table` and `layout_table` examples and the program:
 /// their minutes of loop searches and quad relaxation would not fit the test budget).
 #[test]
+#[ignore = "heavy: the shared meshes up to 45K faces, minutes; run by .ci/run"]
 fn shared_meshes_separate_into_discs() {
-    let Some(dir) = common::meshes_dir() else {
+    let Some(dir) = crate::common::meshes_dir() else {
         return;
     };
     let strict = std::env::var_os("DUALLOOPS_SURVEY").is_none();
     let mut checked = 0;
-    for path in common::obj_files(&dir) {
+    for path in crate::common::obj_files(&dir) {
         let name = path.file_stem().unwrap().to_string_lossy().into_owned();
         let mesh = io::load(&path).unwrap().mesh;
         if mesh.n_faces() > 45_000 || !mesh.is_closed() {
@@ -417,7 +416,7 @@ fn separation_does_not_depend_on_threads() {
     let mesh = shapes::demo();
     let s = setup(&mesh);
     let in_pool = |threads: usize| {
-        common::with_threads(threads, || separate_with(&s, &SeparationOptions::default()))
+        crate::common::with_threads(threads, || separate_with(&s, &SeparationOptions::default()))
     };
     let (one, three) = (in_pool(1), in_pool(3));
     assert!(!one.loops.is_empty());

@@ -1,8 +1,6 @@
 //! A corpus of broken (and repairable) files, each generated here, each checked for its
 //! specific error variant and, where it matters, the message naming the place.
 
-mod common;
-
 use dualloops::DVec3;
 use dualloops::mesh::io::{self, Format, LoadError, LoadedMesh, ReadError};
 use dualloops::mesh::{MeshError, SurfaceError, TriMesh};
@@ -59,7 +57,7 @@ const TETRA_V: [[f64; 3]; 4] = [
 ];
 const TETRA_F: [[u32; 3]; 4] = [[0, 2, 1], [0, 1, 3], [1, 2, 3], [0, 3, 2]];
 
-use common::{OCTAHEDRON_FACES as OCTA_F, OCTAHEDRON_POSITIONS as OCTA_V};
+use crate::common::{OCTAHEDRON_FACES as OCTA_F, OCTAHEDRON_POSITIONS as OCTA_V};
 
 /// A binary little-endian PLY of a tetrahedron.
 fn binary_ply() -> Vec<u8> {

@@ -1,8 +1,7 @@
 //! The cross field: Poincaré–Hopf on every shared mesh, known answers on shapes whose
 //! answer is known, alignment, determinism.
 
-mod common;
-use common::meshes_dir;
+use crate::common::meshes_dir;
 
 use dualloops::DVec3;
 use dualloops::curvature::{CurvatureOptions, principal_curvature};
@@ -43,12 +42,13 @@ fn check_field(name: &str, f: &CrossField) {
 }
 
 #[test]
+#[ignore = "heavy: the field of every shared mesh; run by .ci/run"]
 fn poincare_hopf_on_every_shared_mesh() {
     let Some(dir) = meshes_dir() else {
         eprintln!("shared meshes not found: skipped");
         return;
     };
-    for file in common::obj_files(&dir) {
+    for file in crate::common::obj_files(&dir) {
         let name = file.file_name().unwrap().to_string_lossy().into_owned();
         let mesh = io::load(&file).unwrap().mesh;
         if !mesh.is_closed() {
@@ -202,7 +202,7 @@ fn curvature_of_known_shapes() {
 fn field_is_deterministic_across_runs_and_thread_counts() {
     let mesh = shapes::demo();
     let run = |threads: usize| {
-        common::with_threads(threads, || {
+        crate::common::with_threads(threads, || {
             let f = field(&mesh);
             let angles: Vec<u64> = (0..f.mesh().n_faces() as u32)
                 .map(|x| f.angle(x).to_bits())
@@ -412,7 +412,7 @@ fn singularities_follow_the_shape_not_the_triangulation() {
         check_field(name, &f);
         let n = f.singularities().len() as f64;
         let finer = field(&mesh.split_in_four().unwrap());
-        let rough = field(&common::noisy(&mesh, 0.15, 17));
+        let rough = field(&crate::common::noisy(&mesh, 0.15, 17));
         for (what, g) in [("4x", &finer), ("noisy", &rough)] {
             check_field(name, g);
             let m = g.singularities().len() as f64;

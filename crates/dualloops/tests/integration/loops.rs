@@ -187,9 +187,7 @@ fn a_bound_below_the_minimum_finds_nothing() {
     }
 }
 
-mod common;
-
-use common::{Setup, setup};
+use crate::common::{Setup, setup};
 
 use dualloops::crossing::{PathRef, count_crossings, count_self_crossings};
 use dualloops::propagate::Obstacles;
@@ -201,7 +199,7 @@ fn path(lp: &Loop) -> PathRef<'_> {
 #[test]
 fn greedy_loops_never_cross_on_m2() {
     let mut meshes = vec![("demo", shapes::demo()), ("genus 2", shapes::genus2(2))];
-    if let Some(dir) = common::meshes_dir() {
+    if let Some(dir) = crate::common::meshes_dir() {
         for name in ["rockerarm_5k.obj", "fertility_9k.obj", "kitten.obj"] {
             meshes.push((
                 name,
@@ -272,7 +270,7 @@ fn uncrossed_loops(
     greedy: bool,
 ) -> (usize, usize) {
     let mesh = setup.field.mesh();
-    let loops = common::random_loops(setup, count, seed, greedy);
+    let loops = crate::common::random_loops(setup, count, seed, greedy);
     let mut on_m = 0;
     for (k, lp) in loops.iter().enumerate() {
         check_loop(setup, lp);
@@ -303,7 +301,7 @@ fn found_loops_have_no_self_crossings_on_m2() {
     // Without resolving, these meshes and seeds give loops that cross themselves on M2
     // (genus 2 seeds 1-3, fertility_9k seed 2, kitten seeds 1-2, spot seeds 1 and 3).
     let mut meshes = vec![("demo", shapes::demo()), ("genus 2", shapes::genus2(2))];
-    if let Some(dir) = common::meshes_dir() {
+    if let Some(dir) = crate::common::meshes_dir() {
         for name in ["fertility_9k.obj", "kitten.obj", "spot.obj"] {
             meshes.push((
                 name,

@@ -2,9 +2,7 @@
 //! independent Bellman–Ford, homotopy generators that form a homology basis, the cut
 //! test against a slow reference and on a known arrangement, determinism.
 
-mod common;
-
-use common::{Rng, random_loops, setup};
+use crate::common::{Rng, random_loops, setup};
 
 use std::collections::{HashSet, VecDeque};
 
@@ -362,7 +360,7 @@ fn genus_g_generators_form_a_homology_basis() {
         ("genus 2", shapes::genus2(1)),
         ("genus 2, finer", shapes::genus2(2)),
     ];
-    if let Some(dir) = common::meshes_dir() {
+    if let Some(dir) = crate::common::meshes_dir() {
         meshes.push(("kitten", io::load(&dir.join("kitten.obj")).unwrap().mesh));
     }
     for (name, mesh) in meshes {
@@ -502,7 +500,7 @@ fn boundary_surfaces_get_their_fundamental_group() {
     let disc = TriMesh::new(positions, disc).expect("disc");
     assert_eq!(disc.euler_characteristic(), 1);
     check_with_boundary("disc", &disc);
-    if let Some(dir) = common::meshes_dir() {
+    if let Some(dir) = crate::common::meshes_dir() {
         let path = dir.join("bunny_boundary.obj");
         if path.is_file() {
             check_with_boundary("bunny_boundary", &io::load(&path).unwrap().mesh);
@@ -703,7 +701,7 @@ fn deterministic_across_runs_and_thread_counts() {
     let mesh = shapes::genus2(1);
     let f = field(&mesh);
     let run = |threads: usize| {
-        common::with_threads(threads, || {
+        crate::common::with_threads(threads, || {
             let si = SeparationIndicators::new(&f);
             (0..si.len())
                 .map(|i| (si.kind(i), si.length(i).to_bits(), si.path(i)))
@@ -718,7 +716,7 @@ fn deterministic_across_runs_and_thread_counts() {
 
 #[test]
 fn fertility_counts_and_build_time() {
-    let Some(dir) = common::meshes_dir() else {
+    let Some(dir) = crate::common::meshes_dir() else {
         return;
     };
     let path = dir.join("fertility.obj");
@@ -816,7 +814,7 @@ fn cut_by_matches_the_materialised_filter() {
         ("genus 2", shapes::genus2(1)),
         ("genus 2, finer", shapes::genus2(2)),
     ];
-    if let Some(dir) = common::meshes_dir() {
+    if let Some(dir) = crate::common::meshes_dir() {
         for name in ["double_torus.obj", "kitten.obj"] {
             let path = dir.join(name);
             if path.is_file() {
@@ -907,7 +905,7 @@ fn cut_by_matches_the_materialised_filter() {
 
 #[test]
 fn cut_by_on_casting_agrees_and_is_faster() {
-    let Some(dir) = common::meshes_dir() else {
+    let Some(dir) = crate::common::meshes_dir() else {
         return;
     };
     let path = dir.join("casting.obj");

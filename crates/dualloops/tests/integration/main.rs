@@ -1,0 +1,25 @@
+//! The library's integration tests, as one test binary: one link instead of one per
+//! file, which is most of a clean test build's time. Each module is one concern; shared
+//! fixtures are in `common`.
+
+mod common;
+
+mod arrange;
+mod broken_inputs;
+mod covering;
+mod crossing;
+mod extra;
+mod features;
+mod field;
+mod indicators;
+mod io_fuzz;
+mod io_roundtrip;
+mod io_shared_meshes;
+mod io_tobj_diff;
+mod layout;
+mod loops;
+mod propagation_graph;
+mod quadmesh;
+mod separate;
+mod shapes;
+mod trimesh;
