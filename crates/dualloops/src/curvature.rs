@@ -128,9 +128,9 @@ impl Neighbourhood {
             }
         }
         while let Some(g) = self.stack.pop() {
-            for h in 3 * g..3 * g + 3 {
+            for h in mesh.face_halfedges(g) {
                 if let Some(t) = mesh.twin(h) {
-                    let n = t / 3;
+                    let n = mesh.face(t);
                     if mesh.face_centroid(n).distance_squared(centre) <= r2 {
                         push(n, &mut self.faces, &mut self.stack);
                     }
@@ -156,7 +156,7 @@ fn face_curvature(
     let (mut txx, mut txy, mut tyy, mut area) = (0.0, 0.0, 0.0, 0.0);
     for &g in faces {
         area += mesh.face_area(g);
-        for h in 3 * g..3 * g + 3 {
+        for h in mesh.face_halfedges(g) {
             let (w, d) = edge_terms[mesh.edge(h) as usize];
             let weight = if mesh.is_boundary_halfedge(h) {
                 w

@@ -13,9 +13,7 @@ use rayon::prelude::*;
 use super::uncross::resolve_self_crossings;
 use super::{Obstacles, PassFlags, PropagationGraph};
 use crate::covering::Covering;
-use crate::mesh::TriMesh;
-
-const NONE: u32 = u32::MAX;
+use crate::mesh::{NONE, TriMesh};
 
 /// A closed, admissible loop on M4, embedded in the mesh's 1-skeleton.
 #[derive(Debug, Clone, PartialEq)]

@@ -1076,8 +1076,7 @@ fn dual_dijkstra(
             faces.reverse();
             return Some(faces);
         }
-        for i in 0..3 {
-            let h = 3 * f + i;
+        for h in mesh.face_halfedges(f) {
             let Some(t) = mesh.twin(h) else { continue };
             let g = mesh.face(t);
             if !allowed(g) {
@@ -1122,8 +1121,7 @@ fn region_generators(field: &CrossField, arrangement: &Arrangement, r: u32) -> V
         root[f0 as usize] = f0;
         let mut queue = std::collections::VecDeque::from([f0]);
         while let Some(f) = queue.pop_front() {
-            for i in 0..3 {
-                let h = 3 * f + i;
+            for h in mesh.face_halfedges(f) {
                 let Some(t) = interior(h) else { continue };
                 let g = mesh.face(t);
                 if !seen[g as usize] {

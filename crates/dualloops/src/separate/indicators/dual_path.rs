@@ -82,7 +82,9 @@ impl DualPath {
 
 /// The half-edge of `f` whose twin lies in `g`.
 fn shared_halfedge(mesh: &TriMesh, f: u32, g: u32) -> Option<u32> {
-    (3 * f..3 * f + 3).find(|&h| mesh.twin(h).is_some_and(|t| mesh.face(t) == g))
+    mesh.face_halfedges(f)
+        .into_iter()
+        .find(|&h| mesh.twin(h).is_some_and(|t| mesh.face(t) == g))
 }
 
 /// The lift-0 direction index per face of a path with `n` faces crossing `crossed`.

@@ -80,12 +80,12 @@ impl Geometry<'_> {
             if d > dist[f as usize] {
                 continue; // stale: each face is pushed only on strict improvement
             }
-            for h in 3 * f..3 * f + 3 {
+            for h in mesh.face_halfedges(f) {
                 let t = twins[h as usize];
                 if t == NONE {
                     continue;
                 }
-                let g = t / 3;
+                let g = mesh.face(t);
                 let nd = d + self.step[h as usize];
                 if nd < dist[g as usize] {
                     dist[g as usize] = nd;
