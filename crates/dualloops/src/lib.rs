@@ -50,6 +50,7 @@ pub mod quadmesh;
 pub mod report;
 pub mod scale;
 pub mod separate;
+mod shortest_path;
 #[cfg(test)]
 mod test_rng;
 mod union_find;

@@ -27,11 +27,11 @@ use crate::arrange::{ArrangeError, Arrangement};
 use crate::covering::Covering;
 use crate::crossing::{PathRef, count_crossings, count_self_crossings};
 use crate::field::CrossField;
-use crate::mesh::TriMesh;
-use crate::ord_f64::OrdF64;
+use crate::mesh::{NONE, TriMesh};
 use crate::propagate::{
     Loop, LoopSearch, Obstacles, OddCrossing, PropagationGraph, ReturnClasses, SearchScratch,
 };
+use crate::shortest_path::{ShortestPaths, Ties};
 use crate::union_find::UnionFind;
 
 /// Options of the greedy.
@@ -939,30 +939,17 @@ fn refine(
 
 /// Shortest distances along mesh edges from `sources` to every vertex.
 fn distances_from(mesh: &TriMesh, sources: impl Iterator<Item = u32>) -> Vec<f64> {
-    use std::cmp::Reverse;
-    use std::collections::BinaryHeap;
-    let mut dist = vec![f64::INFINITY; mesh.n_vertices()];
-    let mut heap = BinaryHeap::new();
-    for v in sources {
-        if dist[v as usize] > 0.0 {
-            dist[v as usize] = 0.0;
-            heap.push((Reverse(OrdF64(0.0)), v));
-        }
-    }
-    while let Some((Reverse(OrdF64(d)), v)) = heap.pop() {
-        if d > dist[v as usize] {
-            continue;
-        }
-        for h in mesh.outgoing(v) {
-            let w = mesh.head(h);
-            let nd = d + mesh.halfedge_vector(h).length();
-            if nd < dist[w as usize] {
-                dist[w as usize] = nd;
-                heap.push((Reverse(OrdF64(nd)), w));
+    let mut paths = ShortestPaths::new(mesh.n_vertices(), Ties::LargestFirst);
+    paths.run(
+        sources.map(|v| (v, 0.0)),
+        |v, relax| {
+            for h in mesh.outgoing(v) {
+                relax(mesh.head(h), mesh.halfedge_vector(h).length(), h);
             }
-        }
-    }
-    dist
+        },
+        |_| false,
+    );
+    paths.dist
 }
 
 /// Whether a loop may join the arrangement: no crossing with itself on M2, and never
@@ -1052,45 +1039,29 @@ fn dual_dijkstra(
     allowed: impl Fn(u32) -> bool,
     weight: impl Fn(u32, u32) -> f64,
 ) -> Option<Vec<u32>> {
-    use std::cmp::Reverse;
-    use std::collections::BinaryHeap;
-    let nf = mesh.n_faces();
-    let mut dist = vec![f64::INFINITY; nf];
-    let mut parent = vec![u32::MAX; nf];
-    let mut heap = BinaryHeap::new();
-    for &f in sources {
-        dist[f as usize] = 0.0;
-        heap.push((Reverse(OrdF64(0.0)), f));
+    let mut paths = ShortestPaths::new(mesh.n_faces(), Ties::LargestFirst);
+    let target = paths.run(
+        sources.iter().map(|&f| (f, 0.0)),
+        |f, relax| {
+            for h in mesh.face_halfedges(f) {
+                let Some(t) = mesh.twin(h) else { continue };
+                let g = mesh.face(t);
+                if allowed(g) {
+                    relax(g, weight(h, t), f);
+                }
+            }
+        },
+        is_target,
+    )?;
+    // Parents are faces; the sources have none.
+    let mut faces = vec![target];
+    let mut g = target;
+    while paths.parent[g as usize] != NONE {
+        g = paths.parent[g as usize];
+        faces.push(g);
     }
-    while let Some((Reverse(OrdF64(d)), f)) = heap.pop() {
-        if d > dist[f as usize] {
-            continue;
-        }
-        if is_target(f) {
-            let mut faces = vec![f];
-            let mut g = f;
-            while parent[g as usize] != u32::MAX {
-                g = parent[g as usize];
-                faces.push(g);
-            }
-            faces.reverse();
-            return Some(faces);
-        }
-        for h in mesh.face_halfedges(f) {
-            let Some(t) = mesh.twin(h) else { continue };
-            let g = mesh.face(t);
-            if !allowed(g) {
-                continue;
-            }
-            let nd = d + weight(h, t);
-            if nd < dist[g as usize] {
-                dist[g as usize] = nd;
-                parent[g as usize] = f;
-                heap.push((Reverse(OrdF64(nd)), g));
-            }
-        }
-    }
-    None
+    faces.reverse();
+    Some(faces)
 }
 
 /// Closed dual cycles generating the first homology of region `r` relative to its

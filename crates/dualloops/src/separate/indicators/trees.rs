@@ -2,12 +2,10 @@
 //! generators of a tree–cotree decomposition (Erickson and Whittlesey 2005), and the
 //! reduction of paths built from two forests.
 
-use std::cmp::Ordering;
-use std::collections::BinaryHeap;
-
 use glam::DVec3;
 
 use crate::mesh::{NONE, TriMesh};
+use crate::shortest_path::{ShortestPaths, Ties};
 use crate::union_find::UnionFind;
 
 /// Per singularity: its dual shortest-path forest and its homotopy generators.
@@ -28,28 +26,6 @@ pub(super) struct Tree {
     pub(super) forest: bool,
 }
 
-/// A heap entry of the tree Dijkstra: smallest distance first, then smallest face, so
-/// that the trees do not depend on anything but the mesh.
-#[derive(Debug, Clone, Copy, PartialEq)]
-struct Entry {
-    d: f64,
-    f: u32,
-}
-
-impl Eq for Entry {}
-
-impl Ord for Entry {
-    fn cmp(&self, other: &Self) -> Ordering {
-        other.d.total_cmp(&self.d).then(other.f.cmp(&self.f))
-    }
-}
-
-impl PartialOrd for Entry {
-    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
-        Some(self.cmp(other))
-    }
-}
-
 /// What the construction shares between the singularities.
 pub(super) struct Geometry<'a> {
     pub(super) mesh: &'a TriMesh,
@@ -64,37 +40,23 @@ impl Geometry<'_> {
     pub(super) fn tree(&self, v: u32) -> (Vec<u32>, Vec<f64>) {
         let mesh = self.mesh;
         let twins = mesh.twins();
-        let nf = mesh.n_faces();
-        let mut dist = vec![f64::INFINITY; nf];
-        let mut up = vec![NONE; nf];
-        let mut heap = BinaryHeap::new();
         let p = mesh.position(v);
-        for f in mesh.vertex_faces(v) {
-            let d = self.centroids[f as usize].distance(p);
-            if d < dist[f as usize] {
-                dist[f as usize] = d;
-                heap.push(Entry { d, f });
-            }
-        }
-        while let Some(Entry { d, f }) = heap.pop() {
-            if d > dist[f as usize] {
-                continue; // stale: each face is pushed only on strict improvement
-            }
-            for h in mesh.face_halfedges(f) {
-                let t = twins[h as usize];
-                if t == NONE {
-                    continue;
+        let mut paths = ShortestPaths::new(mesh.n_faces(), Ties::SmallestFirst);
+        paths.run(
+            mesh.vertex_faces(v)
+                .map(|f| (f, self.centroids[f as usize].distance(p))),
+            |f, relax| {
+                for h in mesh.face_halfedges(f) {
+                    let t = twins[h as usize];
+                    if t != NONE {
+                        // The parent half-edge: the twin, in the child face.
+                        relax(mesh.face(t), self.step[h as usize], t);
+                    }
                 }
-                let g = mesh.face(t);
-                let nd = d + self.step[h as usize];
-                if nd < dist[g as usize] {
-                    dist[g as usize] = nd;
-                    up[g as usize] = t;
-                    heap.push(Entry { d: nd, f: g });
-                }
-            }
-        }
-        (up, dist)
+            },
+            |_| false,
+        );
+        (paths.parent, paths.dist)
     }
 
     /// The generators of singular vertex `v` with forest (`up`, `dist`): the edges in

@@ -1,0 +1,199 @@
+//! Dijkstra's shortest paths over any graph given by a neighbour closure: the one
+//! implementation behind the stages' vertex and face distances (the separation
+//! indicators' forests, the greedy's distances and dual paths).
+//!
+//! Which of several nodes at the same distance is settled first is part of the result
+//! (it picks among equally short paths), so it is an explicit choice ([`Ties`]) and never
+//! depends on anything but the graph.
+
+use std::cmp::Reverse;
+use std::collections::BinaryHeap;
+
+use crate::mesh::NONE;
+use crate::ord_f64::OrdF64;
+
+/// Which node is settled first among nodes at the same distance.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Ties {
+    /// The smallest index first.
+    SmallestFirst,
+    /// The largest index first.
+    LargestFirst,
+}
+
+impl Ties {
+    /// The heap key of node `v`: the max-heap pops the largest key first.
+    #[inline]
+    fn key(self, v: u32) -> u32 {
+        match self {
+            Ties::LargestFirst => v,
+            Ties::SmallestFirst => !v,
+        }
+    }
+
+    /// The node of heap key `k` (the inverse of [`Ties::key`]).
+    #[inline]
+    fn node(self, k: u32) -> u32 {
+        self.key(k)
+    }
+}
+
+/// Distances and shortest-path parents from a set of sources, and the heap of the search.
+#[derive(Debug, Clone)]
+pub(crate) struct ShortestPaths {
+    /// Per node, the distance from the nearest source; infinite where not reached.
+    pub(crate) dist: Vec<f64>,
+    /// Per node, the label of the edge it was last reached by (what the neighbour closure
+    /// gave with it); [`NONE`] at the sources and where not reached.
+    pub(crate) parent: Vec<u32>,
+    heap: BinaryHeap<(Reverse<OrdF64>, u32)>,
+    ties: Ties,
+}
+
+impl ShortestPaths {
+    /// Scratch for a graph of `n` nodes.
+    pub(crate) fn new(n: usize, ties: Ties) -> ShortestPaths {
+        ShortestPaths {
+            dist: vec![f64::INFINITY; n],
+            parent: vec![NONE; n],
+            heap: BinaryHeap::new(),
+            ties,
+        }
+    }
+
+    /// Runs Dijkstra from `sources` (node, starting distance; a source already at that
+    /// distance or closer is skipped). `edges(v, relax)` calls `relax(w, length, label)`
+    /// for every edge from `v`; lengths must be ≥ 0. A node's distance and parent change
+    /// only on a strict improvement. The search stops at the first node settled for which
+    /// `stop` is true, and returns it; `None` when it ran out of nodes.
+    pub(crate) fn run(
+        &mut self,
+        sources: impl IntoIterator<Item = (u32, f64)>,
+        mut edges: impl FnMut(u32, &mut dyn FnMut(u32, f64, u32)),
+        mut stop: impl FnMut(u32) -> bool,
+    ) -> Option<u32> {
+        let ties = self.ties;
+        for (v, d) in sources {
+            if d < self.dist[v as usize] {
+                self.dist[v as usize] = d;
+                self.heap.push((Reverse(OrdF64(d)), ties.key(v)));
+            }
+        }
+        let (dist, parent, heap) = (&mut self.dist, &mut self.parent, &mut self.heap);
+        while let Some((Reverse(OrdF64(d)), k)) = heap.pop() {
+            let v = ties.node(k);
+            if d > dist[v as usize] {
+                continue; // stale: each node is pushed only on strict improvement
+            }
+            if stop(v) {
+                return Some(v);
+            }
+            edges(v, &mut |w, length, label| {
+                let nd = d + length;
+                if nd < dist[w as usize] {
+                    dist[w as usize] = nd;
+                    parent[w as usize] = label;
+                    heap.push((Reverse(OrdF64(nd)), ties.key(w)));
+                }
+            });
+        }
+        None
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::test_rng::Lcg;
+
+    /// A random directed graph: per node, its edges (to, length).
+    fn random_graph(rng: &mut Lcg, n: usize, m: usize) -> Vec<Vec<(u32, f64)>> {
+        let mut out = vec![Vec::new(); n];
+        for _ in 0..m {
+            let (a, b) = (rng.below(n), rng.below(n) as u32);
+            // Small integer lengths, so that equal distances (ties) are common.
+            let length = rng.below(4) as f64;
+            out[a].push((b, length));
+        }
+        out
+    }
+
+    /// Bellman–Ford: the slow, obviously right distances.
+    fn bellman_ford(graph: &[Vec<(u32, f64)>], sources: &[(u32, f64)]) -> Vec<f64> {
+        let mut dist = vec![f64::INFINITY; graph.len()];
+        for &(s, d) in sources {
+            dist[s as usize] = dist[s as usize].min(d);
+        }
+        for _ in 0..graph.len() {
+            for (v, out) in graph.iter().enumerate() {
+                for &(w, l) in out {
+                    if dist[v] + l < dist[w as usize] {
+                        dist[w as usize] = dist[v] + l;
+                    }
+                }
+            }
+        }
+        dist
+    }
+
+    #[test]
+    fn distances_and_parents_agree_with_bellman_ford() {
+        let mut rng = Lcg(0x5eed);
+        for trial in 0..200 {
+            let n = 1 + rng.below(30);
+            let m = rng.below(4 * n);
+            let graph = random_graph(&mut rng, n, m);
+            let sources: Vec<(u32, f64)> = (0..1 + rng.below(3))
+                .map(|_| (rng.below(n) as u32, rng.below(3) as f64))
+                .collect();
+            let ties = if trial % 2 == 0 {
+                Ties::SmallestFirst
+            } else {
+                Ties::LargestFirst
+            };
+            let mut sp = ShortestPaths::new(n, ties);
+            let settled = sp.run(
+                sources.iter().copied(),
+                |v, relax| {
+                    for (j, &(w, l)) in graph[v as usize].iter().enumerate() {
+                        relax(w, l, (v << 8) | j as u32);
+                    }
+                },
+                |_| false,
+            );
+            assert_eq!(settled, None);
+            assert_eq!(sp.dist, bellman_ford(&graph, &sources), "trial {trial}");
+            // Every parent label names an edge that realises the node's distance.
+            for w in 0..n {
+                let label = sp.parent[w];
+                if label == NONE {
+                    continue;
+                }
+                let (v, j) = ((label >> 8) as usize, (label & 0xff) as usize);
+                let (to, l) = graph[v][j];
+                assert_eq!(to as usize, w);
+                assert_eq!(sp.dist[v] + l, sp.dist[w], "trial {trial}, node {w}");
+            }
+        }
+    }
+
+    #[test]
+    fn ties_pick_the_smallest_or_the_largest_node_first() {
+        // A star: the centre reaches 1, 2 and 3 at the same distance.
+        let graph: Vec<Vec<(u32, f64)>> =
+            vec![vec![(1, 1.0), (2, 1.0), (3, 1.0)], vec![], vec![], vec![]];
+        for (ties, first) in [(Ties::SmallestFirst, 1), (Ties::LargestFirst, 3)] {
+            let mut sp = ShortestPaths::new(4, ties);
+            let stopped = sp.run(
+                [(0, 0.0)],
+                |v, relax| {
+                    for &(w, l) in &graph[v as usize] {
+                        relax(w, l, v);
+                    }
+                },
+                |v| v != 0,
+            );
+            assert_eq!(stopped, Some(first));
+        }
+    }
+}
