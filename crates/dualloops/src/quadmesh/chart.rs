@@ -6,15 +6,17 @@
 use std::cmp::Reverse;
 use std::collections::HashMap;
 
+use super::patch::{PatchMap, harmonic_uv};
+use super::types::QuadMesh;
+use crate::mesh::TriMesh;
 use faer::linalg::solvers::Solve;
 use faer::sparse::{SparseColMat, Triplet};
 use glam::{DVec2, DVec3};
 
-use super::patch::{PatchMap, harmonic_uv};
-use crate::mesh::TriMesh;
-
 const NONE: u32 = u32::MAX;
-
+/// How far a chart reaches around each vertex, in lengths of the longest edge of its
+/// quads: room to move in.
+const REACH: f64 = 1.0;
 /// A flattened disc of surface triangles.
 pub(super) struct Chart {
     /// The surface vertex of each local vertex.
@@ -470,7 +472,65 @@ fn folds(triangles: &[[u32; 3]], uv: &[DVec2]) -> bool {
         (b - a).perp_dot(c - a) <= 0.0
     })
 }
+/// A region of quads and the chart of the surface under it.
+pub(super) struct RegionChart {
+    /// The region's vertices (those of its quads), in the order first met.
+    pub(super) vertices: Vec<u32>,
+    /// Each vertex's index in `vertices`.
+    pub(super) local: HashMap<u32, u32>,
+    /// Per vertex: its position, its anchor, and how far the chart reaches around it.
+    pub(super) seeds: Vec<(DVec3, u32, f64)>,
+    /// The chart of the surface around every vertex.
+    pub(super) chart: Chart,
+    /// Each vertex's place in the chart.
+    pub(super) uv: Vec<DVec2>,
+}
 
+impl RegionChart {
+    /// The chart under the quads `elements`, reaching [`REACH`] times the longest edge
+    /// of its quads around each vertex (room to move in); None where that is no disc.
+    pub(super) fn new(quad: &QuadMesh, surface: &TriMesh, elements: &[u32]) -> Option<Self> {
+        let mut local: HashMap<u32, u32> = HashMap::new();
+        let mut vertices: Vec<u32> = Vec::new();
+        for &k in elements {
+            for &v in &quad.quads[k as usize] {
+                local.entry(v).or_insert_with(|| {
+                    vertices.push(v);
+                    vertices.len() as u32 - 1
+                });
+            }
+        }
+        let mut reach = vec![0.0f64; vertices.len()];
+        for &k in elements {
+            let q = quad.quads[k as usize];
+            let at = |i: usize| quad.positions[q[i] as usize];
+            let longest = (0..4)
+                .map(|i| at(i).distance(at((i + 1) % 4)))
+                .fold(0.0, f64::max);
+            for v in q {
+                let r = &mut reach[local[&v] as usize];
+                *r = r.max(REACH * longest);
+            }
+        }
+        let seeds: Vec<(DVec3, u32, f64)> = vertices
+            .iter()
+            .zip(&reach)
+            .map(|(&v, &r)| (quad.positions[v as usize], quad.anchors[v as usize], r))
+            .collect();
+        let chart = Chart::around(surface, &seeds)?;
+        let uv = seeds
+            .iter()
+            .map(|&(p, f, _)| chart.to_uv(surface, p, f))
+            .collect::<Option<Vec<DVec2>>>()?;
+        Some(RegionChart {
+            vertices,
+            local,
+            seeds,
+            chart,
+            uv,
+        })
+    }
+}
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -631,7 +691,7 @@ mod tests {
     #[test]
     fn a_flat_chart_is_a_similarity() {
         let n = 12u32;
-        let mesh = super::super::grid_surface(n, |i, j| {
+        let mesh = super::super::test_support::grid_surface(n, |i, j| {
             // A skewed, rotated grid in a tilted plane.
             let (x, y) = (i as f64 + 0.3 * j as f64, 0.8 * j as f64);
             DVec3::new(x, 0.6 * y, 0.8 * y) + DVec3::new(0.0, 0.0, 0.1 * x)

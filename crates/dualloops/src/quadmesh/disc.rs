@@ -32,17 +32,19 @@
 
 use std::collections::{BTreeMap, HashSet};
 
+use super::chart::RegionChart;
+use super::foldover::untangle_region_in_chart;
+use super::geometry::Stars;
+use super::patch::{TriangleGrid, laplace_uv};
+use super::quality::{better, inverted_among};
+use super::region::around_inverted;
+use super::slide::Slides;
+use super::types::QuadMesh;
+use crate::mesh::TriMesh;
 use glam::{DVec2, DVec3};
 use spade::{
     AngleLimit, ConstrainedDelaunayTriangulation, Point2, RefinementParameters, Triangulation,
 };
-
-use super::QuadMesh;
-use super::foldover::{RegionChart, around_inverted, better, untangle_region_in_chart};
-use super::patch::{TriangleGrid, laplace_uv};
-use super::relax::{Stars, inverted_among};
-use super::slide::Slides;
-use crate::mesh::TriMesh;
 
 const NONE: u32 = u32::MAX;
 
@@ -453,7 +455,7 @@ fn nearest_edge(polygon: &[DVec2], x: DVec2) -> (usize, f64) {
 
 #[cfg(test)]
 mod tests {
-    use super::super::foldover::tests::{assert_kept_and_on_surface, inverted, twisted_grid};
+    use super::super::test_support::{assert_kept_and_on_surface, inverted, twisted_grid};
     use super::*;
     use crate::test_rng::Lcg;
 

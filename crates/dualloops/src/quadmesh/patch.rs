@@ -5,7 +5,7 @@ use faer::linalg::solvers::Solve;
 use faer::sparse::{SparseColMat, Triplet};
 use glam::{DVec2, DVec3};
 
-use super::QuadMeshError;
+use super::types::QuadMeshError;
 use crate::mesh::TriMesh;
 use crate::primal::Layout;
 use crate::union_find::UnionFind;

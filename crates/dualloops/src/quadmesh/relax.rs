@@ -1,17 +1,14 @@
-//! Relaxation of the quad mesh on the surface: tangential smoothing and untangling,
-//! every vertex kept on the layout's triangles (anchored to one), the combinatorics
-//! never changed.
+//! Relaxation of the quad mesh on the surface: the schedule of tangential smoothing and
+//! untangling, every vertex kept on the layout's triangles (anchored to one), the
+//! combinatorics never changed.
 //!
-//! First, global smoothing steps (module `harmonic`) move all vertices at once towards
-//! the least Dirichlet energy of the quads. Then each sweep moves every vertex in turn
-//! (Gauss–Seidel, in index order, so the result does not depend on threads) towards
-//! the centroid of its quads' centroids, within its tangent plane, then to the closest
-//! point of the surface near its anchor, which becomes its new anchor. The first
-//! sweeps take every move: the grids placed patch by patch are sheared where a patch is
-//! far from a rectangle (a corner of almost 180° at a node), and only moving arc points
-//! and nodes with the rest, through corners inverted on the way, evens them out. The
-//! next sweeps refuse a move that would bring a quad corner around the vertex below
-//! the worse of its current scaled Jacobian and [`MIN_JACOBIAN`]. Then the untangling
+//! First, global smoothing steps (module `global_smooth`) move all vertices at once
+//! towards the least Dirichlet energy of the quads. Then sweeps of local smoothing
+//! (module `smooth`) move every vertex in turn (Gauss–Seidel, in index order, so the
+//! result does not depend on threads) towards the centroid of its quads' centroids: the
+//! first sweeps take every move, the next refuse a move that would bring a quad corner
+//! around the vertex below the worse of its current scaled Jacobian and
+//! [`MIN_JACOBIAN`](super::smooth::MIN_JACOBIAN). Then the untangling vertex by vertex
 //! (module `untangle`) moves the vertices of the corners still bad to where their worst
 //! corner is best. Last, where corners are still inverted, the regions around them are
 //! embedded afresh through a disc where they can be (module `disc`), and the variational
@@ -19,14 +16,13 @@
 //! flattening of the surface under them where that is a disc, else in their tangent
 //! planes.
 
-use glam::DVec3;
-
+use super::geometry::Stars;
+use super::quality::{better, inverted_corners};
 use super::slide::Slides;
-use super::{QuadMesh, QuadMeshOptions, disc, foldover, harmonic, untangle};
+use super::smooth::{smooth, smooth_free};
+use super::types::{QuadMesh, QuadMeshOptions};
+use super::{disc, foldover, global_smooth, untangle};
 use crate::mesh::TriMesh;
-
-/// Corners at least this good (sin of the corner angle) may get worse, down to it.
-const MIN_JACOBIAN: f64 = 0.2;
 
 /// The most passes of the variational untangling (charts, then tangent planes).
 const FOLDOVER_PASSES: usize = 3;
@@ -46,10 +42,6 @@ const RELEASE_ROUNDS: usize = 8;
 /// without features: 13, then 1); where it left more (elk: 33, botijo: over 100) it
 /// lost every time, after 20–40 s of local steps.
 const FEW_INVERTED: usize = 24;
-
-/// The most steps of the walk towards the closest triangle.
-const MAX_WALK: usize = 32;
-
 /// The phases of one way to relax the placed grid.
 #[derive(Debug, Clone, Copy)]
 struct Recipe {
@@ -94,11 +86,11 @@ pub(super) fn relax(
         quad.anchors.clone_from(&placed.1);
         quad.refused_moves = 0;
         if recipe.global {
-            harmonic::smooth_global(quad, surface, slides, &stars, options.global_steps);
+            global_smooth::smooth_global(quad, surface, slides, &stars, options.global_steps);
         }
         smooth_free(quad, surface, slides, &stars, &all, recipe.free_sweeps);
         smooth(quad, surface, slides, &stars, &all, recipe.guarded_sweeps);
-        untangle::untangle(quad, surface, slides, &stars, options.untangle_sweeps);
+        untangle::untangle_vertex_by_vertex(quad, surface, slides, &stars, options.untangle_sweeps);
         // Each round frees more vertices around the corners still bad.
         let mut freed = slides.clone();
         for _ in 0..RELEASE_ROUNDS {
@@ -156,7 +148,7 @@ pub(super) fn relax(
     );
     for (recipe, bar) in recipes {
         let (result, _) = run(quad, recipe, bar);
-        if foldover::better(result, best) {
+        if better(result, best) {
             best = result;
             kept = (
                 quad.positions.clone(),
@@ -225,7 +217,7 @@ fn release_and_untangle(
         &release,
         options.relax_iterations,
     );
-    untangle::untangle(quad, surface, slides, stars, options.untangle_sweeps);
+    untangle::untangle_vertex_by_vertex(quad, surface, slides, stars, options.untangle_sweeps);
 }
 
 /// The untangling where corners are inverted: through discs ([`disc`]), then the
@@ -252,7 +244,7 @@ fn foldover_passes(
         foldover::untangle_in_charts(quad, surface, slides, stars, rounds);
         count = inverted_corners(quad, surface);
         if count.0 > 0 {
-            foldover::untangle(quad, surface, slides, stars, rounds);
+            foldover::untangle_in_tangent_planes(quad, surface, slides, stars, rounds);
             count = inverted_corners(quad, surface);
         }
         if count.0 >= before {
@@ -260,302 +252,4 @@ fn foldover_passes(
         }
     }
     count
-}
-
-/// How many quad corners are inverted (scaled Jacobian ≤ 0), and the smallest scaled
-/// Jacobian.
-fn inverted_corners(quad: &QuadMesh, surface: &TriMesh) -> (usize, f64) {
-    inverted_among(quad, surface, 0..quad.quads.len())
-}
-
-/// [`inverted_corners`] among the corners of `quads` only.
-pub(super) fn inverted_among(
-    quad: &QuadMesh,
-    surface: &TriMesh,
-    quads: impl IntoIterator<Item = usize>,
-) -> (usize, f64) {
-    let (mut count, mut min) = (0, f64::INFINITY);
-    for k in quads {
-        for jac in quad.jacobians(surface, k) {
-            count += usize::from(jac <= 0.0);
-            min = min.min(jac);
-        }
-    }
-    (count, min)
-}
-
-/// The quads around every vertex, as compressed rows.
-pub(super) struct Stars {
-    start: Vec<usize>,
-    star: Vec<u32>,
-}
-
-impl Stars {
-    pub(super) fn new(quad: &QuadMesh) -> Stars {
-        let nv = quad.positions.len();
-        let mut start = vec![0usize; nv + 1];
-        for q in &quad.quads {
-            for &v in q {
-                start[v as usize + 1] += 1;
-            }
-        }
-        for v in 0..nv {
-            start[v + 1] += start[v];
-        }
-        let mut fill = start.clone();
-        let mut star = vec![0u32; start[nv]];
-        for (k, q) in quad.quads.iter().enumerate() {
-            for &v in q {
-                star[fill[v as usize]] = k as u32;
-                fill[v as usize] += 1;
-            }
-        }
-        Stars { start, star }
-    }
-
-    /// The quads with vertex `v`.
-    pub(super) fn of(&self, v: usize) -> &[u32] {
-        &self.star[self.start[v]..self.start[v + 1]]
-    }
-}
-
-/// Unguarded tangential smoothing: every vertex of `vertices` to the centroid of its
-/// quads' centroids (in its tangent plane, then onto the surface), whatever that does to
-/// its corners.
-fn smooth_free(
-    quad: &mut QuadMesh,
-    surface: &TriMesh,
-    slides: &Slides,
-    stars: &Stars,
-    vertices: &[u32],
-    iterations: u32,
-) {
-    for _ in 0..iterations {
-        for v in vertices.iter().map(|&v| v as usize) {
-            let quads = stars.of(v);
-            if quads.is_empty() {
-                continue;
-            }
-            let p = quad.positions[v];
-            let normal = surface.face_normal(quad.anchors[v]);
-            let d = centroid(quad, quads) - p;
-            let (moved, anchor) = slides.project(
-                surface,
-                v,
-                p,
-                quad.anchors[v],
-                p + d - normal * normal.dot(d),
-            );
-            quad.positions[v] = moved;
-            quad.anchors[v] = anchor;
-        }
-    }
-}
-
-/// Guarded tangential smoothing sweeps over `vertices` (see the module's comment).
-fn smooth(
-    quad: &mut QuadMesh,
-    surface: &TriMesh,
-    slides: &Slides,
-    stars: &Stars,
-    vertices: &[u32],
-    iterations: u32,
-) {
-    for _ in 0..iterations {
-        for v in vertices.iter().map(|&v| v as usize) {
-            let quads = stars.of(v);
-            if quads.is_empty() {
-                continue;
-            }
-            let p = quad.positions[v];
-            let normal = surface.face_normal(quad.anchors[v]);
-            let d = centroid(quad, quads) - p;
-            let d = d - normal * normal.dot(d);
-            let (before, before_soft) = star_quality(quad, surface, quads);
-            let (old_p, old_anchor) = (quad.positions[v], quad.anchors[v]);
-            let try_move = |quad: &mut QuadMesh, to: DVec3| {
-                let (moved, anchor) = slides.project(surface, v, old_p, old_anchor, to);
-                quad.positions[v] = moved;
-                quad.anchors[v] = anchor;
-                let after = star_quality(quad, surface, quads);
-                quad.positions[v] = old_p;
-                quad.anchors[v] = old_anchor;
-                (after, moved, anchor)
-            };
-            let mut best: Option<(f64, DVec3, u32)> = None;
-            if d.length_squared() > 1e-30 * (1.0 + p.length_squared()) {
-                let ((after, _), moved, anchor) = try_move(quad, p + d);
-                if after >= before.min(MIN_JACOBIAN) {
-                    best = Some((after, moved, anchor));
-                }
-            }
-            if before < 0.0 && best.is_none_or(|b| b.0 < 0.0) {
-                // An inverted corner: search around (steps of 1, ½ and ¼ of the mean
-                // edge in 8 directions, and shorter steps towards the centroid) for
-                // the position with the best sum of corner Jacobians capped at
-                // MIN_JACOBIAN (a sum untangles where the worst corner alone gets stuck),
-                // without a corner worse than the worst one now.
-                let mean_edge = star_edge(quad, quads, v);
-                let t1 = normal.any_orthonormal_vector();
-                let t2 = normal.cross(t1);
-                let mut candidates = vec![p + 0.5 * d, p + 0.25 * d];
-                for step in [1.0, 0.5, 0.25] {
-                    for k in 0..8 {
-                        let a = std::f64::consts::FRAC_PI_4 * f64::from(k);
-                        candidates.push(p + step * mean_edge * (a.cos() * t1 + a.sin() * t2));
-                    }
-                }
-                let mut best_soft = before_soft;
-                for c in candidates {
-                    let ((after, soft), moved, anchor) = try_move(quad, c);
-                    if soft > best_soft + 1e-12 && after >= before.min(0.0) {
-                        best_soft = soft;
-                        best = Some((after, moved, anchor));
-                    }
-                }
-            }
-            match best {
-                Some((_, moved, anchor)) => {
-                    quad.positions[v] = moved;
-                    quad.anchors[v] = anchor;
-                }
-                None => quad.refused_moves += 1,
-            }
-        }
-    }
-}
-
-/// The centroid of the centroids of `quads`: where smoothing moves their common vertex.
-fn centroid(quad: &QuadMesh, quads: &[u32]) -> DVec3 {
-    let mut sum = DVec3::ZERO;
-    for &k in quads {
-        let q = quad.quads[k as usize];
-        sum += q.iter().map(|&w| quad.positions[w as usize]).sum::<DVec3>();
-    }
-    sum / (4.0 * quads.len() as f64)
-}
-
-/// The mean length of the edges of `quads` at vertex `v`.
-pub(super) fn star_edge(quad: &QuadMesh, quads: &[u32], v: usize) -> f64 {
-    let (mut sum, mut n) = (0.0, 0);
-    for &k in quads {
-        let q = quad.quads[k as usize];
-        if let Some(i) = q.iter().position(|&w| w as usize == v) {
-            for w in [q[(i + 1) % 4], q[(i + 3) % 4]] {
-                sum += quad.positions[v].distance(quad.positions[w as usize]);
-                n += 1;
-            }
-        }
-    }
-    if n > 0 { sum / f64::from(n) } else { 0.0 }
-}
-
-/// The smallest scaled Jacobian over the corners of `quads`, and the sum of their
-/// Jacobians capped at [`MIN_JACOBIAN`].
-fn star_quality(quad: &QuadMesh, surface: &TriMesh, quads: &[u32]) -> (f64, f64) {
-    let (mut min, mut soft) = (f64::INFINITY, 0.0);
-    for &k in quads {
-        for jac in quad.jacobians(surface, k as usize) {
-            min = min.min(jac);
-            soft += jac.min(MIN_JACOBIAN);
-        }
-    }
-    (min, soft)
-}
-
-/// The closest point to `p` on `surface` near triangle `anchor`, and its triangle: a
-/// walk over the triangles around the best one's vertices while it gets closer. It
-/// finds the closest point of the whole surface when `p` is nearer to the anchor than
-/// to any other sheet of the surface (the relaxation moves vertices by less than an
-/// edge).
-pub fn closest_point_near(surface: &TriMesh, anchor: u32, p: DVec3) -> (DVec3, u32) {
-    closest_point_within(surface, anchor, p, |_| true)
-}
-
-/// As [`closest_point_near`], walking only over the triangles `allowed` says.
-pub(super) fn closest_point_within(
-    surface: &TriMesh,
-    anchor: u32,
-    p: DVec3,
-    allowed: impl Fn(u32) -> bool,
-) -> (DVec3, u32) {
-    let on = |f: u32| {
-        let [a, b, c] = surface.triangle_positions(f);
-        closest_on_triangle(p, a, b, c)
-    };
-    let mut best = anchor;
-    let mut best_p = on(anchor);
-    let mut best_d = best_p.distance_squared(p);
-    // Triangles measured already (as many as fit): one is no nearer now than when it
-    // was measured, for the best distance only shrinks, so skipping it changes nothing.
-    // A triangle's vertex stars share most of their triangles, and so do the stars of
-    // the walk's steps.
-    let mut seen = [anchor; 64];
-    let mut n_seen = 1;
-    for _ in 0..MAX_WALK {
-        let mut improved = false;
-        let tri = surface.triangle(best);
-        for v in tri {
-            for f in surface.vertex_faces(v).filter(|&f| allowed(f)) {
-                if seen[..n_seen].contains(&f) {
-                    continue;
-                }
-                if n_seen < seen.len() {
-                    seen[n_seen] = f;
-                    n_seen += 1;
-                }
-                let q = on(f);
-                let d = q.distance_squared(p);
-                if d < best_d * (1.0 - 1e-12) {
-                    best_d = d;
-                    best_p = q;
-                    best = f;
-                    improved = true;
-                }
-            }
-        }
-        if !improved {
-            break;
-        }
-    }
-    (best_p, best)
-}
-
-/// The closest point to `p` on triangle `abc` (Ericson, Real-Time Collision Detection,
-/// 5.1.5).
-pub(super) fn closest_on_triangle(p: DVec3, a: DVec3, b: DVec3, c: DVec3) -> DVec3 {
-    let (ab, ac, ap) = (b - a, c - a, p - a);
-    let (d1, d2) = (ab.dot(ap), ac.dot(ap));
-    if d1 <= 0.0 && d2 <= 0.0 {
-        return a;
-    }
-    let bp = p - b;
-    let (d3, d4) = (ab.dot(bp), ac.dot(bp));
-    if d3 >= 0.0 && d4 <= d3 {
-        return b;
-    }
-    let vc = d1 * d4 - d3 * d2;
-    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
-        return a + ab * (d1 / (d1 - d3));
-    }
-    let cp = p - c;
-    let (d5, d6) = (ab.dot(cp), ac.dot(cp));
-    if d6 >= 0.0 && d5 <= d6 {
-        return c;
-    }
-    let vb = d5 * d2 - d1 * d6;
-    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
-        return a + ac * (d2 / (d2 - d6));
-    }
-    let va = d3 * d6 - d5 * d4;
-    if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
-        return b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6)));
-    }
-    let denom = va + vb + vc;
-    if denom.abs() <= f64::MIN_POSITIVE {
-        return a;
-    }
-    let v = vb / denom;
-    let w = vc / denom;
-    a + ab * v + ac * w
 }

@@ -4,7 +4,7 @@
 
 use glam::DVec3;
 
-use super::relax::{closest_point_near, closest_point_within};
+use super::geometry::{closest_point_near, closest_point_within};
 use crate::features::Features;
 use crate::mesh::TriMesh;
 use crate::union_find::UnionFind;

@@ -20,9 +20,9 @@
 
 use glam::{DVec2, DVec3};
 
-use super::QuadMesh;
-use super::relax::{Stars, star_edge};
+use super::geometry::{Stars, quad_normal, star_edge};
 use super::slide::Slides;
+use super::types::QuadMesh;
 use crate::mesh::TriMesh;
 
 /// Vertices whose corners are all at least this good (scaled Jacobian) stay where they
@@ -33,9 +33,9 @@ pub(super) const TARGET: f64 = 0.2;
 /// keep a stuck vertex (and its neighbours) in the sweeps for little.
 const MIN_GAIN: f64 = 1e-6;
 
-/// Moves the vertices around bad corners to where their worst corner is best, for at
-/// most `sweeps` sweeps.
-pub(super) fn untangle(
+/// Moves the vertices around bad corners, one after the other, to where their worst
+/// corner is best, for at most `sweeps` sweeps.
+pub(super) fn untangle_vertex_by_vertex(
     quad: &mut QuadMesh,
     surface: &TriMesh,
     slides: &Slides,
@@ -141,25 +141,6 @@ fn untangle_vertex(
         }
         None => false,
     }
-}
-
-/// The plane and sign of quad `k`'s measure ([`QuadMesh::corners`]): the unit normal to
-/// its diagonals, turned to face the surface's normal at its corners (on a crease the
-/// diagonals' normal lies between the two sides, where one side's normal would misjudge
-/// the corners), or that surface normal if the diagonals are parallel.
-pub(super) fn quad_normal(quad: &QuadMesh, surface: &TriMesh, k: usize) -> DVec3 {
-    let q = quad.quads[k];
-    let outward = quad.anchor_normal_sum(surface, k);
-    let p = q.map(|w| quad.positions[w as usize]);
-    let diagonals = (p[2] - p[0]).cross(p[3] - p[1]);
-    let facing = if diagonals.dot(outward) >= 0.0 {
-        diagonals
-    } else {
-        -diagonals
-    };
-    facing
-        .try_normalize()
-        .unwrap_or_else(|| outward.normalize_or_zero())
 }
 
 /// The smallest scaled Jacobian of the corners of `quads` that vertex `v` takes part in

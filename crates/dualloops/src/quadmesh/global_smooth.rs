@@ -12,9 +12,9 @@
 
 use glam::DVec3;
 
-use super::QuadMesh;
-use super::relax::{Stars, star_edge};
+use super::geometry::{Stars, star_edge};
 use super::slide::Slides;
+use super::types::QuadMesh;
 use crate::mesh::TriMesh;
 
 /// The damping of a step, relative to a vertex's own energy weight: it keeps the system
