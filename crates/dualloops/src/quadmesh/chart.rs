@@ -14,9 +14,11 @@ use faer::sparse::{SparseColMat, Triplet};
 use glam::{DVec2, DVec3};
 
 const NONE: u32 = u32::MAX;
+
 /// How far a chart reaches around each vertex, in lengths of the longest edge of its
 /// quads: room to move in.
 const REACH: f64 = 1.0;
+
 /// A flattened disc of surface triangles.
 pub(super) struct Chart {
     /// The surface vertex of each local vertex.
@@ -472,6 +474,7 @@ fn folds(triangles: &[[u32; 3]], uv: &[DVec2]) -> bool {
         (b - a).perp_dot(c - a) <= 0.0
     })
 }
+
 /// A region of quads and the chart of the surface under it.
 pub(super) struct RegionChart {
     /// The region's vertices (those of its quads), in the order first met.
@@ -531,6 +534,7 @@ impl RegionChart {
         })
     }
 }
+
 #[cfg(test)]
 mod tests {
     use super::*;

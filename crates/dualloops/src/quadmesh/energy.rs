@@ -18,8 +18,10 @@ use crate::mesh::TriMesh;
 
 /// L-BFGS's memory: how many past steps shape its model of the Hessian.
 const MEMORY: usize = 7;
+
 /// The weight θ of the area term against the shape term.
 const THETA: f64 = 1.0 / 128.0;
+
 /// The paper's rule for the next ε after a round at `eps` that took the energy from
 /// `before` to `after` and left `d_min` the least D: shrink it as fast as the energy went
 /// down, but keep χ of the least D above a fraction of what it was. Each round only

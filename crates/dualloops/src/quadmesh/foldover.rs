@@ -20,17 +20,17 @@
 //! by L-BFGS (`argmin`).
 //!
 //! Two ways to move the vertices:
-//! - In a chart ([`untangle_in_charts`], first): each connected region of moving
-//!   vertices moves in a flattening of the surface under it ([`Chart`](super::chart::Chart): least squares
-//!   conformal, so that corners keep their angles), where E is exact, and is mapped back
-//!   onto the surface exactly. Where a region's surface is no disc (it reaches round a
-//!   handle or round a part thinner than its quads), it is halved (up to 3 times), and
-//!   the regions around the corners still inverted are tried again with fewer rings (8,
-//!   then 4, then 2). A region stops after 10 rounds without a better result.
-//! - In tangent planes ([`untangle_in_tangent_planes`], for what is left): the vertices move in fixed
-//!   tangent directions (their tangent plane, or their feature line) and are projected
-//!   back onto the surface. The tangent planes model the surface only near each vertex,
-//!   so a round's moves are capped and its minimum is approached, not reached.
+//! - In a chart ([`untangle_in_charts`], first): each connected region of moving vertices
+//!   moves in a flattening of the surface under it ([`Chart`](super::chart::Chart): least
+//!   squares conformal, so that corners keep their angles), where E is exact, and is mapped
+//!   back onto the surface exactly. Where a region's surface is no disc (it reaches round a
+//!   handle or round a part thinner than its quads), it is halved (up to 3 times), and the
+//!   regions around the corners still inverted are tried again with fewer rings (8, then 4,
+//!   then 2). A region stops after 10 rounds without a better result.
+//! - In tangent planes ([`untangle_in_tangent_planes`], for what is left): the vertices
+//!   move in fixed tangent directions (their tangent plane, or their feature line) and are
+//!   projected back onto the surface. The tangent planes model the surface only near each
+//!   vertex, so a round's moves are capped and its minimum is approached, not reached.
 //!
 //! A quad corner's D > 0 is the same test as its scaled Jacobian > 0 when measured about
 //! the quad's normal; in a chart it is the test in the flattening. The result is kept
@@ -69,10 +69,13 @@ const PATIENCE: u32 = 10;
 
 /// How many times a region whose surface is no disc is halved, at most.
 const SPLITS: u32 = 3;
+
 /// The most L-BFGS iterations per round in a chart (where moves need no cap).
 const CHART_ITERATIONS: u64 = 100;
+
 /// How far (in mean edge lengths) a vertex may move in one round.
 const STEP: f64 = 0.5;
+
 /// Moves the vertices near inverted corners (within [`RINGS`] rings of quads) to where
 /// the energy of the module comment is least, in at most `rounds` rounds (a
 /// minimisation at one ε, then a projection onto the surface); whether that left fewer
@@ -186,13 +189,13 @@ pub(super) fn untangle_in_tangent_planes(
     improved
 }
 
-/// Like [`untangle_in_tangent_planes`], but each connected region of moving vertices
-/// moves in a chart of the surface under it ([`Chart`](super::chart::Chart)), where the energy is exact and the result lies on
-/// the surface without a projection. Where a region's surface is no disc, its halves
-/// are tried ([`untangle_region_or_parts`]), and then the regions of fewer rings around
-/// the corners still inverted (the rest is left for [`untangle_in_tangent_planes`]). Only free vertices
-/// move (those on feature lines stay). Each
-/// region's result is kept only if it has fewer inverted corners by the true measure
+/// Like [`untangle_in_tangent_planes`], but each connected region of moving vertices moves
+/// in a chart of the surface under it ([`Chart`](super::chart::Chart)), where the energy is
+/// exact and the result lies on the surface without a projection. Where a region's surface
+/// is no disc, its halves are tried ([`untangle_region_or_parts`]), and then the regions of
+/// fewer rings around the corners still inverted (the rest is left for
+/// [`untangle_in_tangent_planes`]). Only free vertices move (those on feature lines stay).
+/// Each region's result is kept only if it has fewer inverted corners by the true measure
 /// (or as many, with a better worst one). Returns whether any region was kept.
 pub(super) fn untangle_in_charts(
     quad: &mut QuadMesh,
@@ -214,6 +217,7 @@ pub(super) fn untangle_in_charts(
         },
     )
 }
+
 /// [`untangle_region_in_chart`], or where the surface under the region is no disc (a
 /// region round a thin part of the shape), its two halves in turn, each with the other
 /// fixed (at most `splits` times halved). The halves are the region's moving vertices

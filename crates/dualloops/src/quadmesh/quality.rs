@@ -94,6 +94,7 @@ fn corner_measures(p: [DVec3; 4], surface_normal: DVec3, angles: bool) -> [(f64,
         (sign * jac, angle)
     })
 }
+
 /// How many quad corners are inverted (scaled Jacobian ≤ 0), and the smallest scaled
 /// Jacobian.
 pub(super) fn inverted_corners(quad: &QuadMesh, surface: &TriMesh) -> (usize, f64) {

@@ -97,6 +97,7 @@ fn regions(quad: &QuadMesh, movable: &[bool]) -> Vec<Vec<u32>> {
     }
     regions
 }
+
 /// Per quad vertex, in how many rings of quads around the inverted corners it lies (0
 /// for the inverted corners' quads' vertices, up to `depth`; `usize::MAX` further out);
 /// None if no corner is inverted.

@@ -7,14 +7,13 @@
 //! (module `smooth`) move every vertex in turn (Gauss–Seidel, in index order, so the
 //! result does not depend on threads) towards the centroid of its quads' centroids: the
 //! first sweeps take every move, the next refuse a move that would bring a quad corner
-//! around the vertex below the worse of its current scaled Jacobian and
-//! [`MIN_JACOBIAN`](super::smooth::MIN_JACOBIAN). Then the untangling vertex by vertex
-//! (module `untangle`) moves the vertices of the corners still bad to where their worst
-//! corner is best. Last, where corners are still inverted, the regions around them are
-//! embedded afresh through a disc where they can be (module `disc`), and the variational
-//! untangling (module `foldover`) moves all vertices around them at once: in a
-//! flattening of the surface under them where that is a disc, else in their tangent
-//! planes.
+//! around the vertex below the worse of its current scaled Jacobian and `MIN_JACOBIAN`
+//! (module `smooth`). Then the untangling vertex by vertex (module `untangle`) moves the
+//! vertices of the corners still bad to where their worst corner is best. Last, where
+//! corners are still inverted, the regions around them are embedded afresh through a
+//! disc where they can be (module `disc`), and the variational untangling (module
+//! `foldover`) moves all vertices around them at once: in a flattening of the surface
+//! under them where that is a disc, else in their tangent planes.
 
 use super::geometry::Stars;
 use super::quality::{better, inverted_corners};
@@ -42,6 +41,7 @@ const RELEASE_ROUNDS: usize = 8;
 /// without features: 13, then 1); where it left more (elk: 33, botijo: over 100) it
 /// lost every time, after 20–40 s of local steps.
 const FEW_INVERTED: usize = 24;
+
 /// The phases of one way to relax the placed grid.
 #[derive(Debug, Clone, Copy)]
 struct Recipe {

@@ -19,6 +19,7 @@ use crate::mesh::TriMesh;
 
 /// Corners at least this good (sin of the corner angle) may get worse, down to it.
 const MIN_JACOBIAN: f64 = 0.2;
+
 /// Unguarded tangential smoothing: every vertex of `vertices` to the centroid of its
 /// quads' centroids (in its tangent plane, then onto the surface), whatever that does to
 /// its corners.

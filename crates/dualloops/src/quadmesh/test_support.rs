@@ -27,6 +27,7 @@ pub(super) fn grid_surface(n: u32, mut lift: impl FnMut(u32, u32) -> DVec3) -> T
     }
     TriMesh::new(points, triangles).expect("a valid grid")
 }
+
 impl QuadMesh {
     /// The quads `quads` at `positions`, anchored on `anchors`, all in patch 0 and with
     /// no nodes, for tests.
@@ -44,6 +45,7 @@ impl QuadMesh {
         }
     }
 }
+
 /// A quad mesh of `quads` on `surface`, its points moved onto the surface near their
 /// `anchors`, with every vertex free but those of `fixed`.
 pub(super) fn placed_on(
