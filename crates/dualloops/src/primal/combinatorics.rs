@@ -1,0 +1,269 @@
+//! Nodes, arcs and patches from the arrangement alone, and the order of a region's
+//! sides around it.
+
+use crate::arrange::{Arrangement, Intersection};
+use crate::mesh::NONE;
+
+use super::{Arc, Node, Patch};
+
+/// Nodes, arcs and patches from the arrangement alone.
+pub(super) struct Combinatorics {
+    pub(super) nodes: Vec<Node>,
+    pub(super) arcs: Vec<Arc>,
+    pub(super) patches: Vec<Patch>,
+    pub(super) dual_consistent: bool,
+    pub(super) all_patches_quads: bool,
+}
+
+impl Combinatorics {
+    pub(super) fn new(
+        arr: &Arrangement,
+        problems: &mut Vec<String>,
+        warnings: &mut Vec<String>,
+    ) -> Combinatorics {
+        let nodes: Vec<Node> = arr
+            .regions()
+            .iter()
+            .enumerate()
+            .map(|(r, region)| Node {
+                region: r as u32,
+                vertex: NONE,
+                valence: region.corners,
+                singularity: region.singularities.first().copied(),
+                thin: region.faces == 0,
+            })
+            .collect();
+        let mut consistent = true;
+        let not_discs = arr.regions().iter().filter(|r| !r.is_disc()).count();
+        if not_discs > 0 {
+            consistent = false;
+            problems.push(format!("{not_discs} regions are not discs"));
+        }
+        let crowded = arr.unseparated_singularity_pairs();
+        if crowded > 0 {
+            warnings.push(format!(
+                "{crowded} pairs of singularities share a region (each node stands for one)"
+            ));
+        }
+        if arr.free_loops() > 0 {
+            consistent = false;
+            problems.push(format!(
+                "{} loops cross no other loop (an annulus, not patches)",
+                arr.free_loops()
+            ));
+        }
+        if arr.inconsistent_segments() > 0 {
+            consistent = false;
+            problems.push(format!(
+                "{} loop segments see different regions at their two ends",
+                arr.inconsistent_segments()
+            ));
+        }
+        let segments = arr.segment_list();
+        let arcs: Vec<Arc> = segments
+            .iter()
+            .map(|s| Arc {
+                loop_id: s.loop_id,
+                nodes: [s.left, s.right],
+                path: Vec::new(),
+            })
+            .collect();
+        // Node valence: the segment sides around its region.
+        let mut sides = vec![0u32; nodes.len()];
+        for a in &arcs {
+            for &n in &a.nodes {
+                if let Some(s) = sides.get_mut(n as usize) {
+                    *s += 1;
+                }
+            }
+        }
+        let wrong_valence = nodes
+            .iter()
+            .zip(&sides)
+            .filter(|(n, s)| n.valence != **s)
+            .count();
+        if wrong_valence > 0 {
+            consistent = false;
+            problems.push(format!(
+                "{wrong_valence} nodes have a valence other than their region's corners"
+            ));
+        }
+        // The four segment ends at every intersection: leaving and arriving, per pass.
+        let xs = arr.intersection_list();
+        let mut leave = vec![[NONE; 2]; xs.len()];
+        let mut arrive = vec![[NONE; 2]; xs.len()];
+        for (id, s) in segments.iter().enumerate() {
+            if let Some([(x1, i1), (x2, i2)]) = s.ends {
+                leave[x1 as usize][i1 as usize] = id as u32;
+                arrive[x2 as usize][i2 as usize] = id as u32;
+            }
+        }
+        let mut quads = true;
+        let mut corner_mismatch = 0;
+        let mut repeated = 0;
+        let patches: Vec<Patch> = xs
+            .iter()
+            .enumerate()
+            .map(|(x, it)| {
+                let (arcs, corners) = patch_around(it, leave[x], arrive[x]);
+                quads &= arcs.iter().all(|&a| a != NONE);
+                // One arc on two adjacent sides: the boundary runs out along it and
+                // back, folding round a node of valence 1 (a region with one loop
+                // intersection on its boundary, index ¾), a triangle rather than a quad.
+                // (On opposite sides it is fine: a torus's one patch has both its arcs
+                // twice.)
+                if (0..4).any(|i| arcs[i] != NONE && arcs[i] == arcs[(i + 1) % 4]) {
+                    repeated += 1;
+                }
+                // Arc i joins corners i − 1 and i: the regions beside its segment.
+                for i in 0..4 {
+                    let Some(arc) = segments.get(arcs[i] as usize) else {
+                        continue;
+                    };
+                    let mut beside = [arc.left, arc.right];
+                    let mut ends = [corners[(i + 3) % 4], corners[i]];
+                    beside.sort_unstable();
+                    ends.sort_unstable();
+                    corner_mismatch += usize::from(beside != ends);
+                }
+                Patch {
+                    arcs,
+                    corners,
+                    center: it.vertex,
+                    faces: 0,
+                    area: 0.0,
+                }
+            })
+            .collect();
+        if !quads {
+            problems.push("some patches lack one of their four arcs".to_owned());
+        }
+        if repeated > 0 {
+            quads = false;
+            problems.push(format!(
+                "{repeated} patches have one arc on two adjacent sides (nodes of valence 1)"
+            ));
+        }
+        if corner_mismatch > 0 {
+            consistent = false;
+            problems.push(format!(
+                "{corner_mismatch} patch arcs do not join the patch's corner nodes"
+            ));
+        }
+        Combinatorics {
+            nodes,
+            arcs,
+            patches,
+            dual_consistent: consistent,
+            all_patches_quads: quads,
+        }
+    }
+}
+
+/// The arcs and corners of the patch of intersection `it`, counter-clockwise.
+///
+/// With pass 0 along +x, pass 1 runs along +y if pass 0 crosses it to its right, else
+/// along −y. The rays leave the intersection at 0°, 90°, 180°, 270°; the corner between
+/// two rays is the quadrant between them.
+fn patch_around(it: &Intersection, leave: [u32; 2], arrive: [u32; 2]) -> ([u32; 4], [u32; 4]) {
+    let up = it.to_right[0];
+    let arcs = if up {
+        [leave[0], leave[1], arrive[0], arrive[1]]
+    } else {
+        [leave[0], arrive[1], arrive[0], leave[1]]
+    };
+    // Quadrants at 45°, 135°, 225°, 315°: (x > 0, y > 0) and so on.
+    let quadrant = |x_pos: bool, y_pos: bool| {
+        let right0 = !y_pos;
+        let right1 = x_pos == up;
+        it.corner_regions[Intersection::corner_index(0, right0, right1)]
+    };
+    let corners = [
+        quadrant(true, true),
+        quadrant(false, true),
+        quadrant(false, false),
+        quadrant(true, false),
+    ];
+    (arcs, corners)
+}
+
+/// Which side of a segment.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum Side {
+    Left,
+    Right,
+}
+
+/// The segments leaving and arriving at every intersection, per pass.
+pub(super) struct SegmentEnds {
+    leave: Vec<[u32; 2]>,
+    arrive: Vec<[u32; 2]>,
+}
+
+impl SegmentEnds {
+    pub(super) fn new(arr: &Arrangement) -> SegmentEnds {
+        let n = arr.intersection_list().len();
+        let mut ends = SegmentEnds {
+            leave: vec![[NONE; 2]; n],
+            arrive: vec![[NONE; 2]; n],
+        };
+        for (id, s) in arr.segment_list().iter().enumerate() {
+            if let Some([(x1, i1), (x2, i2)]) = s.ends {
+                ends.leave[x1 as usize][i1 as usize] = id as u32;
+                ends.arrive[x2 as usize][i2 as usize] = id as u32;
+            }
+        }
+        ends
+    }
+}
+
+/// The sides of a region in counter-clockwise order around it (the region on the left
+/// of the walk), or `None` if they do not form one cycle.
+///
+/// Walking a side with the region on the left (a left side forwards, a right side
+/// backwards) reaches an intersection at the region's corner; the next side is the
+/// other loop's segment beside that corner, going away from it.
+pub(super) fn region_cycle(
+    arr: &Arrangement,
+    ends: &SegmentEnds,
+    sides: &[(u32, Side)],
+) -> Option<Vec<(u32, Side)>> {
+    let segments = arr.segment_list();
+    let &start = sides.first()?;
+    let mut cycle = vec![start];
+    let mut current = start;
+    for _ in 0..sides.len() {
+        let seg = &segments[current.0 as usize];
+        let [(x1, i1), (x2, i2)] = seg.ends?;
+        let (x, i, right_i) = match current.1 {
+            Side::Left => (x2, i2 as usize, false),
+            Side::Right => (x1, i1 as usize, true),
+        };
+        let it = &arr.intersection_list()[x as usize];
+        // The corner lies on the side of the other pass we come from.
+        let right_j = if right_i {
+            it.to_right[i]
+        } else {
+            !it.to_right[i]
+        };
+        let j = 1 - i;
+        let next = if right_j {
+            (ends.arrive[x as usize][j], Side::Right)
+        } else {
+            (ends.leave[x as usize][j], Side::Left)
+        };
+        if next.0 == NONE {
+            return None;
+        }
+        if next == start {
+            break;
+        }
+        cycle.push(next);
+        current = next;
+    }
+    let mut sorted_cycle = cycle.clone();
+    let mut sorted_sides = sides.to_vec();
+    sorted_cycle.sort_by_key(|&(s, side)| (s, side as u8));
+    sorted_sides.sort_by_key(|&(s, side)| (s, side as u8));
+    (sorted_cycle == sorted_sides).then_some(cycle)
+}

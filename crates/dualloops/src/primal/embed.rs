@@ -1,0 +1,293 @@
+//! The embedding driver: places the nodes, traces the arcs region by region, cuts the
+//! regions into sectors and gives every sector to its patch.
+
+use crate::arrange::Arrangement;
+use crate::features::Features;
+use crate::field::CrossField;
+use crate::mesh::{NONE, TriMesh};
+use crate::union_find::UnionFind;
+
+use super::LayoutOptions;
+use super::combinatorics::{Combinatorics, SegmentEnds, Side, region_cycle};
+use super::deviation::edge_deviation;
+use super::search::Scratch;
+
+/// What the embedding produces.
+pub(super) struct Embedding {
+    pub(super) node_vertex: Vec<u32>,
+    /// Per refined edge, whether an arc runs along it.
+    pub(super) cut: Vec<bool>,
+    pub(super) arc_paths: Vec<Vec<u32>>,
+    pub(super) face_patch: Vec<u32>,
+    pub(super) corner_deviation: f64,
+}
+
+/// Traces the arcs in every region and cuts the regions into sectors.
+pub(super) struct Embedder<'a> {
+    pub(super) field: &'a CrossField,
+    pub(super) features: &'a Features,
+    pub(super) mesh: &'a TriMesh,
+    pub(super) face_parent: &'a [u32],
+    pub(super) arr: &'a Arrangement,
+    pub(super) paths: &'a [Vec<u32>],
+    pub(super) options: &'a LayoutOptions,
+    /// Per refined edge, its c: length × (1 + w · deviation / 45°).
+    pub(super) edge_weight: Vec<f64>,
+    pub(super) problems: Vec<String>,
+    pub(super) warnings: Vec<String>,
+    /// Whether every arc half was traced and every sector found its one patch.
+    pub(super) complete: bool,
+}
+
+impl Embedder<'_> {
+    pub(super) fn edge_weights(&mut self) {
+        let mesh = self.mesh;
+        self.edge_weight = (0..mesh.n_edges() as u32)
+            .map(|e| {
+                let h = mesh.edge_halfedge(e);
+                let d = mesh.halfedge_vector(h);
+                let dev = edge_deviation(mesh, self.field, self.face_parent, h, d);
+                let w = d.length()
+                    * (1.0 + self.options.field_weight * dev / std::f64::consts::FRAC_PI_4);
+                if self.features.is_feature_edge(e) {
+                    w * self.options.feature_weight
+                } else {
+                    w
+                }
+            })
+            .collect();
+    }
+
+    pub(super) fn embed(&mut self, comb: &Combinatorics) -> Embedding {
+        let mesh = self.mesh;
+        let arr = self.arr;
+        let n_regions = arr.regions().len();
+        let segments = arr.segment_list();
+        // Interior vertices (no loop passes) per region.
+        let vertex_region: Vec<u32> = (0..mesh.n_vertices() as u32)
+            .map(|v| arr.vertex_region(v).unwrap_or(NONE))
+            .collect();
+        // Node vertices.
+        let mut scratch = Scratch::new(mesh.n_vertices());
+        let mut node_vertex = self.place_nodes(&vertex_region, &mut scratch);
+        // Field-weighted distances from every node through its region (every interior
+        // vertex lies in one region, so one array holds them all).
+        let mut node_dist = vec![f64::INFINITY; mesh.n_vertices()];
+        for (r, &node) in node_vertex.iter().enumerate() {
+            if node == NONE || comb.nodes[r].thin {
+                continue;
+            }
+            self.shortest_paths(node, r as u32, &vertex_region, &mut scratch);
+            for &v in &scratch.touched {
+                node_dist[v as usize] = scratch.dist(v);
+            }
+        }
+        // The crossing vertex of every segment: an interior vertex clean on its sides
+        // with triangles, on the shortest way between the two nodes.
+        let crossing: Vec<Option<u32>> = segments
+            .iter()
+            .map(|s| self.crossing_position(s, &node_dist, &vertex_region))
+            .collect();
+        // Sides of every region: (segment, side).
+        let mut region_sides: Vec<Vec<(u32, Side)>> = vec![Vec::new(); n_regions];
+        for (id, s) in segments.iter().enumerate() {
+            region_sides[s.left as usize].push((id as u32, Side::Left));
+            region_sides[s.right as usize].push((id as u32, Side::Right));
+        }
+        // Spokes: per segment side, the path from the node to the crossing vertex.
+        let mut spokes: Vec<[Vec<u32>; 2]> = vec![[Vec::new(), Vec::new()]; segments.len()];
+        let mut spoke_edge = vec![false; mesh.n_edges()];
+        let mut split_cells: Vec<(u32, u32)> = Vec::new();
+        let mut missing = 0usize;
+        let mut no_crossing = 0usize;
+        let mut shared_regions = 0usize;
+        let mut not_cycles = 0usize;
+        let mut no_node = 0usize;
+        let ends = SegmentEnds::new(arr);
+        let mut scratch = Scratch::new(mesh.n_vertices());
+        for (r, sides) in region_sides.iter().enumerate() {
+            let thin = comb.nodes[r].thin;
+            if thin {
+                // A node on the loops: the crossing vertex of its first segment.
+                let v = sides
+                    .iter()
+                    .find_map(|&(s, _)| crossing[s as usize])
+                    .unwrap_or(NONE);
+                node_vertex[r] = v;
+                for &(s, side) in sides {
+                    if let Some(m) = crossing[s as usize] {
+                        spokes[s as usize][side as usize] = self.thin_path(r as u32, v, m);
+                    }
+                }
+                continue;
+            }
+            let node = node_vertex[r];
+            if node == NONE {
+                no_node += 1;
+                missing += sides.len();
+                continue;
+            }
+            // Targets: per side in counter-clockwise order around the region, the
+            // crossing vertex and the wedge edges into it.
+            let cycle = match region_cycle(arr, &ends, sides) {
+                Some(c) => c,
+                None => {
+                    not_cycles += 1;
+                    sides.clone()
+                }
+            };
+            let mut targets: Vec<(u32, Side, u32, Vec<u32>)> = Vec::new();
+            for &(s, side) in &cycle {
+                let seg = &segments[s as usize];
+                let found = crossing[s as usize].and_then(|m| {
+                    let pos = self.position_of(seg, m)?;
+                    let (_, out, inc) = self.pass_halfedges(seg.loop_id, pos)?;
+                    let wedge = match side {
+                        Side::Left => self.wedge(out, inc),
+                        Side::Right => self.wedge(inc, out),
+                    };
+                    Some((m, wedge))
+                });
+                match found {
+                    Some((m, wedge)) => targets.push((s, side, m, wedge)),
+                    None => no_crossing += 1,
+                }
+            }
+            let (paths, disjoint) =
+                self.region_spokes(node, r as u32, &targets, &vertex_region, &mut scratch);
+            shared_regions += usize::from(!disjoint);
+            for ((s, side, m, _), found) in targets.iter().zip(paths) {
+                let Some((mut path, h)) = found else {
+                    missing += 1;
+                    continue;
+                };
+                path.push(*m);
+                for w in path.windows(2) {
+                    if let Some(e) = mesh.halfedge_between(w[0], w[1]) {
+                        spoke_edge[mesh.edge(e) as usize] = true;
+                    }
+                }
+                split_cells.push((*m, arr.corner_cell(h)));
+                spokes[*s as usize][*side as usize] = path;
+            }
+        }
+        if shared_regions > 0 {
+            self.warnings.push(format!(
+                "{shared_regions} nodes have arcs that share their first edges (no room for \
+                 disjoint arcs: those patches' corners are where the arcs part)"
+            ));
+        }
+        for (count, what) in [
+            (
+                no_node,
+                "regions with triangles have no vertex for their node",
+            ),
+            (
+                not_cycles,
+                "regions' boundaries are not one cycle of segments",
+            ),
+            (missing, "arc halves found no path inside their region"),
+            (
+                no_crossing,
+                "arc halves have no vertex where they could cross their loop",
+            ),
+        ] {
+            if count > 0 {
+                self.problems.push(format!("{count} {what}"));
+            }
+        }
+        // Sectors: faces joined across edges without strands or spokes, and through vertex
+        // cells, except the cells a spoke ends in.
+        let mut dsu = UnionFind::new(mesh.n_faces());
+        for e in 0..mesh.n_edges() as u32 {
+            let h = mesh.edge_halfedge(e);
+            if let Some(t) = mesh
+                .twin(h)
+                .filter(|_| arr.strands_on_edge(e) == 0 && !spoke_edge[e as usize])
+            {
+                dsu.union(mesh.face(h), mesh.face(t));
+            }
+        }
+        split_cells.sort_unstable();
+        for v in 0..mesh.n_vertices() as u32 {
+            if vertex_region[v as usize] != NONE {
+                continue;
+            }
+            let mut by_cell: Vec<(u32, u32)> = mesh
+                .outgoing(v)
+                .map(|h| (arr.corner_cell(h), mesh.face(h)))
+                .collect();
+            by_cell.sort_unstable();
+            for w in by_cell.windows(2) {
+                if w[0].0 == w[1].0 && split_cells.binary_search(&(v, w[0].0)).is_err() {
+                    dsu.union(w[0].1, w[1].1);
+                }
+            }
+        }
+        // Each sector goes to the patch of the corner it holds.
+        let mut root_patch = vec![NONE; mesh.n_faces()];
+        let mut thin_corners = 0usize;
+        let mut claimed_twice = 0usize;
+        for (x, it) in arr.intersection_list().iter().enumerate() {
+            for q in 0..4 {
+                let (cell, r) = (it.corner_cells[q], it.corner_regions[q]);
+                if comb.nodes[r as usize].thin {
+                    continue;
+                }
+                let face = mesh
+                    .outgoing(it.vertex)
+                    .find(|&h| arr.corner_cell(h) == cell)
+                    .map(|h| mesh.face(h));
+                let Some(f) = face else {
+                    thin_corners += 1;
+                    continue;
+                };
+                let root = dsu.find(f) as usize;
+                if root_patch[root] != NONE && root_patch[root] != x as u32 {
+                    claimed_twice += 1;
+                }
+                root_patch[root] = x as u32;
+            }
+        }
+        self.complete = no_node == 0
+            && not_cycles == 0
+            && missing == 0
+            && no_crossing == 0
+            && thin_corners == 0
+            && claimed_twice == 0;
+        if thin_corners > 0 {
+            self.problems.push(format!(
+                "{thin_corners} patch corners in regions with triangles hold none"
+            ));
+        }
+        if claimed_twice > 0 {
+            self.problems.push(format!(
+                "{claimed_twice} sectors hold the corners of two patches"
+            ));
+        }
+        let face_patch: Vec<u32> = (0..mesh.n_faces() as u32)
+            .map(|f| root_patch[dsu.find(f) as usize])
+            .collect();
+        // Arc paths: from the left node to the crossing vertex, then on to the right node.
+        let arc_paths: Vec<Vec<u32>> = spokes
+            .into_iter()
+            .map(|[mut path, right]| {
+                let mut back = right.into_iter().rev();
+                if path.is_empty() || path.last() == back.next().as_ref() {
+                    path.extend(back);
+                } else {
+                    path.clear();
+                }
+                path
+            })
+            .collect();
+        let corner_deviation = self.corner_deviation(comb, &node_vertex, &face_patch, &mut dsu);
+        Embedding {
+            node_vertex,
+            cut: spoke_edge,
+            arc_paths,
+            face_patch,
+            corner_deviation,
+        }
+    }
+}
