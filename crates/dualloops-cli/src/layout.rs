@@ -13,7 +13,7 @@ use dualloops::optimize::{OptimizeOptions, OptimizedLayout, initial_fidelity, op
 use dualloops::pipeline::{
     LayoutRun, PipelineError, PipelineOptions, Stage, loops_and_layout, quad_mesh_of_run,
 };
-use dualloops::primal::{Layout, LayoutOptions};
+use dualloops::primal::{Layout, LayoutOptions, LayoutProblem};
 use dualloops::propagate::{Loop, PropagationOptions};
 use dualloops::quadmesh::{
     QuadMesh, QuadMeshError, QuadMeshOptions, default_edge_length, quad_mesh,
@@ -479,9 +479,14 @@ fn files(
 }
 
 /// The first problems of an invalid layout and how many there are, on one line.
-fn problems_summary(problems: &[String]) -> String {
+fn problems_summary(problems: &[LayoutProblem]) -> String {
     const SHOWN: usize = 2;
-    let one_line = |p: &String| p.split_whitespace().collect::<Vec<_>>().join(" ");
+    let one_line = |p: &LayoutProblem| {
+        p.to_string()
+            .split_whitespace()
+            .collect::<Vec<_>>()
+            .join(" ")
+    };
     match problems.len() {
         0 => "its checks failed without naming a problem".to_owned(),
         n => {

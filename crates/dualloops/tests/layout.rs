@@ -6,7 +6,9 @@ mod common;
 
 use dualloops::DVec3;
 use dualloops::mesh::{TriMesh, shapes};
-use dualloops::primal::{CrowdedNode, Layout, LayoutOptions, NO_PATCH, build_layout};
+use dualloops::primal::{
+    CrowdedNode, Layout, LayoutOptions, LayoutProblem, NO_PATCH, build_layout,
+};
 
 fn layout_of(mesh: &TriMesh) -> Layout {
     let (field, sep) = common::separated(mesh);
@@ -455,7 +457,7 @@ fn a_node_of_valence_one_makes_the_layout_invalid() {
             .checks
             .problems
             .iter()
-            .any(|p| p.contains("one arc on two adjacent sides")),
+            .any(|p| matches!(p, LayoutProblem::RepeatedArc { patches: 1 })),
         "{:?}",
         layout.checks.problems
     );

@@ -1,9 +1,134 @@
-//! The layout's own checks that need its geometry.
+//! What the layout's checks can find wrong, and the check that needs the layout's
+//! geometry (patches are discs).
+
+use thiserror::Error;
 
 use crate::mesh::TriMesh;
 use crate::union_find::UnionFind;
 
 use super::NO_PATCH;
+
+/// One thing the layout's checks found wrong ([`LayoutChecks::problems`](super::LayoutChecks::problems)). Its
+/// `Display` is the line the CLI prints.
+#[derive(Debug, Clone, PartialEq, Eq, Error)]
+pub enum LayoutProblem {
+    /// Refining the surface (or parting touching loop passes) changed the arrangement,
+    /// so the layout would not be dual to the loops.
+    #[error(
+        "the refined arrangement has {regions} regions and {intersections} intersections, \
+         the loops' own {loop_regions} and {loop_intersections}"
+    )]
+    RefinementChangedArrangement {
+        /// Regions of the arrangement on the refined surface.
+        regions: usize,
+        /// Loop intersections on the refined surface.
+        intersections: usize,
+        /// Regions of the loops' arrangement on the input surface.
+        loop_regions: usize,
+        /// Loop intersections on the input surface.
+        loop_intersections: usize,
+    },
+    /// Regions that are not discs: their node cannot stand for them.
+    #[error("{regions} regions are not discs")]
+    RegionsNotDiscs {
+        /// How many.
+        regions: usize,
+    },
+    /// Loops that cross no other loop: they bound an annulus, not patches.
+    #[error("{loops} loops cross no other loop (an annulus, not patches)")]
+    FreeLoops {
+        /// How many.
+        loops: usize,
+    },
+    /// Loop segments whose two ends see different regions on one side.
+    #[error("{segments} loop segments see different regions at their two ends")]
+    InconsistentSegments {
+        /// How many.
+        segments: usize,
+    },
+    /// Nodes whose arc count differs from their region's corner count.
+    #[error("{nodes} nodes have a valence other than their region's corners")]
+    WrongValence {
+        /// How many.
+        nodes: usize,
+    },
+    /// Some intersection has a pass without a segment leaving or arriving, so its patch
+    /// has fewer than four arcs.
+    #[error("some patches lack one of their four arcs")]
+    MissingArcs,
+    /// Patches with one arc on two adjacent sides: a triangle folded round a node of
+    /// valence 1, not a quad.
+    #[error("{patches} patches have one arc on two adjacent sides (nodes of valence 1)")]
+    RepeatedArc {
+        /// How many.
+        patches: usize,
+    },
+    /// Patch arcs whose segment does not lie between the patch's corner regions.
+    #[error("{arcs} patch arcs do not join the patch's corner nodes")]
+    CornerMismatch {
+        /// How many (over all patches and sides).
+        arcs: usize,
+    },
+    /// Regions with triangles but no interior vertex to hold their node.
+    #[error("{regions} regions with triangles have no vertex for their node")]
+    NoNodeVertex {
+        /// How many.
+        regions: usize,
+    },
+    /// Regions whose sides do not form one cycle of segments round them.
+    #[error("{regions} regions' boundaries are not one cycle of segments")]
+    BoundaryNotCycle {
+        /// How many.
+        regions: usize,
+    },
+    /// Arc halves (node to crossing vertex) with no path inside their region.
+    #[error("{halves} arc halves found no path inside their region")]
+    NoArcPath {
+        /// How many.
+        halves: usize,
+    },
+    /// Arc halves whose segment has no vertex clean enough to cross it at.
+    #[error("{halves} arc halves have no vertex where they could cross their loop")]
+    NoCrossingVertex {
+        /// How many.
+        halves: usize,
+    },
+    /// Patch corners, in regions with triangles, that have no triangle at their
+    /// intersection.
+    #[error("{corners} patch corners in regions with triangles hold none")]
+    EmptyCorners {
+        /// How many.
+        corners: usize,
+    },
+    /// Sectors that hold the corners of two patches: an arc is missing between them.
+    #[error("{sectors} sectors hold the corners of two patches")]
+    SectorsClaimedTwice {
+        /// How many.
+        sectors: usize,
+    },
+    /// Triangles in no patch ([`NO_PATCH`] in [`Layout::face_patch`](super::Layout::face_patch)).
+    #[error("{triangles} triangles lie in no patch")]
+    FacesInNoPatch {
+        /// How many.
+        triangles: usize,
+    },
+    /// Patches that are not topological discs.
+    #[error("{patches} patches are not discs (first: patch {first})")]
+    PatchesNotDiscs {
+        /// How many.
+        patches: usize,
+        /// The lowest-numbered of them.
+        first: usize,
+    },
+    /// The layout's V − E + F differs from the surface's Euler characteristic.
+    #[error("V − E + F = {layout}, the surface has {surface}")]
+    EulerMismatch {
+        /// The layout's V − E + F.
+        layout: i64,
+        /// The surface's Euler characteristic.
+        surface: i64,
+    },
+}
 
 /// The patches whose triangles, cut along the arcs (`cut` per edge), do not form a
 /// disc: connected, and χ = V − E + F = 1 where a vertex counts once per fan of the
@@ -82,4 +207,101 @@ pub(super) fn patch_disc_failures(
     (0..n_patches)
         .filter(|&p| components[p] != 1 || chi[p] != 1)
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::LayoutProblem;
+    use crate::field::cross_field;
+    use crate::mesh::shapes;
+    use crate::primal::{LayoutOptions, build_layout};
+    use crate::propagate::Loop;
+
+    /// A loop along the closed vertex path `vertices` (only its path matters here).
+    fn edge_path_loop(vertices: Vec<u32>) -> Loop {
+        Loop {
+            sheets: vec![0; vertices.len()],
+            graph_edges: Vec::new(),
+            corners: Vec::new(),
+            start: (vertices[0], 0),
+            cost: 0.0,
+            vertices,
+        }
+    }
+
+    /// A meridian and a longitude of a torus cross once and make one patch; the meridian
+    /// alone bounds an annulus, and the checks must name it as such.
+    #[test]
+    fn a_lone_loop_on_a_torus_is_a_free_loop() {
+        let (n_major, n_minor) = (24u32, 12u32);
+        let mesh = shapes::torus(2.0, 0.8, n_major as usize, n_minor as usize);
+        let field = cross_field(&mesh, &Default::default()).unwrap();
+        let at = |i: u32, j: u32| j * n_major + i;
+        let meridian = edge_path_loop((0..n_minor).map(|j| at(0, j)).collect());
+        let longitude = edge_path_loop((0..n_major).map(|i| at(i, 0)).collect());
+        let options = LayoutOptions::default();
+
+        let both = build_layout(&field, &[meridian.clone(), longitude], &options).unwrap();
+        assert!(both.checks.valid, "{:?}", both.checks.problems);
+        assert!(both.checks.problems.is_empty());
+
+        let alone = build_layout(&field, &[meridian], &options).unwrap();
+        let problems = &alone.checks.problems;
+        assert!(!alone.checks.valid);
+        assert!(
+            problems.contains(&LayoutProblem::FreeLoops { loops: 1 }),
+            "{problems:?}"
+        );
+        assert!(
+            problems.contains(&LayoutProblem::RegionsNotDiscs { regions: 1 }),
+            "{problems:?}"
+        );
+        // No patch at all, so not one of the refined triangles lies in one.
+        let triangles = alone.mesh.n_faces();
+        assert!(
+            problems.contains(&LayoutProblem::FacesInNoPatch { triangles }),
+            "{problems:?}"
+        );
+    }
+
+    /// The text is what the CLI printed when problems were strings.
+    #[test]
+    fn problems_read_as_before() {
+        let cases = [
+            (
+                LayoutProblem::RefinementChangedArrangement {
+                    regions: 5,
+                    intersections: 4,
+                    loop_regions: 6,
+                    loop_intersections: 3,
+                },
+                "the refined arrangement has 5 regions and 4 intersections, the loops' own 6 and 3",
+            ),
+            (
+                LayoutProblem::MissingArcs,
+                "some patches lack one of their four arcs",
+            ),
+            (
+                LayoutProblem::PatchesNotDiscs {
+                    patches: 2,
+                    first: 7,
+                },
+                "2 patches are not discs (first: patch 7)",
+            ),
+            (
+                LayoutProblem::EulerMismatch {
+                    layout: -2,
+                    surface: 2,
+                },
+                "V − E + F = -2, the surface has 2",
+            ),
+            (
+                LayoutProblem::NoArcPath { halves: 3 },
+                "3 arc halves found no path inside their region",
+            ),
+        ];
+        for (problem, text) in cases {
+            assert_eq!(problem.to_string(), text);
+        }
+    }
 }

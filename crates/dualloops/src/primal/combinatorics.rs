@@ -4,7 +4,7 @@
 use crate::arrange::{Arrangement, Intersection};
 use crate::mesh::NONE;
 
-use super::{Arc, Node, Patch};
+use super::{Arc, LayoutProblem, Node, Patch};
 
 /// Nodes, arcs and patches from the arrangement alone.
 pub(super) struct Combinatorics {
@@ -18,7 +18,7 @@ pub(super) struct Combinatorics {
 impl Combinatorics {
     pub(super) fn new(
         arr: &Arrangement,
-        problems: &mut Vec<String>,
+        problems: &mut Vec<LayoutProblem>,
         warnings: &mut Vec<String>,
     ) -> Combinatorics {
         let nodes: Vec<Node> = arr
@@ -37,7 +37,7 @@ impl Combinatorics {
         let not_discs = arr.regions().iter().filter(|r| !r.is_disc()).count();
         if not_discs > 0 {
             consistent = false;
-            problems.push(format!("{not_discs} regions are not discs"));
+            problems.push(LayoutProblem::RegionsNotDiscs { regions: not_discs });
         }
         let crowded = arr.unseparated_singularity_pairs();
         if crowded > 0 {
@@ -47,17 +47,15 @@ impl Combinatorics {
         }
         if arr.free_loops() > 0 {
             consistent = false;
-            problems.push(format!(
-                "{} loops cross no other loop (an annulus, not patches)",
-                arr.free_loops()
-            ));
+            problems.push(LayoutProblem::FreeLoops {
+                loops: arr.free_loops(),
+            });
         }
         if arr.inconsistent_segments() > 0 {
             consistent = false;
-            problems.push(format!(
-                "{} loop segments see different regions at their two ends",
-                arr.inconsistent_segments()
-            ));
+            problems.push(LayoutProblem::InconsistentSegments {
+                segments: arr.inconsistent_segments(),
+            });
         }
         let segments = arr.segment_list();
         let arcs: Vec<Arc> = segments
@@ -84,9 +82,9 @@ impl Combinatorics {
             .count();
         if wrong_valence > 0 {
             consistent = false;
-            problems.push(format!(
-                "{wrong_valence} nodes have a valence other than their region's corners"
-            ));
+            problems.push(LayoutProblem::WrongValence {
+                nodes: wrong_valence,
+            });
         }
         // The four segment ends at every intersection: leaving and arriving, per pass.
         let xs = arr.intersection_list();
@@ -136,19 +134,17 @@ impl Combinatorics {
             })
             .collect();
         if !quads {
-            problems.push("some patches lack one of their four arcs".to_owned());
+            problems.push(LayoutProblem::MissingArcs);
         }
         if repeated > 0 {
             quads = false;
-            problems.push(format!(
-                "{repeated} patches have one arc on two adjacent sides (nodes of valence 1)"
-            ));
+            problems.push(LayoutProblem::RepeatedArc { patches: repeated });
         }
         if corner_mismatch > 0 {
             consistent = false;
-            problems.push(format!(
-                "{corner_mismatch} patch arcs do not join the patch's corner nodes"
-            ));
+            problems.push(LayoutProblem::CornerMismatch {
+                arcs: corner_mismatch,
+            });
         }
         Combinatorics {
             nodes,

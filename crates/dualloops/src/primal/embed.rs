@@ -7,10 +7,10 @@ use crate::field::CrossField;
 use crate::mesh::{NONE, TriMesh};
 use crate::union_find::UnionFind;
 
-use super::LayoutOptions;
 use super::combinatorics::{Combinatorics, SegmentEnds, Side, region_cycle};
 use super::deviation::edge_deviation;
 use super::search::Scratch;
+use super::{LayoutOptions, LayoutProblem};
 
 /// What the embedding produces.
 pub(super) struct Embedding {
@@ -33,7 +33,7 @@ pub(super) struct Embedder<'a> {
     pub(super) options: &'a LayoutOptions,
     /// Per refined edge, its c: length × (1 + w · deviation / 45°).
     pub(super) edge_weight: Vec<f64>,
-    pub(super) problems: Vec<String>,
+    pub(super) problems: Vec<LayoutProblem>,
     pub(super) warnings: Vec<String>,
     /// Whether every arc half was traced and every sector found its one patch.
     pub(super) complete: bool,
@@ -177,23 +177,24 @@ impl Embedder<'_> {
                  disjoint arcs: those patches' corners are where the arcs part)"
             ));
         }
-        for (count, what) in [
-            (
-                no_node,
-                "regions with triangles have no vertex for their node",
-            ),
+        for (count, problem) in [
+            (no_node, LayoutProblem::NoNodeVertex { regions: no_node }),
             (
                 not_cycles,
-                "regions' boundaries are not one cycle of segments",
+                LayoutProblem::BoundaryNotCycle {
+                    regions: not_cycles,
+                },
             ),
-            (missing, "arc halves found no path inside their region"),
+            (missing, LayoutProblem::NoArcPath { halves: missing }),
             (
                 no_crossing,
-                "arc halves have no vertex where they could cross their loop",
+                LayoutProblem::NoCrossingVertex {
+                    halves: no_crossing,
+                },
             ),
         ] {
             if count > 0 {
-                self.problems.push(format!("{count} {what}"));
+                self.problems.push(problem);
             }
         }
         // Sectors: faces joined across edges without strands or spokes, and through vertex
@@ -256,14 +257,14 @@ impl Embedder<'_> {
             && thin_corners == 0
             && claimed_twice == 0;
         if thin_corners > 0 {
-            self.problems.push(format!(
-                "{thin_corners} patch corners in regions with triangles hold none"
-            ));
+            self.problems.push(LayoutProblem::EmptyCorners {
+                corners: thin_corners,
+            });
         }
         if claimed_twice > 0 {
-            self.problems.push(format!(
-                "{claimed_twice} sectors hold the corners of two patches"
-            ));
+            self.problems.push(LayoutProblem::SectorsClaimedTwice {
+                sectors: claimed_twice,
+            });
         }
         let face_patch: Vec<u32> = (0..mesh.n_faces() as u32)
             .map(|f| root_patch[dsu.find(f) as usize])

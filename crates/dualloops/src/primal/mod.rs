@@ -32,7 +32,7 @@
 //! * `arcs`: the arcs of a region, by three strategies (one by one, min-cost flow, one tree);
 //! * `search`: field-weighted shortest paths in a region, with their reusable scratch;
 //! * `deviation`: the arcs' deviation from the field, the corners' from right angles;
-//! * `checks`: the checks that need the layout's geometry (patches are discs).
+//! * `checks`: [`LayoutProblem`], and the check that needs the layout's geometry.
 
 mod arcs;
 mod checks;
@@ -52,6 +52,8 @@ use crate::features::{FeatureError, Features};
 use crate::field::CrossField;
 use crate::mesh::{MeshError, TriMesh};
 use crate::propagate::Loop;
+
+pub use checks::LayoutProblem;
 
 use checks::patch_disc_failures;
 use combinatorics::Combinatorics;
@@ -209,8 +211,8 @@ pub struct LayoutChecks {
     pub embedding_complete: bool,
     /// All of the above, and V − E + F equals the surface's Euler characteristic.
     pub valid: bool,
-    /// What failed, one line each.
-    pub problems: Vec<String>,
+    /// What failed.
+    pub problems: Vec<LayoutProblem>,
     /// What is imperfect without making the layout invalid, one line each.
     pub warnings: Vec<String>,
 }
@@ -348,13 +350,12 @@ fn layout_at(
     let same = unrefined.regions().len() == arrangement.regions().len()
         && unrefined.intersections() == arrangement.intersections();
     if !same {
-        problems.push(format!(
-            "the refined arrangement has {} regions and {} intersections, the loops' own {} and {}",
-            arrangement.regions().len(),
-            arrangement.intersections(),
-            unrefined.regions().len(),
-            unrefined.intersections()
-        ));
+        problems.push(LayoutProblem::RefinementChangedArrangement {
+            regions: arrangement.regions().len(),
+            intersections: arrangement.intersections(),
+            loop_regions: unrefined.regions().len(),
+            loop_intersections: unrefined.intersections(),
+        });
     }
     let mut combinatorics = Combinatorics::new(&arrangement, &mut problems, &mut early_warnings);
     combinatorics.dual_consistent &= same;
@@ -402,7 +403,9 @@ fn layout_at(
         .count();
     if unassigned > 0 {
         every_face = false;
-        problems.push(format!("{unassigned} triangles lie in no patch"));
+        problems.push(LayoutProblem::FacesInNoPatch {
+            triangles: unassigned,
+        });
     }
     for (f, &p) in embedding.face_patch.iter().enumerate() {
         if p != NO_PATCH {
@@ -412,18 +415,17 @@ fn layout_at(
     }
     let not_discs = patch_disc_failures(mesh, &embedding.face_patch, patches.len(), &embedding.cut);
     if !not_discs.is_empty() {
-        problems.push(format!(
-            "{} patches are not discs (first: patch {})",
-            not_discs.len(),
-            not_discs[0]
-        ));
+        problems.push(LayoutProblem::PatchesNotDiscs {
+            patches: not_discs.len(),
+            first: not_discs[0],
+        });
     }
     let euler = nodes.len() as i64 - arcs.len() as i64 + patches.len() as i64;
     if euler != input.euler_characteristic() {
-        problems.push(format!(
-            "V − E + F = {euler}, the surface has {}",
-            input.euler_characteristic()
-        ));
+        problems.push(LayoutProblem::EulerMismatch {
+            layout: euler,
+            surface: input.euler_characteristic(),
+        });
     }
     let checks = LayoutChecks {
         all_patches_quads,
