@@ -16,6 +16,8 @@ pub(super) struct Combinatorics {
 }
 
 impl Combinatorics {
+    /// The layout's elements, recording in `problems` what makes them no quad layout
+    /// dual to `arr`, and in `warnings` what is imperfect.
     pub(super) fn new(
         arr: &Arrangement,
         problems: &mut Vec<LayoutProblem>,
@@ -197,6 +199,7 @@ pub(super) struct SegmentEnds {
 }
 
 impl SegmentEnds {
+    /// The ends of every segment of `arr`, [`NONE`] where an intersection has none.
     pub(super) fn new(arr: &Arrangement) -> SegmentEnds {
         let n = arr.intersection_list().len();
         let mut ends = SegmentEnds {

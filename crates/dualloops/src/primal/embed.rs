@@ -40,6 +40,8 @@ pub(super) struct Embedder<'a> {
 }
 
 impl Embedder<'_> {
+    /// Fills [`Embedder::edge_weight`]: cheap along the field and on features, so that
+    /// shortest paths follow them.
     pub(super) fn edge_weights(&mut self) {
         let mesh = self.mesh;
         self.edge_weight = (0..mesh.n_edges() as u32)
@@ -58,6 +60,8 @@ impl Embedder<'_> {
             .collect();
     }
 
+    /// Places the nodes and traces the arcs of `comb` on the refined surface, and gives
+    /// every triangle its patch; what fails goes to [`Embedder::problems`].
     pub(super) fn embed(&mut self, comb: &Combinatorics) -> Embedding {
         let mesh = self.mesh;
         let arr = self.arr;

@@ -90,8 +90,7 @@ pub struct LayoutOptions {
     /// Why: the greedy separates a singularity with loops that pass close by, so it often
     /// lies a ring or two from one side of its region. The arcs to the far side then run
     /// side by side over the region's length and the patches between them are slivers,
-    /// which the quad mesh folds in (elk's patch 245 held 23 of its 33 inverted corners;
-    /// 5 are left with this rule). The quad mesh's relaxation moves irregular nodes
+    /// which the quad mesh folds in. The quad mesh's relaxation moves irregular nodes
     /// anyway; this is where they start.
     pub singular_node_clearance: f64,
     /// Where the node of a region that holds several singularities starts (the greedy
@@ -101,11 +100,9 @@ pub struct LayoutOptions {
 }
 
 /// Where the node of a region holding several singularities starts
-/// ([`LayoutOptions::crowded_node`]). Which one suits the quad mesh best varies from
-/// surface to surface, and not in any way we could predict: with the default edge
-/// length elk's quad mesh has 4 inverted corners with `Last`, 2 with `Widest` and none
-/// with `First`; with the finer one used before (about twice as many quads) it had 5,
-/// none and 71, and botijo's 1, 10 and 3.
+/// ([`LayoutOptions::crowded_node`]). Which one suits the quad mesh best (fewest
+/// inverted corners) varies from surface to surface and with the quads' edge length,
+/// and not in any way we could predict, so it is a choice.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum CrowdedNode {
     /// At the region's first singularity (in the field's order), then kept clear of the

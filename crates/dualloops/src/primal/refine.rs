@@ -14,6 +14,7 @@ pub(super) struct Refined {
 }
 
 impl Refined {
+    /// `mesh` with every triangle split in four, checking the numbering the paths rely on.
     pub(super) fn new(mesh: &TriMesh) -> Result<Refined, LayoutError> {
         let n_old = mesh.n_vertices() as u32;
         let refined = mesh.split_in_four()?;

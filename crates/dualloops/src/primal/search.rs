@@ -20,6 +20,7 @@ pub(super) struct Scratch {
 }
 
 impl Scratch {
+    /// For a mesh of `n` vertices: nothing reached, nothing blocked.
     pub(super) fn new(n: usize) -> Scratch {
         Scratch {
             dist: vec![f64::INFINITY; n],
@@ -29,6 +30,7 @@ impl Scratch {
             blocked_list: Vec::new(),
         }
     }
+    /// Forgets the last search's distances and parents (blocked vertices stay).
     pub(super) fn reset(&mut self) {
         for &v in &self.touched {
             self.dist[v as usize] = f64::INFINITY;
@@ -36,9 +38,11 @@ impl Scratch {
         }
         self.touched.clear();
     }
+    /// The distance of `v`, infinite if not reached.
     pub(super) fn dist(&self, v: u32) -> f64 {
         self.dist[v as usize]
     }
+    /// Reaches `v` at distance `d` from `parent`.
     pub(super) fn set(&mut self, v: u32, d: f64, parent: u32) {
         if self.dist[v as usize].is_infinite() {
             self.touched.push(v);
@@ -46,21 +50,25 @@ impl Scratch {
         self.dist[v as usize] = d;
         self.parent[v as usize] = parent;
     }
+    /// Whether searches must avoid `v`.
     pub(super) fn is_blocked(&self, v: u32) -> bool {
         self.blocked[v as usize]
     }
+    /// Keeps later searches off `v`.
     pub(super) fn block(&mut self, v: u32) {
         if !self.blocked[v as usize] {
             self.blocked[v as usize] = true;
             self.blocked_list.push(v);
         }
     }
+    /// Lifts every block.
     pub(super) fn unblock_all(&mut self) {
         for &v in &self.blocked_list {
             self.blocked[v as usize] = false;
         }
         self.blocked_list.clear();
     }
+    /// The path from the last search's source to `v`, along the parents.
     pub(super) fn path_to(&self, v: u32) -> Vec<u32> {
         let mut path = vec![v];
         let mut v = v;
