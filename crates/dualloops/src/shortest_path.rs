@@ -1,6 +1,7 @@
-//! Dijkstra's shortest paths over any graph given by a neighbour closure: the one
-//! implementation behind the stages' vertex and face distances (the separation
-//! indicators' forests, the greedy's distances and dual paths).
+//! Dijkstra's shortest paths over any graph given by a neighbour closure, with scratch
+//! reused between searches: the one implementation behind the stages' vertex and face
+//! distances (the separation indicators' forests, the greedy's distances and dual paths,
+//! node placement and arc tracing of the primal layout).
 //!
 //! Which of several nodes at the same distance is settled first is part of the result
 //! (it picks among equally short paths), so it is an explicit choice ([`Ties`]) and never
@@ -38,14 +39,18 @@ impl Ties {
     }
 }
 
-/// Distances and shortest-path parents from a set of sources, and the heap of the search.
+/// Distances and shortest-path parents from a set of sources, and the heap of the search:
+/// scratch that repeated searches reuse ([`ShortestPaths::reset`] forgets only what the
+/// last one reached).
 #[derive(Debug, Clone)]
 pub(crate) struct ShortestPaths {
     /// Per node, the distance from the nearest source; infinite where not reached.
-    pub(crate) dist: Vec<f64>,
+    dist: Vec<f64>,
     /// Per node, the label of the edge it was last reached by (what the neighbour closure
     /// gave with it); [`NONE`] at the sources and where not reached.
-    pub(crate) parent: Vec<u32>,
+    parent: Vec<u32>,
+    /// The nodes reached since the last reset, in the order they were first reached.
+    touched: Vec<u32>,
     heap: BinaryHeap<(Reverse<OrdF64>, u32)>,
     ties: Ties,
 }
@@ -56,41 +61,93 @@ impl ShortestPaths {
         ShortestPaths {
             dist: vec![f64::INFINITY; n],
             parent: vec![NONE; n],
+            touched: Vec::new(),
             heap: BinaryHeap::new(),
             ties,
         }
     }
 
+    /// Forgets the last searches' distances and parents, in time proportional to the
+    /// nodes they reached.
+    pub(crate) fn reset(&mut self) {
+        for &v in &self.touched {
+            self.dist[v as usize] = f64::INFINITY;
+            self.parent[v as usize] = NONE;
+        }
+        self.touched.clear();
+        self.heap.clear();
+    }
+
+    /// The distance of node `v` from the nearest source, infinite where not reached.
+    #[inline]
+    pub(crate) fn dist(&self, v: u32) -> f64 {
+        self.dist[v as usize]
+    }
+
+    /// The label of the edge node `v` was reached by; [`NONE`] at a source or where not
+    /// reached.
+    #[inline]
+    pub(crate) fn parent(&self, v: u32) -> u32 {
+        self.parent[v as usize]
+    }
+
+    /// The nodes reached since the last reset, in the order they were first reached.
+    pub(crate) fn touched(&self) -> &[u32] {
+        &self.touched
+    }
+
+    /// The distances of all nodes (infinite where not reached), consuming the scratch.
+    pub(crate) fn into_dist(self) -> Vec<f64> {
+        self.dist
+    }
+
+    /// The parent labels and the distances of all nodes, consuming the scratch.
+    pub(crate) fn into_parents_and_dist(self) -> (Vec<u32>, Vec<f64>) {
+        (self.parent, self.dist)
+    }
+
     /// Runs Dijkstra from `sources` (node, starting distance; a source already at that
-    /// distance or closer is skipped). `edges(v, relax)` calls `relax(w, length, label)`
-    /// for every edge from `v`; lengths must be ≥ 0. A node's distance and parent change
-    /// only on a strict improvement. The search stops at the first node settled for which
-    /// `stop` is true, and returns it; `None` when it ran out of nodes.
+    /// distance or closer is skipped). `edges(v, d, relax)` calls `relax(w, length,
+    /// label)` for every edge from `v`, which was settled at distance `d`; lengths must be
+    /// ≥ 0. A node's distance and parent change only on a strict improvement. The search
+    /// stops at the first node settled for which `stop(v, d)` is true, and returns it;
+    /// `None` when it ran out of nodes.
     pub(crate) fn run(
         &mut self,
         sources: impl IntoIterator<Item = (u32, f64)>,
-        mut edges: impl FnMut(u32, &mut dyn FnMut(u32, f64, u32)),
-        mut stop: impl FnMut(u32) -> bool,
+        mut edges: impl FnMut(u32, f64, &mut dyn FnMut(u32, f64, u32)),
+        mut stop: impl FnMut(u32, f64) -> bool,
     ) -> Option<u32> {
         let ties = self.ties;
+        let (dist, parent, touched, heap) = (
+            &mut self.dist,
+            &mut self.parent,
+            &mut self.touched,
+            &mut self.heap,
+        );
         for (v, d) in sources {
-            if d < self.dist[v as usize] {
-                self.dist[v as usize] = d;
-                self.heap.push((Reverse(OrdF64(d)), ties.key(v)));
+            if d < dist[v as usize] {
+                if dist[v as usize].is_infinite() {
+                    touched.push(v);
+                }
+                dist[v as usize] = d;
+                heap.push((Reverse(OrdF64(d)), ties.key(v)));
             }
         }
-        let (dist, parent, heap) = (&mut self.dist, &mut self.parent, &mut self.heap);
         while let Some((Reverse(OrdF64(d)), k)) = heap.pop() {
             let v = ties.node(k);
             if d > dist[v as usize] {
                 continue; // stale: each node is pushed only on strict improvement
             }
-            if stop(v) {
+            if stop(v, d) {
                 return Some(v);
             }
-            edges(v, &mut |w, length, label| {
+            edges(v, d, &mut |w, length, label| {
                 let nd = d + length;
                 if nd < dist[w as usize] {
+                    if dist[w as usize].is_infinite() {
+                        touched.push(w);
+                    }
                     dist[w as usize] = nd;
                     parent[w as usize] = label;
                     heap.push((Reverse(OrdF64(nd)), ties.key(w)));
@@ -154,25 +211,35 @@ mod tests {
             let mut sp = ShortestPaths::new(n, ties);
             let settled = sp.run(
                 sources.iter().copied(),
-                |v, relax| {
+                |v, _, relax| {
                     for (j, &(w, l)) in graph[v as usize].iter().enumerate() {
                         relax(w, l, (v << 8) | j as u32);
                     }
                 },
-                |_| false,
+                |_, _| false,
             );
             assert_eq!(settled, None);
-            assert_eq!(sp.dist, bellman_ford(&graph, &sources), "trial {trial}");
+            let dist: Vec<f64> = (0..n as u32).map(|v| sp.dist(v)).collect();
+            assert_eq!(dist, bellman_ford(&graph, &sources), "trial {trial}");
+            // Touched: exactly the nodes reached, each once.
+            let mut touched = sp.touched().to_vec();
+            touched.sort_unstable();
+            let reached: Vec<u32> = (0..n as u32).filter(|&v| sp.dist(v).is_finite()).collect();
+            assert_eq!(touched, reached, "trial {trial}");
             // Every parent label names an edge that realises the node's distance.
             for w in 0..n {
-                let label = sp.parent[w];
+                let label = sp.parent(w as u32);
                 if label == NONE {
                     continue;
                 }
                 let (v, j) = ((label >> 8) as usize, (label & 0xff) as usize);
                 let (to, l) = graph[v][j];
                 assert_eq!(to as usize, w);
-                assert_eq!(sp.dist[v] + l, sp.dist[w], "trial {trial}, node {w}");
+                assert_eq!(
+                    sp.dist(v as u32) + l,
+                    sp.dist(w as u32),
+                    "trial {trial}, node {w}"
+                );
             }
         }
     }
@@ -186,14 +253,33 @@ mod tests {
             let mut sp = ShortestPaths::new(4, ties);
             let stopped = sp.run(
                 [(0, 0.0)],
-                |v, relax| {
+                |v, _, relax| {
                     for &(w, l) in &graph[v as usize] {
                         relax(w, l, v);
                     }
                 },
-                |v| v != 0,
+                |v, _| v != 0,
             );
             assert_eq!(stopped, Some(first));
         }
+    }
+
+    #[test]
+    fn reset_forgets_the_last_run() {
+        let mut sp = ShortestPaths::new(3, Ties::SmallestFirst);
+        let edges = |v: u32, _: f64, relax: &mut dyn FnMut(u32, f64, u32)| {
+            if v < 2 {
+                relax(v + 1, 1.0, v);
+            }
+        };
+        sp.run([(0, 0.0)], edges, |_, _| false);
+        assert_eq!([sp.dist(0), sp.dist(1), sp.dist(2)], [0.0, 1.0, 2.0]);
+        assert_eq!(sp.touched(), &[0, 1, 2]);
+        sp.reset();
+        sp.run([(2, 0.0)], edges, |_, _| false);
+        assert_eq!(sp.dist(2), 0.0);
+        assert!(sp.dist(0).is_infinite() && sp.dist(1).is_infinite());
+        assert_eq!([sp.parent(0), sp.parent(1), sp.parent(2)], [NONE; 3]);
+        assert_eq!(sp.touched(), &[2]);
     }
 }

@@ -82,7 +82,7 @@ impl Embedder<'_> {
                 continue;
             }
             self.shortest_paths(node, r as u32, &vertex_region, &mut scratch);
-            for &v in &scratch.touched {
+            for &v in scratch.touched() {
                 node_dist[v as usize] = scratch.dist(v);
             }
         }

@@ -2,11 +2,9 @@
 //! region holds one), a singular node at its singularity, on a feature close by, or
 //! moved clear of the loops.
 
-use std::cmp::Reverse;
-use std::collections::BinaryHeap;
-
 use crate::mesh::NONE;
 use crate::ord_f64::OrdF64;
+use crate::shortest_path::{ShortestPaths, Ties};
 
 use super::CrowdedNode;
 use super::embed::Embedder;
@@ -67,7 +65,7 @@ impl Embedder<'_> {
                 ([first, _, ..], CrowdedNode::First) => *first,
                 ([.., last], CrowdedNode::Last) => *last,
             };
-            let snapped = self.nearest_feature_vertex(at, r, snap, vertex_region, &corner);
+            let snapped = self.nearest_feature_vertex(at, r, snap, vertex_region, &corner, scratch);
             let room = clearance * widest[r as usize];
             node_vertex[r as usize] = match snapped {
                 Some(v) => v,
@@ -88,35 +86,33 @@ impl Embedder<'_> {
         radius: f64,
         vertex_region: &[u32],
         corner: &[bool],
+        scratch: &mut Scratch,
     ) -> Option<u32> {
         if self.features.is_empty() || radius <= 0.0 {
             return None;
         }
         let mesh = self.mesh;
-        let mut dist: std::collections::HashMap<u32, f64> = std::collections::HashMap::new();
-        let mut heap = BinaryHeap::new();
-        dist.insert(from, 0.0);
-        heap.push((Reverse(OrdF64(0.0)), from));
         let mut found: Vec<(f64, u32)> = Vec::new();
-        while let Some((Reverse(OrdF64(d)), v)) = heap.pop() {
-            if d > dist[&v] {
-                continue;
-            }
-            if self.features.is_feature_vertex(v) {
-                found.push((d, v));
-            }
-            for h in mesh.outgoing(v) {
-                let w = mesh.head(h);
-                let nd = d + mesh.edge_length(mesh.edge(h));
-                if vertex_region[w as usize] != r || nd > radius {
-                    continue;
+        let paths = &mut scratch.paths;
+        paths.reset();
+        paths.run(
+            [(from, 0.0)],
+            |v, d, relax| {
+                for h in mesh.outgoing(v) {
+                    let w = mesh.head(h);
+                    let length = mesh.edge_length(mesh.edge(h));
+                    if vertex_region[w as usize] == r && d + length <= radius {
+                        relax(w, length, v);
+                    }
                 }
-                if dist.get(&w).is_none_or(|&old| nd < old) {
-                    dist.insert(w, nd);
-                    heap.push((Reverse(OrdF64(nd)), w));
+            },
+            |v, d| {
+                if self.features.is_feature_vertex(v) {
+                    found.push((d, v));
                 }
-            }
-        }
+                false
+            },
+        );
         let &(nearest, _) = found.first()?;
         let slack = nearest + mesh.mean_edge_length();
         found
@@ -140,7 +136,7 @@ impl Embedder<'_> {
     ) -> u32 {
         self.shortest_paths(from, r, vertex_region, scratch);
         scratch
-            .touched
+            .touched()
             .iter()
             .filter(|&&v| dist_to_loops[v as usize] >= room)
             .map(|&v| (OrdF64(scratch.dist(v)), v))
@@ -151,27 +147,18 @@ impl Embedder<'_> {
     /// Geodesic distance of every vertex to the nearest loop vertex.
     fn distance_to_loops(&self, vertex_region: &[u32]) -> Vec<f64> {
         let mesh = self.mesh;
-        let mut dist = vec![f64::INFINITY; mesh.n_vertices()];
-        let mut heap = BinaryHeap::new();
-        for (v, &r) in vertex_region.iter().enumerate() {
-            if r == NONE {
-                dist[v] = 0.0;
-                heap.push((Reverse(OrdF64(0.0)), v as u32));
-            }
-        }
-        while let Some((Reverse(OrdF64(d)), v)) = heap.pop() {
-            if d > dist[v as usize] {
-                continue;
-            }
-            for h in mesh.outgoing(v) {
-                let w = mesh.head(h);
-                let nd = d + mesh.edge_length(mesh.edge(h));
-                if nd < dist[w as usize] {
-                    dist[w as usize] = nd;
-                    heap.push((Reverse(OrdF64(nd)), w));
+        let mut paths = ShortestPaths::new(mesh.n_vertices(), Ties::LargestFirst);
+        let loop_vertices =
+            (0..mesh.n_vertices() as u32).filter(|&v| vertex_region[v as usize] == NONE);
+        paths.run(
+            loop_vertices.map(|v| (v, 0.0)),
+            |v, _, relax| {
+                for h in mesh.outgoing(v) {
+                    relax(mesh.head(h), mesh.edge_length(mesh.edge(h)), v);
                 }
-            }
-        }
-        dist
+            },
+            |_, _| false,
+        );
+        paths.into_dist()
     }
 }

@@ -1,20 +1,15 @@
 //! The field-weighted shortest-path searches of node placement and arc tracing, inside
 //! one region, with a scratch reused from search to search.
 
-use std::cmp::Reverse;
-use std::collections::BinaryHeap;
-
 use crate::mesh::NONE;
-use crate::ord_f64::OrdF64;
+use crate::shortest_path::{ShortestPaths, Ties};
 
 use super::embed::Embedder;
 
-/// Reusable state of the arc searches: distances and parents (reset through the list
-/// of touched vertices) and blocked vertices.
+/// Reusable state of the arc searches: distances and parents (parents are vertices;
+/// reset through the vertices the last search reached) and blocked vertices.
 pub(super) struct Scratch {
-    dist: Vec<f64>,
-    parent: Vec<u32>,
-    pub(super) touched: Vec<u32>,
+    pub(super) paths: ShortestPaths,
     blocked: Vec<bool>,
     blocked_list: Vec<u32>,
 }
@@ -23,32 +18,18 @@ impl Scratch {
     /// For a mesh of `n` vertices: nothing reached, nothing blocked.
     pub(super) fn new(n: usize) -> Scratch {
         Scratch {
-            dist: vec![f64::INFINITY; n],
-            parent: vec![NONE; n],
-            touched: Vec::new(),
+            paths: ShortestPaths::new(n, Ties::LargestFirst),
             blocked: vec![false; n],
             blocked_list: Vec::new(),
         }
     }
-    /// Forgets the last search's distances and parents (blocked vertices stay).
-    pub(super) fn reset(&mut self) {
-        for &v in &self.touched {
-            self.dist[v as usize] = f64::INFINITY;
-            self.parent[v as usize] = NONE;
-        }
-        self.touched.clear();
+    /// The vertices the last search reached, in the order first reached.
+    pub(super) fn touched(&self) -> &[u32] {
+        self.paths.touched()
     }
     /// The distance of `v`, infinite if not reached.
     pub(super) fn dist(&self, v: u32) -> f64 {
-        self.dist[v as usize]
-    }
-    /// Reaches `v` at distance `d` from `parent`.
-    pub(super) fn set(&mut self, v: u32, d: f64, parent: u32) {
-        if self.dist[v as usize].is_infinite() {
-            self.touched.push(v);
-        }
-        self.dist[v as usize] = d;
-        self.parent[v as usize] = parent;
+        self.paths.dist(v)
     }
     /// Whether searches must avoid `v`.
     pub(super) fn is_blocked(&self, v: u32) -> bool {
@@ -72,8 +53,8 @@ impl Scratch {
     pub(super) fn path_to(&self, v: u32) -> Vec<u32> {
         let mut path = vec![v];
         let mut v = v;
-        while self.parent[v as usize] != NONE {
-            v = self.parent[v as usize];
+        while self.paths.parent(v) != NONE {
+            v = self.paths.parent(v);
             path.push(v);
         }
         path.reverse();
@@ -108,33 +89,28 @@ impl Embedder<'_> {
     ) {
         let mesh = self.mesh;
         let ring: Vec<u32> = mesh.one_ring(source).collect();
-        scratch.reset();
-        let mut heap = BinaryHeap::new();
-        scratch.set(source, 0.0, NONE);
-        heap.push((Reverse(OrdF64(0.0)), source));
-        while let Some((Reverse(OrdF64(d)), v)) = heap.pop() {
-            if d > scratch.dist(v) {
-                continue;
-            }
-            for h in mesh.outgoing(v) {
-                let w = mesh.head(h);
-                // Arcs leave the node radially: its neighbours are entered only from it,
-                // so that no arc takes the room at the node another one needs.
-                let from_source = v == source;
-                if vertex_region[w as usize] != r
-                    || scratch.is_blocked(w)
-                    || w == source
-                    || (from_source && !first.contains(&w))
-                    || (radial && !from_source && ring.contains(&w))
-                {
-                    continue;
+        let Scratch { paths, blocked, .. } = scratch;
+        paths.reset();
+        paths.run(
+            [(source, 0.0)],
+            |v, _, relax| {
+                for h in mesh.outgoing(v) {
+                    let w = mesh.head(h);
+                    // Arcs leave the node radially: its neighbours are entered only from
+                    // it, so that no arc takes the room at the node another one needs.
+                    let from_source = v == source;
+                    if vertex_region[w as usize] != r
+                        || blocked[w as usize]
+                        || w == source
+                        || (from_source && !first.contains(&w))
+                        || (radial && !from_source && ring.contains(&w))
+                    {
+                        continue;
+                    }
+                    relax(w, self.edge_weight[mesh.edge(h) as usize], v);
                 }
-                let nd = d + self.edge_weight[mesh.edge(h) as usize];
-                if nd < scratch.dist(w) {
-                    scratch.set(w, nd, v);
-                    heap.push((Reverse(OrdF64(nd)), w));
-                }
-            }
-        }
+            },
+            |_, _| false,
+        );
     }
 }

@@ -942,14 +942,14 @@ fn distances_from(mesh: &TriMesh, sources: impl Iterator<Item = u32>) -> Vec<f64
     let mut paths = ShortestPaths::new(mesh.n_vertices(), Ties::LargestFirst);
     paths.run(
         sources.map(|v| (v, 0.0)),
-        |v, relax| {
+        |v, _, relax| {
             for h in mesh.outgoing(v) {
                 relax(mesh.head(h), mesh.halfedge_vector(h).length(), h);
             }
         },
-        |_| false,
+        |_, _| false,
     );
-    paths.dist
+    paths.into_dist()
 }
 
 /// Whether a loop may join the arrangement: no crossing with itself on M2, and never
@@ -1042,7 +1042,7 @@ fn dual_dijkstra(
     let mut paths = ShortestPaths::new(mesh.n_faces(), Ties::LargestFirst);
     let target = paths.run(
         sources.iter().map(|&f| (f, 0.0)),
-        |f, relax| {
+        |f, _, relax| {
             for h in mesh.face_halfedges(f) {
                 let Some(t) = mesh.twin(h) else { continue };
                 let g = mesh.face(t);
@@ -1051,13 +1051,13 @@ fn dual_dijkstra(
                 }
             }
         },
-        is_target,
+        |f, _| is_target(f),
     )?;
     // Parents are faces; the sources have none.
     let mut faces = vec![target];
     let mut g = target;
-    while paths.parent[g as usize] != NONE {
-        g = paths.parent[g as usize];
+    while paths.parent(g) != NONE {
+        g = paths.parent(g);
         faces.push(g);
     }
     faces.reverse();

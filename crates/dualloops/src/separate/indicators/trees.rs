@@ -45,7 +45,7 @@ impl Geometry<'_> {
         paths.run(
             mesh.vertex_faces(v)
                 .map(|f| (f, self.centroids[f as usize].distance(p))),
-            |f, relax| {
+            |f, _, relax| {
                 for h in mesh.face_halfedges(f) {
                     let t = twins[h as usize];
                     if t != NONE {
@@ -54,9 +54,9 @@ impl Geometry<'_> {
                     }
                 }
             },
-            |_| false,
+            |_, _| false,
         );
-        (paths.parent, paths.dist)
+        paths.into_parents_and_dist()
     }
 
     /// The generators of singular vertex `v` with forest (`up`, `dist`): the edges in
