@@ -8,12 +8,10 @@ use std::collections::HashMap;
 
 use super::patch::{PatchMap, harmonic_uv};
 use super::types::QuadMesh;
-use crate::mesh::TriMesh;
+use crate::mesh::{NONE, TriMesh};
 use faer::linalg::solvers::Solve;
 use faer::sparse::{SparseColMat, Triplet};
 use glam::{DVec2, DVec3};
-
-const NONE: u32 = u32::MAX;
 
 /// How far a chart reaches around each vertex, in lengths of the longest edge of its
 /// quads: room to move in.
@@ -53,7 +51,7 @@ impl Chart {
             seen[f as usize] = k as u32;
             while let Some(g) = stack.pop() {
                 inside[g as usize] = true;
-                for h in 3 * g..3 * g + 3 {
+                for h in surface.face_halfedges(g) {
                     let Some(t) = surface.twin(h) else { continue };
                     let n = surface.face(t);
                     if seen[n as usize] != k as u32
@@ -66,8 +64,7 @@ impl Chart {
             }
         }
         // The piece of the first seed: every seed must be in it.
-        let neighbours =
-            |g: u32| (3 * g..3 * g + 3).filter_map(|h| surface.twin(h).map(|t| surface.face(t)));
+        let neighbours = |g: u32| surface.face_neighbours(g);
         let mut own = vec![false; nf];
         let mut stack = vec![first];
         own[first as usize] = true;
@@ -116,7 +113,7 @@ impl Chart {
         // each boundary vertex (two would make the disc pinched there).
         let mut leaving: HashMap<u32, u32> = HashMap::new();
         for &f in &faces {
-            for h in 3 * f..3 * f + 3 {
+            for h in surface.face_halfedges(f) {
                 if surface
                     .twin(h)
                     .is_none_or(|t| !inside[surface.face(t) as usize])
@@ -225,11 +222,7 @@ fn holes(surface: &TriMesh, own: &[bool], own_faces: &[u32]) -> Vec<u32> {
         faces: Vec<u32>,
         least: u32,
     }
-    let outside = |g: u32| {
-        (3 * g..3 * g + 3)
-            .filter_map(|h| surface.twin(h).map(|t| surface.face(t)))
-            .filter(|&n| !own[n as usize])
-    };
+    let outside = |g: u32| surface.face_neighbours(g).filter(|&n| !own[n as usize]);
     let mut label = vec![NONE; own.len()];
     let mut pieces: Vec<Piece> = Vec::new();
     for &g in own_faces {
@@ -577,7 +570,7 @@ mod tests {
             let (mut stack, mut faces) = (vec![s], Vec::new());
             while let Some(g) = stack.pop() {
                 faces.push(g);
-                for h in 3 * g..3 * g + 3 {
+                for h in surface.face_halfedges(g) {
                     let n = surface.face(surface.twin(h).expect("closed"));
                     if !own[n as usize] && label[n as usize] == NONE {
                         label[n as usize] = id;
@@ -640,7 +633,7 @@ mod tests {
                 let (mut stack, mut own_faces) = (vec![first as u32], Vec::new());
                 while let Some(g) = stack.pop() {
                     own_faces.push(g);
-                    for h in 3 * g..3 * g + 3 {
+                    for h in mesh.face_halfedges(g) {
                         let n = mesh.face(mesh.twin(h).expect("closed")) as usize;
                         if member[n] && !own[n] {
                             own[n] = true;

@@ -40,13 +40,11 @@ use super::quality::{better, inverted_among};
 use super::region::around_inverted;
 use super::slide::Slides;
 use super::types::QuadMesh;
-use crate::mesh::TriMesh;
+use crate::mesh::{NONE, TriMesh};
 use glam::{DVec2, DVec3};
 use spade::{
     AngleLimit, ConstrainedDelaunayTriangulation, Point2, RefinementParameters, Triangulation,
 };
-
-const NONE: u32 = u32::MAX;
 
 /// How many rings of quads around the inverted corners make a region, tried in turn.
 const DEPTHS: [usize; 3] = [8, 16, 4];

@@ -6,7 +6,7 @@ use faer::sparse::{SparseColMat, Triplet};
 use glam::{DVec2, DVec3};
 
 use super::types::QuadMeshError;
-use crate::mesh::TriMesh;
+use crate::mesh::{NONE, TriMesh};
 use crate::primal::Layout;
 use crate::union_find::UnionFind;
 
@@ -35,8 +35,6 @@ pub(super) struct PatchDisc {
 pub(super) struct EdgeArcs {
     arcs: Vec<Vec<u32>>,
 }
-
-const NONE: u32 = u32::MAX;
 
 impl EdgeArcs {
     pub(super) fn new(layout: &Layout) -> EdgeArcs {
@@ -91,7 +89,7 @@ impl PatchDisc {
         let mut corners = UnionFind::new(3 * faces.len());
         for (lf, &f) in faces.iter().enumerate() {
             for i in 0..3u32 {
-                let h = 3 * f + i;
+                let h = mesh.face_halfedges(f)[i as usize];
                 if edge_arcs.is_cut(mesh.edge(h)) {
                     continue;
                 }
@@ -127,7 +125,7 @@ impl PatchDisc {
         let mut n_boundary = 0usize;
         for (lf, &f) in faces.iter().enumerate() {
             for i in 0..3u32 {
-                let h = 3 * f + i;
+                let h = mesh.face_halfedges(f)[i as usize];
                 let inside = mesh
                     .twin(h)
                     .is_some_and(|t| local_face.contains_key(&mesh.face(t)));
