@@ -23,12 +23,11 @@
 //! it, and the result is kept only if it has fewer inverted corners by the true measure
 //! ([`QuadMesh::jacobians`]) than the region had, or as many and a better worst one.
 //!
-//! Measured (release, 2 cores): botijo 106 → 97 inverted corners, elk 34 → 33; the
-//! other shared meshes never get here. The counts are sensitive to rounding (botijo
-//! gave 85 with the same maps and another point location). Most of what is left lies
-//! in regions round thin parts, where the surface under the region is no disc (no
-//! chart), and in regions whose composed map folds corners that the untangling from it
-//! cannot open.
+//! Only regions still inverted after the local steps get here, and the counts it leaves
+//! are sensitive to rounding (another point location gives others with the same maps).
+//! What it cannot open lies in regions round thin parts, where the surface under the
+//! region is no disc (no chart), and in regions whose composed map folds corners that
+//! the untangling from it cannot open.
 
 use std::collections::{BTreeMap, HashSet};
 

@@ -39,9 +39,9 @@
 //!
 //! The two ways alternate ([`super::relax`]), since each opens folds the other cannot.
 //!
-//! Limits: on elk 33 of 217 inverted corners are left, on botijo 97 of 662 (with the
-//! untangling through discs, module `disc`, before each pass). They are in
-//! patches that are degenerate in the layout itself (opposite sides of very different
+//! Limits: on the shared meshes with long thin parts some inverted corners are left
+//! (also with the untangling through discs, module `disc`, before each pass). They are
+//! in patches that are degenerate in the layout itself (opposite sides of very different
 //! lengths), whose regions cannot be opened with their outer ring fixed, and in quads
 //! bent round thin parts, which are open in the flattening but not as measured about
 //! the quad's normal in space.

@@ -14,11 +14,6 @@
 //! harmonic map. Every vertex lies on a triangle of the layout's surface (its anchor),
 //! and stays on the surface through the relaxation.
 //!
-//! Figures quoted in the comments of this module and its submodules (inverted corners
-//! on elk, botijo, casting) were measured with the edge length √(2A / F) the program used
-//! by default before [`default_edge_length`], which gave 0.85 to 1.34 times F quads
-//! instead of F / 2.
-//!
 //! # Architecture
 //!
 //! The modules form layers, and each uses only the modules listed before it (the data

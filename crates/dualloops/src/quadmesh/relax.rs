@@ -37,9 +37,8 @@ const RELEASE_JACOBIAN: f64 = 0.05;
 const RELEASE_ROUNDS: usize = 8;
 
 /// The most inverted corners the full recipe may leave for the guarded smoothing alone
-/// to be tried ([`relax`]). It has won where the full recipe left a few (casting
-/// without features: 13, then 1); where it left more (elk: 33, botijo: over 100) it
-/// lost every time, after 20–40 s of local steps.
+/// to be tried ([`relax`]). It has won where the full recipe left a few; where it left
+/// more it lost every time, after many seconds of local steps.
 const FEW_INVERTED: usize = 24;
 
 /// The phases of one way to relax the placed grid.
@@ -58,18 +57,16 @@ struct Recipe {
 /// grid, and the result with fewer inverted corners (then the better worst corner) is
 /// kept. Each recipe is judged after its own release rounds and untangling.
 /// - Where no corner is inverted but some are nearly flat ([`RELEASE_JACOBIAN`]), the
-///   global steps without the unguarded smoothing: rockerarm_5k's least corner sine
-///   goes from 0.006 to 0.155 so, block's from 0.001 to 0.016.
+///   global steps without the unguarded smoothing, which open nearly flat corners the
+///   unguarded smoothing made.
 /// - Where only a few corners are left (at most one per 500 quads, and at most
 ///   [`FEW_INVERTED`]), first the guarded smoothing alone (as many sweeps as both
 ///   smoothings): on surfaces with sharp creases the unguarded smoothing can pull a
-///   region into a configuration the local untangling cannot undo (casting without
-///   features: 13 inverted corners, 2 so).
+///   region into a configuration the local untangling cannot undo.
 ///   It goes on to the variational untangling only if its local steps leave fewer
 ///   inverted corners than the full recipe's did.
 /// - Then the global steps without the unguarded smoothing, which on long sliver
-///   patches (thin parts of botijo and elk) drags grid lines past each other (elk: 292
-///   inverted corners, 139 so).
+///   patches (thin parts) drags grid lines past each other.
 pub(super) fn relax(
     quad: &mut QuadMesh,
     surface: &TriMesh,
@@ -134,8 +131,8 @@ pub(super) fn relax(
     };
     // The guarded smoothing alone is for where the unguarded one leaves a tangle the
     // local steps cannot undo: it goes on to the variational untangling only if its
-    // local steps left fewer inverted corners than the full recipe's (elk: 701 against
-    // 302, and 265 against 34 after it, 38 s for nothing).
+    // local steps left fewer inverted corners than the full recipe's (where they left
+    // more, the variational untangling after them never caught up, at great cost).
     let recipes = if best.0 > 0 && best.0 <= FEW_INVERTED && best.0 * 500 <= quad.quads.len() {
         vec![(guarded_only, full_local), (without_free, usize::MAX)]
     } else {

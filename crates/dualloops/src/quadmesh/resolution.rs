@@ -10,8 +10,8 @@ use crate::primal::Layout;
 /// [`edge_length_for_quads`] with `options.min_resolution`.
 ///
 /// `input_faces` is the input's count, not that of [`Layout::mesh`], which may be a
-/// subdivision of it. (An edge length from the area alone, √(2A / F), gave 0.74 to 1.34
-/// times F quads instead of F / 2: a loop has one resolution, from its arcs' mean length,
+/// subdivision of it. (An edge length from the area alone, √(2A / F), misses F / 2 quads
+/// by a wide margin either way: a loop has one resolution, from its arcs' mean length,
 /// so strips of uneven width get more than their area's share.)
 pub fn default_edge_length(layout: &Layout, input_faces: usize, options: &QuadMeshOptions) -> f64 {
     edge_length_for_quads(layout, input_faces / 2, options.min_resolution)
