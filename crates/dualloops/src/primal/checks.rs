@@ -130,6 +130,27 @@ pub enum LayoutProblem {
     },
 }
 
+/// Something imperfect in a valid layout ([`LayoutChecks::warnings`](super::LayoutChecks::warnings)).
+/// Its `Display` is one line for a person.
+#[derive(Debug, Clone, PartialEq, Eq, Error)]
+pub enum LayoutWarning {
+    /// Regions that hold several singularities: their one node stands for all of them.
+    #[error("{pairs} pairs of singularities share a region (each node stands for one)")]
+    SharedRegions {
+        /// Pairs of singularities in one region.
+        pairs: usize,
+    },
+    /// Nodes whose arcs share their first edges, for lack of room for disjoint ones.
+    #[error(
+        "{nodes} nodes have arcs that share their first edges (no room for disjoint arcs: \
+         those patches' corners are where the arcs part)"
+    )]
+    SharedArcStarts {
+        /// How many nodes.
+        nodes: usize,
+    },
+}
+
 /// The patches whose triangles, cut along the arcs (`cut` per edge), do not form a
 /// disc: connected, and χ = V − E + F = 1 where a vertex counts once per fan of the
 /// patch's triangles around it between cuts, and an edge twice when cut.
@@ -211,7 +232,7 @@ pub(super) fn patch_disc_failures(
 
 #[cfg(test)]
 mod tests {
-    use super::LayoutProblem;
+    use super::{LayoutProblem, LayoutWarning};
     use crate::field::cross_field;
     use crate::mesh::shapes;
     use crate::primal::{LayoutOptions, build_layout};
@@ -303,5 +324,19 @@ mod tests {
         for (problem, text) in cases {
             assert_eq!(problem.to_string(), text);
         }
+    }
+
+    /// Warnings read as the strings they were.
+    #[test]
+    fn warnings_read_as_before() {
+        assert_eq!(
+            LayoutWarning::SharedRegions { pairs: 3 }.to_string(),
+            "3 pairs of singularities share a region (each node stands for one)"
+        );
+        assert_eq!(
+            LayoutWarning::SharedArcStarts { nodes: 2 }.to_string(),
+            "2 nodes have arcs that share their first edges (no room for disjoint arcs: \
+             those patches' corners are where the arcs part)"
+        );
     }
 }

@@ -4,7 +4,7 @@
 use crate::arrange::{Arrangement, Intersection};
 use crate::mesh::NONE;
 
-use super::{Arc, LayoutProblem, Node, Patch};
+use super::{Arc, LayoutProblem, LayoutWarning, Node, Patch};
 
 /// Nodes, arcs and patches from the arrangement alone.
 pub(super) struct Combinatorics {
@@ -21,7 +21,7 @@ impl Combinatorics {
     pub(super) fn new(
         arr: &Arrangement,
         problems: &mut Vec<LayoutProblem>,
-        warnings: &mut Vec<String>,
+        warnings: &mut Vec<LayoutWarning>,
     ) -> Combinatorics {
         let nodes: Vec<Node> = arr
             .regions()
@@ -43,9 +43,7 @@ impl Combinatorics {
         }
         let crowded = arr.unseparated_singularity_pairs();
         if crowded > 0 {
-            warnings.push(format!(
-                "{crowded} pairs of singularities share a region (each node stands for one)"
-            ));
+            warnings.push(LayoutWarning::SharedRegions { pairs: crowded });
         }
         if arr.free_loops() > 0 {
             consistent = false;

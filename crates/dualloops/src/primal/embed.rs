@@ -10,7 +10,7 @@ use crate::union_find::UnionFind;
 use super::combinatorics::{Combinatorics, SegmentEnds, Side, region_cycle};
 use super::deviation::edge_deviation;
 use super::search::Scratch;
-use super::{LayoutOptions, LayoutProblem};
+use super::{LayoutOptions, LayoutProblem, LayoutWarning};
 
 /// What the embedding produces.
 pub(super) struct Embedding {
@@ -34,7 +34,7 @@ pub(super) struct Embedder<'a> {
     /// Per refined edge, its c: length × (1 + w · deviation / 45°).
     pub(super) edge_weight: Vec<f64>,
     pub(super) problems: Vec<LayoutProblem>,
-    pub(super) warnings: Vec<String>,
+    pub(super) warnings: Vec<LayoutWarning>,
     /// Whether every arc half was traced and every sector found its one patch.
     pub(super) complete: bool,
 }
@@ -176,10 +176,9 @@ impl Embedder<'_> {
             }
         }
         if shared_regions > 0 {
-            self.warnings.push(format!(
-                "{shared_regions} nodes have arcs that share their first edges (no room for \
-                 disjoint arcs: those patches' corners are where the arcs part)"
-            ));
+            self.warnings.push(LayoutWarning::SharedArcStarts {
+                nodes: shared_regions,
+            });
         }
         for (count, problem) in [
             (no_node, LayoutProblem::NoNodeVertex { regions: no_node }),

@@ -53,7 +53,7 @@ use crate::field::CrossField;
 use crate::mesh::{MeshError, TriMesh};
 use crate::propagate::Loop;
 
-pub use checks::LayoutProblem;
+pub use checks::{LayoutProblem, LayoutWarning};
 
 use checks::patch_disc_failures;
 use combinatorics::Combinatorics;
@@ -210,8 +210,8 @@ pub struct LayoutChecks {
     pub valid: bool,
     /// What failed.
     pub problems: Vec<LayoutProblem>,
-    /// What is imperfect without making the layout invalid, one line each.
-    pub warnings: Vec<String>,
+    /// What is imperfect without making the layout invalid.
+    pub warnings: Vec<LayoutWarning>,
 }
 
 /// The quad layout on the refined surface.
