@@ -1,17 +1,56 @@
-//! Prints the layout stage's numbers for mesh files (or the built-in shapes when none
-//! are given): loops, nodes, arcs, patches, validity, fidelity and the stage's time.
+//! The layout's numbers per mesh, beside the paper's table (section 7): singularities,
+//! loops, patches, validity, the field fidelity of the initial and the optimized
+//! embedding, and the stages' times. For mesh files, or the built-in shapes when none are
+//! given. With `--markdown FILE` it also writes the table as the results document
+//! (`docs/RESULTS.md` is made this way).
 //!
-//! `cargo run --release --example layout_table -- FILE.obj...`
+//! `cargo run --release --example layout_table -- [--markdown docs/RESULTS.md] FILE.obj...`
+//!
+//! The options are the CLI's defaults: features `auto`, the default scale, α = 30,
+//! k = 4, the optimization of paper 5.4.
+
+use std::fmt::Write as _;
+use std::path::Path;
+use std::time::Instant;
 
 use dualloops::TriMesh;
-use dualloops::field::{FieldOptions, cross_field};
+use dualloops::features::Features;
+use dualloops::field::{FieldOptions, cross_field_of_shape};
 use dualloops::mesh::io::load;
 use dualloops::mesh::shapes;
+use dualloops::optimize::{OptimizeOptions, initial_fidelity, optimize};
 use dualloops::pipeline::{PipelineOptions, loops_and_layout};
-use dualloops::separate::SeparationOptions;
+
+/// The paper's table: model, singularities, loops, patches.
+const PAPER: [(&str, usize, usize, usize); 10] = [
+    ("tetrathing", 24, 18, 84),
+    ("fertility", 48, 24, 98),
+    ("block", 48, 20, 76),
+    ("3holes", 16, 12, 20),
+    ("elk", 52, 22, 86),
+    ("joint", 24, 16, 79),
+    ("guy", 40, 18, 168),
+    ("rockerarm", 30, 15, 115),
+    ("botijo", 72, 36, 221),
+    ("lever", 83, 36, 275),
+];
+
+const HEADER: &str = "| model | faces | singularities | loops | patches | valid | corner dev ° initial | corner dev ° optimized | arc turning ° | arc-field dev ° | field s | loops + layout s | optimize s |\n|---|---:|---:|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|";
 
 fn main() {
-    let args: Vec<String> = std::env::args().skip(1).collect();
+    let mut args: Vec<String> = std::env::args().skip(1).collect();
+    let markdown = match args.iter().position(|a| a == "--markdown") {
+        Some(i) if i + 1 < args.len() => {
+            let file = args.remove(i + 1);
+            args.remove(i);
+            Some(file)
+        }
+        Some(_) => {
+            eprintln!("--markdown needs a file");
+            std::process::exit(2);
+        }
+        None => None,
+    };
     let mut inputs: Vec<(String, Result<TriMesh, String>)> = Vec::new();
     if args.is_empty() {
         inputs.push((
@@ -22,80 +61,112 @@ fn main() {
         inputs.push(("demo".into(), Ok(shapes::demo())));
     }
     for path in &args {
-        let name = std::path::Path::new(path)
+        let name = Path::new(path)
             .file_stem()
             .map_or(path.clone(), |s| s.to_string_lossy().into_owned());
-        let mesh = load(std::path::Path::new(path))
+        let mesh = load(Path::new(path))
             .map(|l| l.mesh)
             .map_err(|e| e.to_string());
         inputs.push((name, mesh));
     }
-    println!(
-        "| model | faces | sing. | loops | unsep. pairs | nodes | irregular | arcs | patches | χ | valid | arc dev ° | corner dev ° | subdivided | loops s | layout s |"
-    );
-    println!("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|---:|---:|---:|---:|---:|");
+    println!("{HEADER}");
+    let mut rows = Vec::new();
     for (name, mesh) in inputs {
-        let mesh = match mesh {
-            Ok(m) => m,
-            Err(e) => {
-                println!("| {name} | error: {e} |");
-                continue;
-            }
+        let row = match mesh {
+            Ok(mesh) => row(&name, &mesh),
+            Err(e) => format!("| {name} | error: {e} |"),
         };
-        let Ok(field) = cross_field(&mesh, &FieldOptions::default()) else {
-            println!("| {name} | field failed |");
-            continue;
-        };
-        let n_singularities = field.singularities().len();
-        // DUALLOOPS_APART=0 lets loops run along each other, as in the paper.
-        let options = PipelineOptions {
-            separation: SeparationOptions {
-                keep_loops_apart: std::env::var("DUALLOOPS_APART").map_or(true, |v| v != "0"),
-                ..SeparationOptions::default()
-            },
-            ..PipelineOptions::default()
-        };
-        let run = match loops_and_layout(field, &options, |_| {}) {
-            Ok(r) => r,
-            Err(e) => {
-                println!("| {name} | {} failed: {e} |", e.stage());
-                continue;
-            }
-        };
-        let (sep, layout) = (&run.separation, &run.layout);
-        let c = &layout.checks;
-        println!(
-            "| {name} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.1} | {:.1} | {} | {:.2} | {:.2} |",
-            mesh.n_faces(),
-            n_singularities,
-            sep.loops.len(),
-            sep.arrangement.unseparated_singularity_pairs(),
-            layout.nodes.len(),
-            layout.irregular_nodes(),
-            layout.arcs.len(),
-            layout.patches.len(),
-            c.euler_characteristic,
-            c.valid,
-            layout.arc_field_deviation_deg_mean,
-            layout.corner_angle_deviation_deg_mean,
-            run.subdivisions,
-            run.seconds.covering + run.seconds.loops,
-            run.seconds.primal,
-        );
-        eprintln!(
-            "{name}: {} attempts{}",
-            run.attempts,
-            if run.loops_along {
-                ", loops run along each other"
-            } else {
-                ""
-            }
-        );
-        for p in &c.problems {
-            eprintln!("{name}: {p}");
-        }
-        for w in &c.warnings {
-            eprintln!("{name} (warning): {w}");
-        }
+        println!("{row}");
+        rows.push(row);
     }
+    if let Some(file) = markdown
+        && let Err(e) = std::fs::write(&file, document(&rows))
+    {
+        eprintln!("{file}: {e}");
+        std::process::exit(1);
+    }
+}
+
+/// One table row: the whole default pipeline on `mesh`.
+fn row(name: &str, mesh: &TriMesh) -> String {
+    let start = Instant::now();
+    let Ok(field) = cross_field_of_shape(mesh, Features::auto(mesh), &FieldOptions::default())
+    else {
+        return format!("| {name} | {} | field failed |", mesh.n_faces());
+    };
+    let field_s = start.elapsed().as_secs_f64();
+    let n_singularities = field.singularities().len();
+    let run = match loops_and_layout(field, &PipelineOptions::default(), |_| {}) {
+        Ok(r) => r,
+        Err(e) => {
+            return format!(
+                "| {name} | {} | {} failed: {e} |",
+                mesh.n_faces(),
+                e.stage()
+            );
+        }
+    };
+    let (sep, layout) = (&run.separation, &run.layout);
+    for p in &layout.checks.problems {
+        eprintln!("{name}: {p}");
+    }
+    let initial = initial_fidelity(layout);
+    let start = Instant::now();
+    let optimized = optimize(
+        layout,
+        &run.field,
+        mesh.n_faces(),
+        &OptimizeOptions::default(),
+    );
+    let optimize_s = start.elapsed().as_secs_f64();
+    let (corner, turning, arc_dev) = match &optimized {
+        Ok((o, _)) => (
+            format!("{:.1}", o.fidelity.corner_angle_deviation_deg_mean),
+            format!("{:.1}", o.fidelity.arc_turning_deg_mean),
+            format!("{:.1}", o.fidelity.arc_field_deviation_deg_mean),
+        ),
+        Err(e) => {
+            eprintln!("{name}: optimization failed: {e}");
+            ("failed".into(), "—".into(), "—".into())
+        }
+    };
+    let paper = PAPER.iter().find(|p| p.0 == name.to_lowercase());
+    let with_paper = |ours: usize, theirs: Option<usize>| match theirs {
+        Some(t) => format!("{ours} ({t})"),
+        None => ours.to_string(),
+    };
+    format!(
+        "| {name} | {} | {} | {} | {} | {} | {:.1} | {corner} | {turning} | {arc_dev} | {field_s:.2} | {:.2} | {optimize_s:.2} |",
+        mesh.n_faces(),
+        with_paper(n_singularities, paper.map(|p| p.1)),
+        with_paper(sep.loops.len(), paper.map(|p| p.2)),
+        with_paper(layout.patches.len(), paper.map(|p| p.3)),
+        layout.checks.valid,
+        initial.corner_angle_deviation_deg_mean,
+        run.seconds.covering + run.seconds.loops + run.seconds.primal,
+    )
+}
+
+/// The results document around the table's rows.
+fn document(rows: &[String]) -> String {
+    let mut out = String::new();
+    let threads = rayon::current_num_threads();
+    let _ = writeln!(
+        out,
+        "# Results\n\n\
+         Generated by `cargo run --release -p dualloops --example layout_table -- --markdown \
+         docs/RESULTS.md ../shared/meshes/*.obj` (the CLI's default options; {threads} \
+         threads). Do not edit by hand: regenerate it.\n\n\
+         In brackets, the paper's table (section 7) where it has the model. Corner \
+         deviation: the mean deviation of the patches' corners from the ideal angle (90° at \
+         a regular node), for the initial embedding and for the optimized layout that the \
+         program delivers. Arc turning: the mean turning angle at the optimized arcs' \
+         polyline vertices. Arc-field deviation: the optimized arcs' mean angle to the \
+         nearest field direction. Times are wall-clock seconds of one run.\n"
+    );
+    let _ = writeln!(out, "{HEADER}");
+    for r in rows {
+        let _ = writeln!(out, "{r}");
+    }
+    out
 }

@@ -5,7 +5,7 @@
 //! (Campen, Bommes, Kobbelt, SIGGRAPH 2012).
 //!
 //! The library is organised as a pipeline of stages, one module each, data flowing one
-//! way (see `DESIGN.md`):
+//! way (see `docs/ARCHITECTURE.md` in the repository):
 //!
 //! * [`mesh`]: the input surface as a [`TriMesh`] with half-edge connectivity, file
 //!   readers and writers, validation and repair, and procedural test shapes.
