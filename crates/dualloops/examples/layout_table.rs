@@ -89,6 +89,13 @@ fn main() {
 
 /// One table row: the whole default pipeline on `mesh`.
 fn row(name: &str, mesh: &TriMesh) -> String {
+    // As the CLI: surfaces with boundary are not supported yet.
+    if !mesh.is_closed() {
+        return format!(
+            "| {name} | {} | has a boundary: not supported yet |",
+            mesh.n_faces()
+        );
+    }
     let start = Instant::now();
     let Ok(field) = cross_field_of_shape(mesh, Features::auto(mesh), &FieldOptions::default())
     else {
