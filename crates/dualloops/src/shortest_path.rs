@@ -107,54 +107,69 @@ impl ShortestPaths {
     }
 
     /// Runs Dijkstra from `sources` (node, starting distance; a source already at that
-    /// distance or closer is skipped). `edges(v, d, relax)` calls `relax(w, length,
-    /// label)` for every edge from `v`, which was settled at distance `d`; lengths must be
-    /// ≥ 0. A node's distance and parent change only on a strict improvement. The search
-    /// stops at the first node settled for which `stop(v, d)` is true, and returns it;
-    /// `None` when it ran out of nodes.
+    /// distance or closer is skipped). `edges(v, d, relax)` calls
+    /// [`relax.reach(w, length, label)`](Relax::reach) for every edge from `v`, which was
+    /// settled at distance `d`; lengths must be ≥ 0. A node's distance and parent change
+    /// only on a strict improvement. The search stops at the first node settled for which
+    /// `stop(v, d)` is true, and returns it; `None` when it ran out of nodes.
     pub(crate) fn run(
         &mut self,
         sources: impl IntoIterator<Item = (u32, f64)>,
-        mut edges: impl FnMut(u32, f64, &mut dyn FnMut(u32, f64, u32)),
+        mut edges: impl FnMut(u32, f64, &mut Relax<'_>),
         mut stop: impl FnMut(u32, f64) -> bool,
     ) -> Option<u32> {
         let ties = self.ties;
-        let (dist, parent, touched, heap) = (
-            &mut self.dist,
-            &mut self.parent,
-            &mut self.touched,
-            &mut self.heap,
-        );
         for (v, d) in sources {
-            if d < dist[v as usize] {
-                if dist[v as usize].is_infinite() {
-                    touched.push(v);
+            if d < self.dist[v as usize] {
+                if self.dist[v as usize].is_infinite() {
+                    self.touched.push(v);
                 }
-                dist[v as usize] = d;
-                heap.push((Reverse(OrdF64(d)), ties.key(v)));
+                self.dist[v as usize] = d;
+                self.heap.push((Reverse(OrdF64(d)), ties.key(v)));
             }
         }
-        while let Some((Reverse(OrdF64(d)), k)) = heap.pop() {
+        while let Some((Reverse(OrdF64(d)), k)) = self.heap.pop() {
             let v = ties.node(k);
-            if d > dist[v as usize] {
+            if d > self.dist[v as usize] {
                 continue; // stale: each node is pushed only on strict improvement
             }
             if stop(v, d) {
                 return Some(v);
             }
-            edges(v, d, &mut |w, length, label| {
-                let nd = d + length;
-                if nd < dist[w as usize] {
-                    if dist[w as usize].is_infinite() {
-                        touched.push(w);
-                    }
-                    dist[w as usize] = nd;
-                    parent[w as usize] = label;
-                    heap.push((Reverse(OrdF64(nd)), ties.key(w)));
-                }
-            });
+            let mut relax = Relax {
+                from: d,
+                paths: self,
+            };
+            edges(v, d, &mut relax);
         }
         None
+    }
+}
+
+/// What a search's neighbour closure reaches the next nodes through
+/// ([`ShortestPaths::run`]): a plain struct rather than a closure, so that each
+/// relaxation inlines into the caller's loop.
+pub(crate) struct Relax<'a> {
+    /// The distance of the node being settled.
+    from: f64,
+    paths: &'a mut ShortestPaths,
+}
+
+impl Relax<'_> {
+    /// Reaches node `w` over an edge of `length` (≥ 0), recording `label` as its parent if
+    /// that improves its distance strictly.
+    #[inline]
+    pub(crate) fn reach(&mut self, w: u32, length: f64, label: u32) {
+        let p = &mut *self.paths;
+        let nd = self.from + length;
+        if nd < p.dist[w as usize] {
+            if p.dist[w as usize].is_infinite() {
+                p.touched.push(w);
+            }
+            p.dist[w as usize] = nd;
+            p.parent[w as usize] = label;
+            p.heap.push((Reverse(OrdF64(nd)), p.ties.key(w)));
+        }
     }
 }
 
@@ -213,7 +228,7 @@ mod tests {
                 sources.iter().copied(),
                 |v, _, relax| {
                     for (j, &(w, l)) in graph[v as usize].iter().enumerate() {
-                        relax(w, l, (v << 8) | j as u32);
+                        relax.reach(w, l, (v << 8) | j as u32);
                     }
                 },
                 |_, _| false,
@@ -255,7 +270,7 @@ mod tests {
                 [(0, 0.0)],
                 |v, _, relax| {
                     for &(w, l) in &graph[v as usize] {
-                        relax(w, l, v);
+                        relax.reach(w, l, v);
                     }
                 },
                 |v, _| v != 0,
@@ -267,9 +282,9 @@ mod tests {
     #[test]
     fn reset_forgets_the_last_run() {
         let mut sp = ShortestPaths::new(3, Ties::SmallestFirst);
-        let edges = |v: u32, _: f64, relax: &mut dyn FnMut(u32, f64, u32)| {
+        let edges = |v: u32, _: f64, relax: &mut Relax<'_>| {
             if v < 2 {
-                relax(v + 1, 1.0, v);
+                relax.reach(v + 1, 1.0, v);
             }
         };
         sp.run([(0, 0.0)], edges, |_, _| false);

@@ -102,7 +102,7 @@ impl Embedder<'_> {
                     let w = mesh.head(h);
                     let length = mesh.edge_length(mesh.edge(h));
                     if vertex_region[w as usize] == r && d + length <= radius {
-                        relax(w, length, v);
+                        relax.reach(w, length, v);
                     }
                 }
             },
@@ -154,7 +154,7 @@ impl Embedder<'_> {
             loop_vertices.map(|v| (v, 0.0)),
             |v, _, relax| {
                 for h in mesh.outgoing(v) {
-                    relax(mesh.head(h), mesh.edge_length(mesh.edge(h)), v);
+                    relax.reach(mesh.head(h), mesh.edge_length(mesh.edge(h)), v);
                 }
             },
             |_, _| false,

@@ -107,7 +107,7 @@ impl Embedder<'_> {
                     {
                         continue;
                     }
-                    relax(w, self.edge_weight[mesh.edge(h) as usize], v);
+                    relax.reach(w, self.edge_weight[mesh.edge(h) as usize], v);
                 }
             },
             |_, _| false,

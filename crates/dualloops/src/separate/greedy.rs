@@ -944,7 +944,7 @@ fn distances_from(mesh: &TriMesh, sources: impl Iterator<Item = u32>) -> Vec<f64
         sources.map(|v| (v, 0.0)),
         |v, _, relax| {
             for h in mesh.outgoing(v) {
-                relax(mesh.head(h), mesh.halfedge_vector(h).length(), h);
+                relax.reach(mesh.head(h), mesh.halfedge_vector(h).length(), h);
             }
         },
         |_, _| false,
@@ -1047,7 +1047,7 @@ fn dual_dijkstra(
                 let Some(t) = mesh.twin(h) else { continue };
                 let g = mesh.face(t);
                 if allowed(g) {
-                    relax(g, weight(h, t), f);
+                    relax.reach(g, weight(h, t), f);
                 }
             }
         },

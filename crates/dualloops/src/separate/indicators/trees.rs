@@ -50,7 +50,7 @@ impl Geometry<'_> {
                     let t = twins[h as usize];
                     if t != NONE {
                         // The parent half-edge: the twin, in the child face.
-                        relax(mesh.face(t), self.step[h as usize], t);
+                        relax.reach(mesh.face(t), self.step[h as usize], t);
                     }
                 }
             },
