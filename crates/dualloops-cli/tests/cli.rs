@@ -637,15 +637,16 @@ fn bench_reports(names: &[&str]) -> Option<Vec<(String, serde_json::Value)>> {
     Some(names.iter().map(|n| n.to_string()).zip(reports).collect())
 }
 
-/// The paper's table (section 7), singularities and patches, on its seven models.
-const PAPER_TABLE: [(&str, u64, u64); 7] = [
-    ("3holes", 16, 20),
-    ("block", 48, 76),
-    ("fertility", 48, 98),
-    ("rockerarm", 30, 115),
-    ("joint", 24, 79),
-    ("elk", 52, 86),
-    ("botijo", 72, 221),
+/// The paper's seven models among the shared meshes (their counts are
+/// [`dualloops::report::PAPER_TABLE`]'s).
+const PAPER_MODELS: [&str; 7] = [
+    "3holes",
+    "block",
+    "fertility",
+    "rockerarm",
+    "joint",
+    "elk",
+    "botijo",
 ];
 
 /// Models whose layouts still have more patches than the paper's, with the most
@@ -658,11 +659,12 @@ const MORE_PATCHES_THAN_THE_PAPER: [(&str, u64); 1] = [("elk", 125)];
 #[test]
 #[ignore = "heavy: the paper's seven models, minutes; run by .ci/run"]
 fn the_papers_table() {
-    let names: Vec<&str> = PAPER_TABLE.iter().map(|r| r.0).collect();
-    let Some(reports) = bench_reports(&names) else {
+    let Some(reports) = bench_reports(&PAPER_MODELS) else {
         return;
     };
-    for ((name, report), (_, singularities, patches)) in reports.iter().zip(PAPER_TABLE) {
+    for (name, report) in &reports {
+        let paper = dualloops::report::paper_model(name).expect("a model of the paper's table");
+        let (singularities, patches) = (paper.singularities as u64, paper.patches as u64);
         let ours_s = report["field"]["singularities"].as_u64().unwrap();
         let ours_p = report["layout"]["patches"].as_u64().unwrap();
         eprintln!(

@@ -22,18 +22,23 @@ fn main() {
     options.min_confidence = num(6, options.min_confidence);
     options.curvature_smoothing = num(7, options.curvature_smoothing);
     let fraction = num(8, dualloops::scale::DEFAULT_SCALE_FRACTION);
+    // The paper's models that are shared meshes.
     let paper = [
-        ("fertility.obj", 48),
-        ("rockerarm.obj", 30),
-        ("botijo.obj", 72),
-        ("3holes.obj", 16),
-        ("block.obj", 48),
-        ("joint.obj", 24),
-        ("elk.obj", 52),
-    ];
+        "fertility",
+        "rockerarm",
+        "botijo",
+        "3holes",
+        "block",
+        "joint",
+        "elk",
+    ]
+    .map(|m| {
+        let row = dualloops::report::paper_model(m).expect("a model of the paper's table");
+        (format!("{m}.obj"), row.singularities)
+    });
     let mut total = 0;
     for (name, expected) in paper {
-        let Ok(loaded) = io::load(&dir.join(name)) else {
+        let Ok(loaded) = io::load(&dir.join(&name)) else {
             eprintln!("{name}: cannot load");
             continue;
         };

@@ -20,20 +20,7 @@ use dualloops::mesh::io::load;
 use dualloops::mesh::shapes;
 use dualloops::optimize::{OptimizeOptions, initial_fidelity, optimize};
 use dualloops::pipeline::{PipelineOptions, loops_and_layout};
-
-/// The paper's table: model, singularities, loops, patches.
-const PAPER: [(&str, usize, usize, usize); 10] = [
-    ("tetrathing", 24, 18, 84),
-    ("fertility", 48, 24, 98),
-    ("block", 48, 20, 76),
-    ("3holes", 16, 12, 20),
-    ("elk", 52, 22, 86),
-    ("joint", 24, 16, 79),
-    ("guy", 40, 18, 168),
-    ("rockerarm", 30, 15, 115),
-    ("botijo", 72, 36, 221),
-    ("lever", 83, 36, 275),
-];
+use dualloops::report::paper_model;
 
 const HEADER: &str = "| model | faces | singularities | loops | patches | valid | corner dev ° initial | corner dev ° optimized | arc turning ° | arc-field dev ° | field s | loops + layout s | optimize s |\n|---|---:|---:|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|";
 
@@ -137,7 +124,7 @@ fn row(name: &str, mesh: &TriMesh) -> String {
             ("failed".into(), "—".into(), "—".into())
         }
     };
-    let paper = PAPER.iter().find(|p| p.0 == name.to_lowercase());
+    let paper = paper_model(name);
     let with_paper = |ours: usize, theirs: Option<usize>| match theirs {
         Some(t) => format!("{ours} ({t})"),
         None => ours.to_string(),
@@ -145,9 +132,9 @@ fn row(name: &str, mesh: &TriMesh) -> String {
     format!(
         "| {name} | {} | {} | {} | {} | {} | {:.1} | {corner} | {turning} | {arc_dev} | {field_s:.2} | {:.2} | {optimize_s:.2} |",
         mesh.n_faces(),
-        with_paper(n_singularities, paper.map(|p| p.1)),
-        with_paper(sep.loops.len(), paper.map(|p| p.2)),
-        with_paper(layout.patches.len(), paper.map(|p| p.3)),
+        with_paper(n_singularities, paper.map(|p| p.singularities)),
+        with_paper(sep.loops.len(), paper.map(|p| p.loops)),
+        with_paper(layout.patches.len(), paper.map(|p| p.patches)),
         layout.checks.valid,
         initial.corner_angle_deviation_deg_mean,
         run.seconds.covering + run.seconds.loops + run.seconds.primal,

@@ -16,6 +16,59 @@ pub const REPORT_VERSION: u32 = 2;
 /// The dihedral angle, in degrees, above which `info` counts an edge as sharp.
 pub const INFO_SHARP_ANGLE_DEG: f64 = 60.0;
 
+/// One row of the paper's table (section 7): the counts of its result on one model.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct PaperModel {
+    /// The model's name, in lower case (the shared meshes' file stems).
+    pub name: &'static str,
+    /// Cross-field singularities.
+    pub singularities: usize,
+    /// Dual loops.
+    pub loops: usize,
+    /// Layout nodes.
+    pub nodes: usize,
+    /// Layout patches.
+    pub patches: usize,
+}
+
+/// The paper's table (section 7), the yardstick of the examples and the heavy tests.
+pub const PAPER_TABLE: [PaperModel; 10] = {
+    const fn row(
+        name: &'static str,
+        singularities: usize,
+        loops: usize,
+        nodes: usize,
+        patches: usize,
+    ) -> PaperModel {
+        PaperModel {
+            name,
+            singularities,
+            loops,
+            nodes,
+            patches,
+        }
+    }
+    [
+        row("tetrathing", 24, 18, 80, 84),
+        row("fertility", 48, 24, 92, 98),
+        row("block", 48, 20, 72, 76),
+        row("3holes", 16, 12, 16, 20),
+        row("elk", 52, 22, 86, 86),
+        row("joint", 24, 16, 77, 79),
+        row("guy", 40, 18, 170, 168),
+        row("rockerarm", 30, 15, 115, 115),
+        row("botijo", 72, 36, 213, 221),
+        row("lever", 83, 36, 269, 275),
+    ]
+};
+
+/// The paper's row for model `name` (case-insensitive), if its table has the model.
+pub fn paper_model(name: &str) -> Option<&'static PaperModel> {
+    PAPER_TABLE
+        .iter()
+        .find(|m| m.name.eq_ignore_ascii_case(name))
+}
+
 /// The whole report. Field names and nesting follow `CONTRACT.md` exactly.
 #[derive(Debug, Clone, Default, Serialize)]
 pub struct Report {
