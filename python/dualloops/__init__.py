@@ -35,6 +35,10 @@ __all__ = [
     "load",
 ]
 
+# A LayoutError from a failed stage has no result; one for an invalid layout gets its
+# own (see `layout`).
+LayoutError.result = None
+
 # The layout's name for arrays in ``report["input"]["path"]`` when none is given.
 _ARRAYS_NAME = "<arrays>"
 

@@ -262,9 +262,7 @@ fn layout<'py>(
     if let Some(e) = edge_length {
         options = options.with_edge_length(e);
     }
-    options
-        .validate()
-        .map_err(|e| value_error(e.to_string()))?;
+    options.validate().map_err(|e| value_error(e.to_string()))?;
     let threads = threads.map(|n| count_of("threads", n)).transpose()?;
     let soup = crate::soup_of(vertices.as_array(), faces.as_array())?;
     let name = name.to_owned();

@@ -23,7 +23,6 @@ use pyo3::exceptions::{PyFileNotFoundError, PyOSError, PyRuntimeError, PyValueEr
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-#[cfg(any())]
 mod layout;
 
 pyo3::create_exception!(
@@ -263,34 +262,16 @@ fn info_path<'py>(py: Python<'py>, path: PathBuf) -> PyResult<Bound<'py, PyDict>
     )
 }
 
-/// A mesh built (validated and repaired) from arrays, with the soup's triangles kept
-/// for [`input_face_map`].
-struct ArrayMesh {
-    mesh: TriMesh,
-    repairs: Repairs,
-    triangles: Vec<[u32; 3]>,
-    n_vertices: usize,
-}
-
 /// Builds the mesh of `vertices` and `faces` with the thread state detached; bad input
 /// is a `ValueError` with the library's message.
 fn array_mesh(
     py: Python<'_>,
     vertices: &PyReadonlyArray2<'_, f64>,
     faces: &PyReadonlyArray2<'_, i64>,
-) -> PyResult<ArrayMesh> {
+) -> PyResult<(TriMesh, Repairs)> {
     let soup = soup_of(vertices.as_array(), faces.as_array())?;
-    let triangles = soup.triangles.clone();
-    let n_vertices = soup.positions.len();
-    let (mesh, repairs) = py
-        .detach(|| TriMesh::from_soup(soup))
-        .map_err(|e| value_error(e.to_string()))?;
-    Ok(ArrayMesh {
-        mesh,
-        repairs,
-        triangles,
-        n_vertices,
-    })
+    py.detach(|| TriMesh::from_soup(soup))
+        .map_err(|e| value_error(e.to_string()))
 }
 
 /// [`info_dict`] of arrays, named `name` in the dict's `path`.
@@ -301,8 +282,8 @@ fn info_arrays<'py>(
     faces: PyReadonlyArray2<'py, i64>,
     name: &str,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let m = array_mesh(py, &vertices, &faces)?;
-    info_dict(py, name, &m.mesh, &m.repairs)
+    let (mesh, repairs) = array_mesh(py, &vertices, &faces)?;
+    info_dict(py, name, &mesh, &repairs)
 }
 
 /// The module `dualloops._dualloops`.
@@ -313,7 +294,6 @@ fn _dualloops(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(load, m)?)?;
     m.add_function(wrap_pyfunction!(info_path, m)?)?;
     m.add_function(wrap_pyfunction!(info_arrays, m)?)?;
-    #[cfg(any())]
     layout::register(m)?;
     Ok(())
 }
