@@ -302,8 +302,8 @@ def layout(
 def layout_trimesh(mesh: Any, **kwargs: Any) -> LayoutResult:
     """:func:`layout` of a ``trimesh.Trimesh`` (its ``vertices`` and ``faces``).
 
-    Keyword arguments are those of :func:`layout`; ``name`` defaults to the mesh's
-    source file name when trimesh knows it. trimesh is imported only here.
+    Keyword arguments are those of :func:`layout`; ``name`` defaults to the path or
+    name of the file trimesh loaded the mesh from, when it knows it. trimesh is imported only here.
     """
     import trimesh  # noqa: F401  (lazily: only this helper needs it)
 
@@ -313,9 +313,13 @@ def layout_trimesh(mesh: Any, **kwargs: Any) -> LayoutResult:
             "(a trimesh.Scene: use scene.to_geometry() or trimesh.load(..., force='mesh'))"
         )
     if "name" not in kwargs:
-        source = getattr(mesh, "metadata", {}).get("file_name")
-        if source:
-            kwargs["name"] = str(source)
+        source = getattr(getattr(mesh, "source", None), "file_path", None)
+        metadata = getattr(mesh, "metadata", None) or {}
+        candidates = (source, *(metadata.get(k) for k in ("file_path", "file_name", "name")))
+        for candidate in candidates:
+            if candidate:
+                kwargs["name"] = str(candidate)
+                break
     return layout(mesh.vertices, mesh.faces, **kwargs)
 
 

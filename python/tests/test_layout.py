@@ -187,6 +187,7 @@ def test_trimesh_helper():
     assert result.report["input"]["genus"] == 1
     assert stable(result.report) == stable(direct.report)
     assert result.patch_of_face.shape == (len(mesh.faces),)
+    assert result.report["input"]["path"] == "<arrays>"
     with pytest.raises(TypeError, match="trimesh.Trimesh"):
         dualloops.layout_trimesh((mesh.vertices, mesh.faces))
 
@@ -197,3 +198,16 @@ def test_result_pickles(rockerarm_default):
     r = pickle.loads(pickle.dumps(rockerarm_default))
     assert r.report == rockerarm_default.report
     assert np.array_equal(r.patch_of_face, rockerarm_default.patch_of_face)
+
+
+def test_trimesh_helper_names_the_file(mesh_path):
+    trimesh = pytest.importorskip("trimesh")
+    path = mesh_path("torus.obj")
+    mesh = trimesh.load(path)
+    result = dualloops.layout_trimesh(mesh, optimize=False)
+    assert result.report["input"]["path"] == str(path)
+    forced = trimesh.load(path, force="mesh")  # keeps only the file's name
+    assert dualloops.layout_trimesh(forced, optimize=False).report["input"]["path"].endswith(
+        "torus.obj"
+    )
+    assert dualloops.layout_trimesh(mesh, optimize=False, name="t").report["input"]["path"] == "t"
