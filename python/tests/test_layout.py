@@ -56,21 +56,23 @@ def test_equals_cli_default(cli, rockerarm, rockerarm_default, tmp_path):
 
 
 def test_equals_cli_with_options(cli, mesh_path, tmp_path):
-    """Not optimized, at a given scale, with a quad mesh and no features, on 3holes."""
+    """Not optimized, at a given scale and α, with extra loops, a quad mesh and no
+    features, on 3holes."""
     path = mesh_path("3holes.obj")
     expected = run_cli(
         cli, path, tmp_path, "--no-optimize", "--scale", "3%", "--features", "off",
-        "--quad-mesh",
+        "--quad-mesh", "--extra-loops", "--alpha", "20",
     )
     v, f = dualloops.load(path)
     result = dualloops.layout(
-        v, f, optimize=False, scale="3%", features="off", quad_mesh=True
+        v, f, optimize=False, scale="3%", features="off", quad_mesh=True,
+        extra_loops=True, alpha=20,
     )
     assert stable(result.report) == stable(expected)
     assert result.patches == expected["layout"]["patches"]
     assert result.quads is not None
     qv, qf = result.quads
-    assert qf.shape == (expected["quad_mesh"]["quads"], 4)
+    assert qf.shape == (expected["quad_mesh"]["faces"], 4)
     assert len(qv) == expected["quad_mesh"]["vertices"]
 
 
@@ -154,6 +156,12 @@ def test_repaired_input_keeps_the_face_numbering(mesh_path):
         [plain.patch_of_face[:10], [-1], plain.patch_of_face[10:], plain.patch_of_face[3:4]]
     )
     assert np.array_equal(repaired.patch_of_face, expected)
+    # A vertex used only by a degenerate face is dropped too (renumbering the rest).
+    n = len(v2)
+    v3 = np.vstack([v2, [[7.0, 7.0, 7.0]]])
+    f3 = np.vstack([[[0, n, n]], f2])
+    again = dualloops.layout(v3, f3, optimize=False)
+    assert np.array_equal(again.patch_of_face, np.concatenate([[-1], expected]))
 
 
 def test_invalid_layout_is_a_layout_error_with_the_result():
@@ -211,3 +219,13 @@ def test_trimesh_helper_names_the_file(mesh_path):
         "torus.obj"
     )
     assert dualloops.layout_trimesh(mesh, optimize=False, name="t").report["input"]["path"] == "t"
+
+
+def test_patch_search_equals_cli(cli, mesh_path, tmp_path):
+    """patches=N (the scale search) as --patches N, on the coarse torus."""
+    path = mesh_path("torus.obj")
+    expected = run_cli(cli, path, tmp_path, "--patches", "12", "--no-optimize")
+    v, f = dualloops.load(path)
+    result = dualloops.layout(v, f, patches=12, optimize=False)
+    assert stable(result.report) == stable(expected)
+    assert result.report["params"]["target_patches"] == 12
