@@ -2,12 +2,13 @@
 
 use std::time::Instant;
 
+use dualloops::Options;
 use dualloops::report::Report;
 
-use crate::cli::{BenchArgs, FeatureChoice};
+use crate::cli::BenchArgs;
 use crate::error::CliError;
 use crate::input;
-use crate::layout::{DEFAULT_ALPHA, optimize_stage, run_stages};
+use crate::layout::layout_surface;
 use crate::output::print_json;
 use crate::progress::Progress;
 
@@ -36,23 +37,15 @@ pub fn run(args: &BenchArgs) -> Result<(), CliError> {
         progress.set_prefix(&format!("{name}: "));
         progress.stage("load");
         let outcome = input::load(Some(path)).and_then(|surface| {
-            surface.require_closed_connected()?;
-            let mut stages = run_stages(
+            // As `dualloops layout` delivers it: optimized.
+            let output = layout_surface(
                 &surface,
-                DEFAULT_ALPHA,
-                FeatureChoice::Auto,
-                None,
-                0,
-                false,
+                &Options::default(),
                 start,
                 &mut progress,
+                &mut |message| eprintln!("warning: {name}: {message}"),
             )?;
-            // As `dualloops layout` delivers it: optimized.
-            progress.stage("optimize");
-            optimize_stage(&mut stages, surface.mesh.n_faces(), start, &mut |message| {
-                eprintln!("warning: {name}: {message}");
-            });
-            Ok((surface, stages.report))
+            Ok((surface, output.report))
         });
         progress.finish();
         let (surface, report) = match outcome {

@@ -3,6 +3,7 @@
 use std::path::PathBuf;
 
 use clap::{Args, Parser, Subcommand};
+use dualloops::facade::{DEFAULT_ALPHA, FeatureChoice, Scale};
 
 /// Coarse quad layouts that follow principal curvature (Dual Loops Meshing).
 ///
@@ -46,7 +47,7 @@ pub struct LayoutArgs {
     #[arg(short, long, default_value = "dualloops-out")]
     pub output: PathBuf,
     /// Anisotropy α ≥ 1 of the loop cost c_α.
-    #[arg(long, default_value_t = crate::layout::DEFAULT_ALPHA, value_parser = parse_alpha)]
+    #[arg(long, default_value_t = DEFAULT_ALPHA, value_parser = parse_alpha)]
     pub alpha: f64,
     /// Sharp features: edges with a dihedral angle above DEG degrees become feature
     /// curves that the field, the loops and the arcs follow; `off` for none. By default
@@ -59,7 +60,7 @@ pub struct LayoutArgs {
     /// percentage of the bounding-box diagonal (e.g. `2%`). Larger gives fewer (or
     /// equal) singularities and patches. Default: 2% of the diagonal.
     #[arg(long, value_name = "S|S%", value_parser = parse_scale, conflicts_with = "patches")]
-    pub scale: Option<ScaleChoice>,
+    pub scale: Option<Scale>,
     /// Aim at about N patches: the scale is searched (each try is a whole layout run, so
     /// this takes several times as long). Exclusive with `--scale`.
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..))]
@@ -124,52 +125,21 @@ pub struct BenchArgs {
     pub json: bool,
 }
 
-/// The `--scale` value.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum ScaleChoice {
-    /// A length in model units.
-    Length(f64),
-    /// A percentage of the bounding-box diagonal.
-    Percent(f64),
-}
-
-impl ScaleChoice {
-    /// The scale in model units on a surface whose bounding-box diagonal is `diagonal`.
-    pub fn on(self, diagonal: f64) -> f64 {
-        match self {
-            ScaleChoice::Length(s) => s,
-            ScaleChoice::Percent(p) => 0.01 * p * diagonal,
-        }
-    }
-}
-
-fn parse_scale(s: &str) -> Result<ScaleChoice, String> {
+fn parse_scale(s: &str) -> Result<Scale, String> {
     let (number, percent) = match s.trim().strip_suffix('%') {
         Some(n) => (n.trim(), true),
         None => (s.trim(), false),
     };
     match number.parse::<f64>() {
         Ok(x) if x.is_finite() && x > 0.0 => Ok(if percent {
-            ScaleChoice::Percent(x)
+            Scale::Percent(x)
         } else {
-            ScaleChoice::Length(x)
+            Scale::Length(x)
         }),
         _ => Err(format!(
             "expected a positive length, or a percentage of the bounding-box diagonal such as `2%`, got {s:?}"
         )),
     }
-}
-
-/// The `--features` value.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum FeatureChoice {
-    /// On at the default angle if the surface has sharp edges
-    /// ([`dualloops::features::Features::auto`]).
-    Auto,
-    /// Features off.
-    Off,
-    /// Edges sharper than this many degrees are features.
-    Angle(f64),
 }
 
 fn parse_features(s: &str) -> Result<FeatureChoice, String> {

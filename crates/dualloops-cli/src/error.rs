@@ -43,6 +43,21 @@ pub enum CliError {
 }
 
 impl CliError {
+    /// The CLI's error for one of the library's pipeline on the surface `name`: a
+    /// surface unfit for the layout is the user's (exit 2), a failed stage is not.
+    pub fn of_layout(name: &str, e: dualloops::Error) -> CliError {
+        match e {
+            dualloops::Error::Surface(source) => CliError::Surface {
+                name: name.to_owned(),
+                source,
+            },
+            e => CliError::Stage {
+                stage: e.stage().unwrap_or("setup"),
+                message: e.message(),
+            },
+        }
+    }
+
     /// The process exit code for this error.
     pub fn exit_code(&self) -> u8 {
         match self {

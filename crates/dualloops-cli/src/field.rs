@@ -2,43 +2,17 @@
 
 use std::time::Instant;
 
-use dualloops::DVec3;
-use dualloops::features::Features;
-use dualloops::field::{CrossField, FieldOptions, cross_field_of_shape};
+use dualloops::facade::FieldOutput;
+use dualloops::field::CrossField;
 use dualloops::mesh::io::ObjWriter;
 use dualloops::preview::{PreviewOptions, Scene, render_png};
-use dualloops::report::{self, FieldReport, INFO_SHARP_ANGLE_DEG, InputReport, Report};
+use dualloops::report::FieldReport;
+use dualloops::{DVec3, Options, Pipeline};
 
 use crate::cli::FieldArgs;
 use crate::error::CliError;
-use crate::input::{self, Surface};
+use crate::input;
 use crate::output::{OutputDir, print_json};
-
-/// A computed cross field and the seconds it took.
-pub struct FieldRun {
-    /// The field (on the possibly refined mesh).
-    pub field: CrossField,
-    /// Seconds spent on curvature and field.
-    pub seconds: f64,
-}
-
-/// Computes the cross field of a surface, following its feature curves `features`.
-pub fn compute(
-    surface: &Surface,
-    features: Features,
-    options: &FieldOptions,
-) -> Result<FieldRun, CliError> {
-    let start = Instant::now();
-    let field =
-        cross_field_of_shape(&surface.mesh, features, options).map_err(|e| CliError::Stage {
-            stage: "field",
-            message: e.to_string(),
-        })?;
-    Ok(FieldRun {
-        field,
-        seconds: start.elapsed().as_secs_f64(),
-    })
-}
 
 /// Writes `singularities.obj` and `preview.png` (and `field.obj` if `with_lines`).
 pub fn write_outputs(
@@ -59,38 +33,20 @@ pub fn write_outputs(
     out.write("preview.png", &png)
 }
 
-/// The report's `input` and `field` sections and timings. Sharp edges are counted at
-/// the feature angle, or at the `info` angle with features off.
-pub fn report(surface: &Surface, run: &FieldRun, start: Instant) -> Report {
-    let mut report = Report::new();
-    let features = run.field.features();
-    let mut input = InputReport::from_mesh(
-        &surface.name,
-        &surface.mesh,
-        features.angle_deg().unwrap_or(INFO_SHARP_ANGLE_DEG),
-    );
-    input.feature_curves = features.angle_deg().map(|_| features.curves().len());
-    report.input = Some(input);
-    report.field = Some(FieldReport::from_field(&run.field));
-    report.timings_s.load = Some(surface.load_seconds);
-    report.timings_s.field = Some(run.seconds);
-    report.timings_s.total = Some(start.elapsed().as_secs_f64());
-    report.peak_memory_bytes = report::peak_memory_bytes();
-    report
-}
-
 /// Runs `dualloops field`.
 pub fn run(args: &FieldArgs) -> Result<(), CliError> {
     let start = Instant::now();
     let surface = input::load(args.input.as_deref())?;
-    let run = compute(
-        &surface,
-        Features::auto(&surface.mesh),
-        &FieldOptions::default(),
-    )?;
+    let FieldOutput {
+        field, mut report, ..
+    } = Pipeline::new(&Options::default())
+        .named(surface.name.as_str())
+        .field(&surface.mesh)
+        .map_err(|e| CliError::of_layout(&surface.name, e))?;
+    report.timings_s.load = Some(surface.load_seconds);
+    report.timings_s.total = Some(start.elapsed().as_secs_f64());
     let out = OutputDir::create(&args.output)?;
-    write_outputs(&out, &run.field, true)?;
-    let report = report(&surface, &run, start);
+    write_outputs(&out, &field, true)?;
     out.write_report(&report)?;
     if args.json {
         print_json(&report)?;

@@ -44,15 +44,3 @@ pub fn load(path: Option<&Path>) -> Result<Surface, CliError> {
         load_seconds: start.elapsed().as_secs_f64(),
     })
 }
-
-impl Surface {
-    /// Checks that the surface is one closed component, as the layout needs.
-    pub fn require_closed_connected(&self) -> Result<(), CliError> {
-        self.mesh
-            .require_closed_connected()
-            .map_err(|source| CliError::Surface {
-                name: self.name.clone(),
-                source,
-            })
-    }
-}

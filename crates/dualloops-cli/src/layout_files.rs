@@ -1,14 +1,10 @@
 //! The files that show a quad layout: `layout.obj`, `patches.ply` and `preview.png`,
 //! built in memory so that a run writes nothing until everything is computed.
 
-use std::borrow::Cow;
-
-use dualloops::DVec3;
+use dualloops::facade::{Delivered, arc_vertices};
 use dualloops::field::CrossField;
 use dualloops::mesh::io::{ObjWriter, PlyWriter};
-use dualloops::optimize::OptimizedLayout;
 use dualloops::preview::{PreviewOptions, Scene, render_png};
-use dualloops::primal::{Layout, NO_PATCH};
 
 use crate::error::CliError;
 use crate::field;
@@ -19,65 +15,6 @@ const UNASSIGNED_COLOUR: [u8; 3] = [90, 90, 90];
 /// Size of the patch palette; patches with this many differently coloured neighbours
 /// get a colour of their own off the palette.
 const PALETTE_SIZE: usize = 12;
-
-/// The layout a run delivers: the combinatorics of `layout`, with the optimized
-/// geometry (paper 5.4) when there is one, else the initial embedding.
-#[derive(Clone, Copy)]
-pub struct Delivered<'a> {
-    /// The layout: its surface, combinatorics and initial embedding.
-    pub layout: &'a Layout,
-    /// Its optimized geometry, if it was optimized.
-    pub optimized: Option<&'a OptimizedLayout>,
-}
-
-impl Delivered<'_> {
-    /// The patch of every triangle of the layout's surface.
-    fn face_patch(&self) -> &[u32] {
-        self.optimized
-            .map_or(&self.layout.face_patch, |o| &o.face_patch)
-    }
-
-    /// The patch of triangle `f`, if it is in one (an id out of range counts as none,
-    /// so that an inconsistent layout still gets its files).
-    fn patch_of(&self, f: usize) -> Option<usize> {
-        self.face_patch()
-            .get(f)
-            .copied()
-            .filter(|&p| p != NO_PATCH)
-            .map(|p| p as usize)
-            .filter(|&p| p < self.layout.patches.len())
-    }
-
-    /// Every arc as a polyline of at least two points.
-    pub fn arc_polylines(&self) -> Cow<'_, [Vec<DVec3>]> {
-        match self.optimized {
-            Some(o) => Cow::Borrowed(&o.arcs),
-            None => Cow::Owned(
-                (0..self.layout.arcs.len())
-                    .map(|a| {
-                        arc_vertices(self.layout, a)
-                            .iter()
-                            .map(|&v| self.layout.mesh.position(v))
-                            .collect()
-                    })
-                    .collect(),
-            ),
-        }
-    }
-
-    /// Where every node lies.
-    pub fn node_positions(&self) -> Vec<DVec3> {
-        match self.optimized {
-            Some(o) => o.nodes.clone(),
-            None => self
-                .layout
-                .nodes
-                .iter()
-                .map(|n| self.layout.mesh.position(n.vertex))
-                .collect(),
-        }
-    }
-}
 
 /// `layout.obj`: the refined surface's triangles grouped `g patch_N` (then
 /// `g unassigned` for triangles in no patch, if any), the arcs as `l` polylines in
@@ -261,22 +198,6 @@ fn faces_by_patch(delivered: Delivered<'_>) -> (Vec<Vec<u32>>, Vec<u32>) {
         }
     }
     (patches, unassigned)
-}
-
-/// The surface vertices of arc `a` as a polyline of at least two vertices: its path, or
-/// the straight connection of its two nodes if the path is too short to draw (so that
-/// `layout.obj` has one `l` per arc whatever the layout).
-fn arc_vertices(layout: &Layout, a: usize) -> Vec<u32> {
-    let arc = &layout.arcs[a];
-    if arc.path.len() >= 2 {
-        return arc.path.clone();
-    }
-    let node = |i: usize| layout.nodes.get(arc.nodes[i] as usize).map(|n| n.vertex);
-    match (node(0), node(1), arc.path.first()) {
-        (Some(u), Some(v), _) => vec![u, v],
-        (_, _, Some(&v)) => vec![v, v],
-        _ => vec![0, 0],
-    }
 }
 
 /// The `i`-th colour of a golden-ratio walk around the hue circle: successive colours

@@ -6,21 +6,16 @@
 //!
 //! `cargo run --release --example layout_table -- [--markdown docs/RESULTS.md] FILE.obj...`
 //!
-//! The options are the CLI's defaults: features `auto`, the default scale, α = 30,
-//! k = 4, the optimization of paper 5.4.
+//! The options are the CLI's defaults ([`Options::default`]): features `auto`, the
+//! default scale, α = 30, k = 4, the optimization of paper 5.4.
 
 use std::fmt::Write as _;
 use std::path::Path;
-use std::time::Instant;
 
-use dualloops::TriMesh;
-use dualloops::features::Features;
-use dualloops::field::{FieldOptions, cross_field_of_shape};
 use dualloops::mesh::io::load;
 use dualloops::mesh::shapes;
-use dualloops::optimize::{OptimizeOptions, initial_fidelity, optimize};
-use dualloops::pipeline::{PipelineOptions, loops_and_layout};
 use dualloops::report::paper_model;
+use dualloops::{Options, TriMesh, layout};
 
 const HEADER: &str = "| model | faces | singularities | loops | patches | valid | corner dev ° initial | corner dev ° optimized | arc turning ° | arc-field dev ° | field s | loops + layout s | optimize s |\n|---|---:|---:|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|";
 
@@ -76,54 +71,46 @@ fn main() {
 
 /// One table row: the whole default pipeline on `mesh`.
 fn row(name: &str, mesh: &TriMesh) -> String {
-    // As the CLI: surfaces with boundary are not supported yet.
+    // Surfaces with boundary are not supported yet: say so in the table.
     if !mesh.is_closed() {
         return format!(
             "| {name} | {} | has a boundary: not supported yet |",
             mesh.n_faces()
         );
     }
-    let start = Instant::now();
-    let Ok(field) = cross_field_of_shape(mesh, Features::auto(mesh), &FieldOptions::default())
-    else {
-        return format!("| {name} | {} | field failed |", mesh.n_faces());
-    };
-    let field_s = start.elapsed().as_secs_f64();
-    let n_singularities = field.singularities().len();
-    let run = match loops_and_layout(field, &PipelineOptions::default(), |_| {}) {
-        Ok(r) => r,
+    let output = match layout(mesh, &Options::default()) {
+        Ok(output) => output,
         Err(e) => {
             return format!(
-                "| {name} | {} | {} failed: {e} |",
+                "| {name} | {} | {} failed: {} |",
                 mesh.n_faces(),
-                e.stage()
+                e.stage().unwrap_or("input"),
+                e.message()
             );
         }
     };
+    let (run, report) = (&output.run, &output.report);
     let (sep, layout) = (&run.separation, &run.layout);
     for p in &layout.checks.problems {
         eprintln!("{name}: {p}");
     }
-    let initial = initial_fidelity(layout);
-    let start = Instant::now();
-    let optimized = optimize(
-        layout,
-        &run.field,
-        mesh.n_faces(),
-        &OptimizeOptions::default(),
-    );
-    let optimize_s = start.elapsed().as_secs_f64();
-    let (corner, turning, arc_dev) = match &optimized {
-        Ok((o, _)) => (
-            format!("{:.1}", o.fidelity.corner_angle_deviation_deg_mean),
-            format!("{:.1}", o.fidelity.arc_turning_deg_mean),
-            format!("{:.1}", o.fidelity.arc_field_deviation_deg_mean),
+    for w in &output.warnings {
+        eprintln!("{name}: {w}");
+    }
+    let n_singularities = report.field.as_ref().map_or(0, |f| f.singularities);
+    let layout_report = report.layout.as_ref();
+    let initial = layout_report.and_then(|l| l.initial).unwrap_or_default();
+    let (corner, turning, arc_dev) = match (&output.optimized, layout_report) {
+        (Some(_), Some(l)) => (
+            format!("{:.1}", l.corner_angle_deviation_deg_mean),
+            format!("{:.1}", l.arc_turning_deg_mean),
+            format!("{:.1}", l.arc_field_deviation_deg_mean),
         ),
-        Err(e) => {
-            eprintln!("{name}: optimization failed: {e}");
-            ("failed".into(), "—".into(), "—".into())
-        }
+        _ => ("failed".into(), "—".into(), "—".into()),
     };
+    let field_s = report.timings_s.field.unwrap_or(0.0);
+    // The optimization's time is booked under `primal`, after the layout's own.
+    let optimize_s = report.timings_s.primal.unwrap_or(0.0) - run.seconds.primal;
     let paper = paper_model(name);
     let with_paper = |ours: usize, theirs: Option<usize>| match theirs {
         Some(t) => format!("{ours} ({t})"),

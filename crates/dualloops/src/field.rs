@@ -155,6 +155,8 @@ pub struct CrossField {
     /// Per half-edge, what the connection adds to the surface's transport angle
     /// (antisymmetric: a half-edge's twin has the negative).
     correction: Vec<f64>,
+    /// Per face, the face of the mesh the field was computed on that it lies in.
+    input_face: Vec<u32>,
 }
 
 impl CrossField {
@@ -208,6 +210,13 @@ impl CrossField {
             .sum::<f64>()
             + 0.0
     }
+    /// The face of the mesh the field was computed on (the input of
+    /// [`cross_field_with_features`]) that face `f` of [`CrossField::mesh`] lies in: `f`
+    /// itself until edges are split or the surface is subdivided, which only ever cut
+    /// faces into smaller ones in their plane.
+    pub fn input_face(&self, f: u32) -> u32 {
+        self.input_face[f as usize]
+    }
     /// How many edges joining two singular vertices were split.
     pub fn edges_split(&self) -> usize {
         self.edges_split
@@ -259,6 +268,7 @@ impl CrossField {
             self.edges_split,
             features,
             correction,
+            per_child(&self.input_face),
         ))
     }
     /// The smallest angle between `dir` (a tangent vector of face `f`) and any of the
@@ -324,16 +334,25 @@ pub fn cross_field_with_features(
     let correction = connection_correction(mesh, sigma, &features);
     let transport = transport_angles(mesh, &frame, &correction);
     let angle = solve_angles(mesh, &frame, &transport, curvature, &features, options)?;
-    let mut field = finish(mesh.clone(), frame, angle, 0, features, correction);
+    let input_face = (0..mesh.n_faces() as u32).collect();
+    let mut field = finish(
+        mesh.clone(),
+        frame,
+        angle,
+        0,
+        features,
+        correction,
+        input_face,
+    );
     // Split edges between singular vertices; a split never creates a new singularity
     // (the new vertex sees the same field on both halves of each face), so this ends.
-    while let Some((mesh, frame, angle, correction, n)) = split_singular_edges(&field) {
+    while let Some((mesh, frame, angle, correction, input_face, n)) = split_singular_edges(&field) {
         let total = field.edges_split + n;
         let features = field
             .features
             .on_refined(&mesh)
             .map_err(|e| FieldError::Subdivide(e.to_string()))?;
-        field = finish(mesh, frame, angle, total, features, correction);
+        field = finish(mesh, frame, angle, total, features, correction, input_face);
     }
     Ok(field)
 }
@@ -652,6 +671,7 @@ fn finish(
     edges_split: usize,
     features: Features,
     correction: Vec<f64>,
+    input_face: Vec<u32>,
 ) -> CrossField {
     let transport = transport_angles(&mesh, &frame, &correction);
     let matching: Vec<u8> = (0..mesh.n_halfedges() as u32)
@@ -687,6 +707,7 @@ fn finish(
         edges_split,
         features,
         correction,
+        input_face,
     }
 }
 
@@ -722,11 +743,12 @@ fn vertex_index_quarters(
 }
 
 /// Splits every edge whose two ends are singular (one per face per round). Returns the
-/// refined mesh with frames and angles carried over, or `None` when there is none.
+/// refined mesh with frames, angles and input faces carried over, or `None` when there
+/// is none.
 #[allow(clippy::type_complexity)]
 fn split_singular_edges(
     field: &CrossField,
-) -> Option<(TriMesh, Vec<DVec3>, Vec<f64>, Vec<f64>, usize)> {
+) -> Option<(TriMesh, Vec<DVec3>, Vec<f64>, Vec<f64>, Vec<u32>, usize)> {
     let mesh = &field.mesh;
     let singular = |v: u32| field.vertex_index[v as usize] != 0;
     let mut face_used = vec![false; mesh.n_faces()];
@@ -753,6 +775,7 @@ fn split_singular_edges(
     let mut frame = field.frame.clone();
     let mut angle = field.angle.clone();
     let mut correction = field.correction.clone();
+    let mut input_face = field.input_face.clone();
     let n = splits.len();
     for halfedges in splits {
         let h = halfedges[0];
@@ -778,11 +801,12 @@ fn split_singular_edges(
             correction.extend_from_slice(&[cx, cn, 0.0]);
             frame.push(frame[f]);
             angle.push(angle[f]);
+            input_face.push(input_face[f]);
         }
     }
     // Midpoint splits keep a valid, consistently oriented mesh.
     let refined = TriMesh::new(positions, triangles).ok()?;
-    Some((refined, frame, angle, correction, n))
+    Some((refined, frame, angle, correction, input_face, n))
 }
 
 #[cfg(test)]

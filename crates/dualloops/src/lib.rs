@@ -26,6 +26,8 @@
 //! * [`extra`]: additional loops that improve the layout's alignment (paper section 6).
 //! * [`pipeline`]: the loop and layout stages together, with the surface subdivided
 //!   when its loops give no valid layout.
+//! * [`facade`]: all of the above in one call, [`layout`], with its [`Options`],
+//!   [`Output`] and one [`Error`](enum@Error).
 //! * [`preview`]: a software-rendered picture of a surface with lines and points.
 //! * [`report`]: the numbers of `report.json`.
 
@@ -37,6 +39,7 @@ pub mod crossing;
 pub mod curvature;
 mod disjoint;
 pub mod extra;
+pub mod facade;
 pub mod features;
 pub mod field;
 pub mod mesh;
@@ -55,5 +58,6 @@ mod shortest_path;
 mod test_rng;
 mod union_find;
 
+pub use facade::{Error, FeatureChoice, Options, Output, Pipeline, Scale, Step, layout};
 pub use glam::DVec3;
 pub use mesh::{MeshError, TriMesh};

@@ -9,6 +9,7 @@ mod broken_inputs;
 mod covering;
 mod crossing;
 mod extra;
+mod facade;
 mod features;
 mod field;
 mod indicators;
