@@ -10,6 +10,8 @@
 //! The computation runs with the Python thread state detached (the GIL released), on a
 //! rayon pool of the requested size or on rayon's global pool.
 
+#![warn(missing_docs)]
+
 use std::collections::HashMap;
 use std::path::PathBuf;
 
