@@ -243,6 +243,24 @@ impl Arrangement {
         self.piece_region[piece as usize]
     }
 
+    /// A vertex of `mesh` (the surface of the arrangement) on region `r`, from its
+    /// smallest piece: a face's first corner, the canonical tail of a gap's edge or a
+    /// vertex cell's vertex. `None` only if there is no region `r`.
+    pub fn region_vertex(&self, mesh: &TriMesh, r: u32) -> Option<u32> {
+        let p = self.piece_region.iter().position(|&x| x == r)? as u32;
+        if p < mesh.n_faces() as u32 {
+            return Some(mesh.triangle(p)[0]);
+        }
+        // Gaps and cells are numbered edge by edge and vertex by vertex, from the bases.
+        let owner = |base: &[u32]| base.partition_point(|&b| b <= p).checked_sub(1);
+        if p < *self.cell_base.first()? {
+            let e = owner(&self.gap_base)? as u32;
+            Some(mesh.tail(mesh.edge_halfedge(e)))
+        } else {
+            owner(&self.cell_base).map(|v| v as u32)
+        }
+    }
+
     /// The regions left and right of loop `loop_id`'s step from vertex `seg` to
     /// `seg + 1` of `path`, seen in the loop's direction.
     fn strand_sides(
@@ -265,7 +283,12 @@ impl Arrangement {
 
     /// Cuts every loop at its intersections into segments, with the regions beside
     /// each, and counts the segments whose two ends (or first edge) disagree.
-    fn build_segments(&mut self, mesh: &TriMesh, loops: &[&[u32]], lengths: &[u32]) {
+    fn build_segments(
+        &mut self,
+        mesh: &TriMesh,
+        loops: &[&[u32]],
+        lengths: &[u32],
+    ) -> Result<(), ArrangeError> {
         // Events along each loop: (position, along, intersection, pass).
         let mut events: Vec<Vec<(u32, f64, u32, u8)>> = vec![Vec::new(); loops.len()];
         for (x, it) in self.details.iter().enumerate() {
@@ -280,9 +303,15 @@ impl Arrangement {
             let path = loops[l];
             list.sort_by(|a, b| a.0.cmp(&b.0).then(a.1.total_cmp(&b.1)));
             if list.is_empty() {
-                let (left, right) = self
-                    .strand_sides(mesh, l as u32, path, 0)
-                    .unwrap_or((u32::MAX, u32::MAX));
+                // The builder checked that the loop's first step is an edge with its strand,
+                // so this finds the regions; an error rather than a missing region id.
+                let (left, right) =
+                    self.strand_sides(mesh, l as u32, path, 0)
+                        .ok_or(ArrangeError::NotAnEdge {
+                            loop_id: l,
+                            index: 0,
+                            next: 1,
+                        })?;
                 segments.push(Segment {
                     loop_id: l as u32,
                     ends: None,
@@ -333,6 +362,7 @@ impl Arrangement {
         }
         self.segment_list = segments;
         self.inconsistent_segments = inconsistent;
+        Ok(())
     }
 
     /// The region of face `f`.
@@ -956,7 +986,7 @@ impl<'a> Builder<'a> {
             inconsistent_segments: 0,
         };
         let loop_lengths: Vec<u32> = self.loops.iter().map(|l| l.len() as u32).collect();
-        arrangement.build_segments(mesh, self.loops, &loop_lengths);
+        arrangement.build_segments(mesh, self.loops, &loop_lengths)?;
         Ok(arrangement)
     }
 }

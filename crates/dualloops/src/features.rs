@@ -264,10 +264,11 @@ impl Features {
     /// singularities do).
     pub fn on_refined(&self, refined: &TriMesh) -> Result<Features, FeatureError> {
         let mut edge = vec![false; refined.n_edges()];
+        let n_coarse = self.degree.len() as u32;
         for (i, curve) in self.curves.iter().enumerate() {
             for (a, b) in curve.segments() {
                 let mut path = Vec::new();
-                if !thread(refined, a, b, &mut path, 0) {
+                if !thread(refined, n_coarse, a, b, &mut path) {
                     return Err(FeatureError::NotARefinement {
                         curve: i,
                         from: a,
@@ -335,32 +336,54 @@ impl Features {
     }
 }
 
-/// Appends to `path` the half-edges from `a` to `b` on `mesh`: the edge between them,
-/// or, recursively, through a vertex on the segment between them.
-fn thread(mesh: &TriMesh, a: u32, b: u32, path: &mut Vec<u32>, depth: u32) -> bool {
+/// Appends to `path` the half-edges from `a` to `b` on `mesh`, a refinement of a surface
+/// on which they are joined by an edge and whose `n_coarse` vertices it keeps: that edge,
+/// or a chain through new vertices (index `n_coarse` or more) on the segment between
+/// them, each further along than the one before; false if there is none.
+///
+/// The chain is searched breadth first, not taken from the nearest vertex on the
+/// segment: where two coarse vertices share a position and a neighbour, the vertices
+/// splitting their edges to it share positions too, and only one leads on to `b`.
+fn thread(mesh: &TriMesh, n_coarse: u32, a: u32, b: u32, path: &mut Vec<u32>) -> bool {
     if let Some(h) = mesh.halfedge_between(a, b) {
         path.push(h);
         return true;
     }
-    if depth > 16 {
-        return false;
-    }
     let (pa, pb) = (mesh.position(a), mesh.position(b));
-    let tolerance = 1e-9 * pa.distance(pb).max(f64::MIN_POSITIVE);
-    let on_segment = |p: DVec3| {
-        let d = pb - pa;
+    let d = pb - pa;
+    let tolerance = 1e-9 * d.length().max(f64::MIN_POSITIVE);
+    // How far along the segment `p` lies, if it lies on it strictly between the ends.
+    let along = |p: DVec3| {
         let t = (p - pa).dot(d) / d.length_squared().max(f64::MIN_POSITIVE);
-        t > 0.0 && t < 1.0 && (pa + d * t).distance(p) <= tolerance
+        (t > 0.0 && t < 1.0 && (pa + d * t).distance(p) <= tolerance).then_some(t)
     };
-    let Some(m) = mesh
-        .one_ring(a)
-        .filter(|&m| on_segment(mesh.position(m)))
-        .min_by(|&x, &y| {
-            let (dx, dy) = (mesh.position(x).distance(pa), mesh.position(y).distance(pa));
-            dx.total_cmp(&dy)
-        })
-    else {
-        return false;
-    };
-    thread(mesh, a, m, path, depth + 1) && thread(mesh, m, b, path, depth + 1)
+    // The chain's vertices found so far: (vertex, along, index of the one before, the
+    // half-edge from it).
+    let mut found: Vec<(u32, f64, usize, u32)> = vec![(a, 0.0, 0, 0)];
+    let mut i = 0;
+    while i < found.len() {
+        let (v, t, _, _) = found[i];
+        for h in mesh.outgoing(v) {
+            let w = mesh.head(h);
+            if w == b {
+                let start = path.len();
+                path.push(h);
+                let mut k = i;
+                while k != 0 {
+                    path.push(found[k].3);
+                    k = found[k].2;
+                }
+                path[start..].reverse();
+                return true;
+            }
+            if w < n_coarse || found.iter().any(|x| x.0 == w) {
+                continue;
+            }
+            if let Some(s) = along(mesh.position(w)).filter(|&s| s > t) {
+                found.push((w, s, i, h));
+            }
+        }
+        i += 1;
+    }
+    false
 }

@@ -69,8 +69,10 @@ pub enum LayoutProblem {
         /// How many (over all patches and sides).
         arcs: usize,
     },
-    /// Regions with triangles but no interior vertex to hold their node.
-    #[error("{regions} regions with triangles have no vertex for their node")]
+    /// Regions with no place for their node: with triangles but no interior vertex, or
+    /// thin with no crossing vertex on their segments. Their nodes sit on a vertex of
+    /// the region's border, for drawing only.
+    #[error("{regions} regions have no vertex for their node")]
     NoNodeVertex {
         /// How many.
         regions: usize,

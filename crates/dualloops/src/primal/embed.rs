@@ -118,6 +118,7 @@ impl Embedder<'_> {
                     .find_map(|&(s, _)| crossing[s as usize])
                     .unwrap_or(NONE);
                 node_vertex[r] = v;
+                no_node += usize::from(v == NONE);
                 for &(s, side) in sides {
                     if let Some(m) = crossing[s as usize] {
                         spokes[s as usize][side as usize] = self.thin_path(r as u32, v, m);
@@ -286,6 +287,15 @@ impl Embedder<'_> {
             })
             .collect();
         let corner_deviation = self.corner_deviation(comb, &node_vertex, &face_patch, &mut dsu);
+        // A node with no place of its own (counted in `no_node`) still sits on its region,
+        // so that an invalid layout can be drawn: a missing vertex would be an index.
+        for (r, v) in node_vertex.iter_mut().enumerate() {
+            if *v == NONE
+                && let Some(w) = arr.region_vertex(mesh, r as u32)
+            {
+                *v = w;
+            }
+        }
         Embedding {
             node_vertex,
             cut: spoke_edge,

@@ -150,7 +150,9 @@ pub enum LayoutError {
 pub struct Node {
     /// Its region in [`Layout::arrangement`].
     pub region: u32,
-    /// Where it sits: a vertex of [`Layout::mesh`].
+    /// Where it sits: a vertex of [`Layout::mesh`] (always one; where its region had no
+    /// place for it, a vertex of the region's border, and the layout has a
+    /// [`LayoutProblem::NoNodeVertex`]).
     pub vertex: u32,
     /// Its valence: the region's number of corners.
     pub valence: u32,

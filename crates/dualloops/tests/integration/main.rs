@@ -21,6 +21,7 @@ mod layout;
 mod loops;
 mod propagation_graph;
 mod quadmesh;
+mod refined_lookups;
 mod separate;
 mod shapes;
 mod trimesh;
