@@ -351,7 +351,11 @@ fn thread(mesh: &TriMesh, n_coarse: u32, a: u32, b: u32, path: &mut Vec<u32>) ->
     }
     let (pa, pb) = (mesh.position(a), mesh.position(b));
     let d = pb - pa;
-    let tolerance = 1e-9 * d.length().max(f64::MIN_POSITIVE);
+    // A split vertex's rounding is relative to its coordinates, not to the segment: on a
+    // segment shorter than ~10⁻⁶ of them (an edge split again and again) the second
+    // term is the larger.
+    let ulps = 8.0 * f64::EPSILON * pa.abs().max(pb.abs()).max_element();
+    let tolerance = (1e-9 * d.length() + ulps).max(f64::MIN_POSITIVE);
     // How far along the segment `p` lies, if it lies on it strictly between the ends.
     let along = |p: DVec3| {
         let t = (p - pa).dot(d) / d.length_squared().max(f64::MIN_POSITIVE);

@@ -7,7 +7,7 @@ use std::collections::HashMap;
 
 use dualloops::facade::{Delivered, arc_vertices};
 use dualloops::features::{FeatureOptions, Features};
-use dualloops::field::{FieldOptions, cross_field};
+use dualloops::field::{FieldOptions, cross_field, cross_field_of_shape};
 use dualloops::mesh::{NONE, TriMesh, shapes};
 use dualloops::primal::{LayoutOptions, LayoutProblem, build_layout};
 use dualloops::propagate::Loop;
@@ -76,6 +76,19 @@ fn ziggurat(n: i32) -> TriMesh {
         for x in lo..hi {
             for y in lo..hi {
                 voxels.push([x, y, z as i32]);
+            }
+        }
+    }
+    voxel_surface(&voxels, n)
+}
+
+/// A plus-shaped prism: a cross of 9 cubes, two layers high.
+fn plus_prism(n: i32) -> TriMesh {
+    let mut voxels = Vec::new();
+    for x in 0..5 {
+        for y in 0..5 {
+            if x == 2 || y == 2 {
+                voxels.extend([[x, y, 0], [x, y, 1]]);
             }
         }
     }
@@ -217,4 +230,24 @@ fn the_pipeline_lays_out_a_creased_surface_with_a_duplicated_position() {
     );
     assert_eq!(delivered.arc_polylines().len(), output.layout().arcs.len());
     output.check().unwrap_or_else(|e| panic!("{e}"));
+}
+
+/// Issue 31: on the plus-shaped prism with a crease vertex (at (3, 5, 2)) moved onto a
+/// vertex diagonally two cells off, (3, 13/3, 5/3), the folded faces make the field
+/// split the edges between singular vertices dozens of times, down to edges 10⁻⁷
+/// long. The split vertices' rounding (relative to their coordinates) then exceeded the
+/// feature transfer's tolerance (relative to the segment's length): the field stage
+/// failed with "feature curve 31: vertices 383 and 572 are not joined on the refined
+/// surface".
+#[test]
+fn feature_curves_follow_edges_split_to_tiny_lengths() {
+    let base = plus_prism(3);
+    let (moved, onto) = (386, 379);
+    assert_eq!(base.position(moved), DVec3::new(3.0, 5.0, 2.0));
+    assert_eq!(base.position(onto), DVec3::new(3.0, 13.0 / 3.0, 5.0 / 3.0));
+    let mesh = with_duplicate(&base, moved, onto).expect("a valid mesh");
+    let field = cross_field_of_shape(&mesh, Features::auto(&mesh), &FieldOptions::default())
+        .unwrap_or_else(|e| panic!("{e}"));
+    assert!(!field.features().is_empty(), "the creases are features");
+    field.subdivided().unwrap_or_else(|e| panic!("{e}"));
 }
