@@ -202,6 +202,7 @@ def layout(
     optimize: bool = True,
     quad_mesh: bool = False,
     edge_length: Optional[float] = None,
+    time_limit: Optional[float] = None,
     threads: Optional[int] = None,
     name: Optional[str] = None,
 ) -> LayoutResult:
@@ -241,6 +242,9 @@ def layout(
     edge_length : float, optional
         The quad mesh's target edge length (implies ``quad_mesh=True``). Default: the
         one giving about half as many quads as the input has triangles.
+    time_limit : float, optional
+        Stop after this many seconds with a ``LayoutError`` that names the stage and
+        what it had done (e.g. the loops added so far). Default: no limit.
     threads : int, optional
         Worker threads (default: all cores). Results do not depend on it.
     name : str, optional
@@ -263,7 +267,12 @@ def layout(
         ``None``.
     """
     v, f = _arrays(vertices, faces)
-    for key, value in (("alpha", alpha), ("scale", scale), ("edge_length", edge_length)):
+    for key, value in (
+        ("alpha", alpha),
+        ("scale", scale),
+        ("edge_length", edge_length),
+        ("time_limit", time_limit),
+    ):
         _check_not_bool(key, value)
     if isinstance(features, (bool, np.bool_)):
         raise ValueError(f'features must be "auto", "off" or an angle, got {features!r}')
@@ -287,6 +296,7 @@ def layout(
         optimize=bool(optimize),
         quad_mesh=bool(quad_mesh),
         edge_length=None if edge_length is None else float(edge_length),
+        time_limit=None if time_limit is None else float(time_limit),
         threads=None if threads is None else int(threads),
         name=_ARRAYS_NAME if name is None else str(name),
     )

@@ -35,6 +35,7 @@ def layout(
     optimize: bool = True,
     quad_mesh: bool = False,
     edge_length: Optional[float] = None,
+    time_limit: Optional[float] = None,
     threads: Optional[int] = None,
     name: str = "<arrays>",
 ) -> Dict[str, Any]: ...

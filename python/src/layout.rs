@@ -227,7 +227,7 @@ fn result_dict<'py>(
 #[pyo3(signature = (
     vertices, faces, *, scale=None, patches=None, alpha=facade::DEFAULT_ALPHA,
     features=None, extra_loops=false, optimize=true, quad_mesh=false, edge_length=None,
-    threads=None, name="<arrays>",
+    time_limit=None, threads=None, name="<arrays>",
 ))]
 #[allow(clippy::too_many_arguments)]
 fn layout<'py>(
@@ -242,6 +242,7 @@ fn layout<'py>(
     optimize: bool,
     quad_mesh: bool,
     edge_length: Option<f64>,
+    time_limit: Option<f64>,
     threads: Option<i64>,
     name: &str,
 ) -> PyResult<Bound<'py, PyDict>> {
@@ -261,6 +262,17 @@ fn layout<'py>(
     }
     if let Some(e) = edge_length {
         options = options.with_edge_length(e);
+    }
+    if let Some(seconds) = time_limit {
+        if !(seconds.is_finite() && seconds > 0.0) {
+            return Err(value_error(format!(
+                "the time limit must be a positive number of seconds, got {seconds}"
+            )));
+        }
+        // A limit too long for a `Duration` is none.
+        if let Ok(limit) = std::time::Duration::try_from_secs_f64(seconds) {
+            options = options.with_time_limit(limit);
+        }
     }
     options.validate().map_err(|e| value_error(e.to_string()))?;
     let threads = threads.map(|n| count_of("threads", n)).transpose()?;

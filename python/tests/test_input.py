@@ -164,6 +164,9 @@ BAD_OPTIONS = {
     "edge length 0": (dict(edge_length=0.0), "edge length must be positive"),
     "threads 0": (dict(threads=0), "threads must be at least 1"),
     "threads negative": (dict(threads=-3), "threads must be at least 1"),
+    "time limit 0": (dict(time_limit=0), "time limit must be a positive"),
+    "time limit NaN": (dict(time_limit=float("nan")), "time limit must be a positive"),
+    "time limit bool": (dict(time_limit=True), "time_limit"),
 }
 
 

@@ -178,6 +178,13 @@ def test_invalid_layout_is_a_layout_error_with_the_result():
     assert result.patch_of_face.shape == (4,)
 
 
+def test_time_limit_stops_with_a_layout_error_naming_the_stage(rockerarm):
+    _, (v, f) = rockerarm
+    with pytest.raises(dualloops.LayoutError, match="stage stopped at the time limit of 0.000001 s") as info:
+        dualloops.layout(v, f, time_limit=1e-6)
+    assert info.value.result is None
+
+
 def test_failed_stage_has_no_result():
     e = dualloops.LayoutError("x")
     assert isinstance(e, RuntimeError)

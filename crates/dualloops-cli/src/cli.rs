@@ -80,6 +80,11 @@ pub struct LayoutArgs {
     /// many quads as the input has triangles).
     #[arg(long, value_parser = parse_positive)]
     pub edge_length: Option<f64>,
+    /// Stop after this many seconds with exit 1 and a message that names the stage
+    /// and what it had done (e.g. the loops added so far); no files are written.
+    /// Default: no limit.
+    #[arg(long, value_name = "SECONDS", value_parser = parse_positive)]
+    pub time_limit: Option<f64>,
     /// Worker threads (default: all cores). Results do not depend on it.
     #[arg(long, value_parser = clap::value_parser!(u16).range(1..))]
     pub threads: Option<u16>,

@@ -32,6 +32,14 @@ pub enum CliError {
         /// Why.
         message: String,
     },
+    /// The time limit passed (exit 1): nothing was written.
+    #[error("the {stage} stage {message}; no files were written")]
+    Stopped {
+        /// The stage it was in.
+        stage: &'static str,
+        /// Why, and what the stage had done.
+        message: String,
+    },
     /// An output file could not be written (exit 1).
     #[error("cannot write {}: {source}", path.display())]
     Output {
@@ -51,6 +59,10 @@ impl CliError {
                 name: name.to_owned(),
                 source,
             },
+            e @ dualloops::Error::Stopped { .. } => CliError::Stopped {
+                stage: e.stage().unwrap_or("setup"),
+                message: e.message(),
+            },
             e => CliError::Stage {
                 stage: e.stage().unwrap_or("setup"),
                 message: e.message(),
@@ -62,7 +74,7 @@ impl CliError {
     pub fn exit_code(&self) -> u8 {
         match self {
             CliError::Input { .. } | CliError::Surface { .. } => 2,
-            CliError::Stage { .. } | CliError::Output { .. } => 1,
+            CliError::Stage { .. } | CliError::Stopped { .. } | CliError::Output { .. } => 1,
         }
     }
 }

@@ -2,7 +2,7 @@
 //! ([`dualloops::facade`]) on the input, and its files.
 
 use std::path::Path;
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 use dualloops::DVec3;
 use dualloops::facade::{Error, Options, Output, Pipeline};
@@ -49,6 +49,13 @@ fn options(args: &LayoutArgs) -> Options {
     if let Some(e) = args.edge_length {
         options.edge_length = Some(e);
     }
+    // A limit too long for a `Duration` is none.
+    if let Some(limit) = args
+        .time_limit
+        .and_then(|s| Duration::try_from_secs_f64(s).ok())
+    {
+        options = options.with_time_limit(limit);
+    }
     options
 }
 
@@ -61,9 +68,11 @@ pub fn layout_surface(
     progress: &mut Progress,
     warn: &mut dyn FnMut(&str),
 ) -> Result<Output, CliError> {
+    let detail = progress.detail();
     let mut output = Pipeline::new(options)
         .named(surface.name.as_str())
         .on_step(|step| progress.stage(step.name()))
+        .on_progress(detail)
         .run(&surface.mesh)
         .map_err(|e| CliError::of_layout(&surface.name, e))?;
     for w in &output.warnings {

@@ -5,6 +5,7 @@
 //! every stage report to it unconditionally.
 
 use std::io::IsTerminal;
+use std::sync::{Arc, Mutex, PoisonError};
 use std::time::{Duration, Instant};
 
 use indicatif::{ProgressBar, ProgressStyle};
@@ -23,6 +24,8 @@ pub struct Progress {
     keep: bool,
     prefix: String,
     running: Option<Running>,
+    /// The running stage's spinner and its line, for [`Progress::detail`].
+    detail: Arc<Mutex<Option<(ProgressBar, String)>>>,
 }
 
 impl Progress {
@@ -33,6 +36,7 @@ impl Progress {
             keep: true,
             prefix: String::new(),
             running: None,
+            detail: Arc::default(),
         }
     }
 
@@ -59,8 +63,10 @@ impl Progress {
         let style = ProgressStyle::with_template("{spinner} {msg} {elapsed}")
             .unwrap_or_else(|_| ProgressStyle::default_spinner());
         bar.set_style(style);
-        bar.set_message(format!("{}{name}", self.prefix));
+        let line = format!("{}{name}", self.prefix);
+        bar.set_message(line.clone());
         bar.enable_steady_tick(Duration::from_millis(100));
+        *lock(&self.detail) = Some((bar.clone(), line));
         self.running = Some(Running {
             bar,
             name: name.to_owned(),
@@ -68,8 +74,20 @@ impl Progress {
         });
     }
 
+    /// What the library reports of the running stage, e.g. `separation: 212 loops
+    /// added, 1930 indicators uncut`, shown after the stage's name on its line.
+    pub fn detail(&self) -> impl FnMut(&dualloops::watch::Progress) + Send + 'static {
+        let detail = Arc::clone(&self.detail);
+        move |p| {
+            if let Some((bar, line)) = lock(&detail).as_ref() {
+                bar.set_message(format!("{line} ({p})"));
+            }
+        }
+    }
+
     /// Ends the running stage, if any: its line keeps the stage's time, or is cleared.
     pub fn finish(&mut self) {
+        *lock(&self.detail) = None;
         let Some(Running { bar, name, start }) = self.running.take() else {
             return;
         };
@@ -96,4 +114,9 @@ impl Drop for Progress {
             running.bar.finish_and_clear();
         }
     }
+}
+
+/// A poisoned lock (a panic while showing progress) still holds a usable bar.
+fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(PoisonError::into_inner)
 }

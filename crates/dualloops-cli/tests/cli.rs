@@ -1036,3 +1036,42 @@ fn bench_goes_on_past_a_bad_mesh() {
     assert_eq!(rows[1].len(), 8, "{table}");
     assert!(stderr(&out).contains("boundary"), "{}", stderr(&out));
 }
+
+#[test]
+fn a_time_limit_exits_1_naming_the_stage_and_leaves_good_files_alone() {
+    let dir = tempfile::tempdir().unwrap();
+    let out_dir = dir.path().join("out");
+    let out = out_dir.to_str().unwrap();
+    let good = dualloops(&["layout", "-o", out, "--no-optimize", "--quiet"]);
+    assert_eq!(good.status.code(), Some(0), "{}", stderr(&good));
+    let before: Vec<(PathBuf, Vec<u8>)> = files_in(&out_dir)
+        .into_iter()
+        .map(|p| (p.clone(), std::fs::read(&p).unwrap()))
+        .collect();
+    assert!(!before.is_empty());
+    let stopped = dualloops(&["layout", "-o", out, "--time-limit", "0.001", "--json"]);
+    let err = stderr(&stopped);
+    assert_eq!(stopped.status.code(), Some(1), "{err}");
+    assert!(err.starts_with("error: the "), "{err}");
+    assert!(
+        err.contains(" stage stopped at the time limit of 0.001 s"),
+        "{err}"
+    );
+    assert!(err.contains("no files were written"), "{err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    assert!(stopped.stdout.is_empty(), "no report on stdout");
+    for (path, bytes) in &before {
+        assert_eq!(&std::fs::read(path).unwrap(), bytes, "{}", path.display());
+    }
+    assert_eq!(files_in(&out_dir).len(), before.len());
+    // Not a number of seconds: bad usage.
+    for bad in ["-1", "0", "nan", "soon"] {
+        let o = dualloops(&["layout", "--time-limit", bad]);
+        assert_eq!(
+            o.status.code(),
+            Some(2),
+            "--time-limit {bad}: {}",
+            stderr(&o)
+        );
+    }
+}

@@ -22,7 +22,7 @@
 //! wrong): [`Output::check`] turns it, or a quad mesh that failed, into an [`Error`](enum@Error).
 
 use std::borrow::Cow;
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 use thiserror::Error;
 
@@ -42,6 +42,7 @@ use crate::report::{
     ParamsReport, QuadMeshReport, Report, peak_memory_bytes,
 };
 use crate::separate::{Separation, SeparationOptions, loop_deviation};
+use crate::watch::{Listener, Progress, Stopped, Watch};
 
 /// The anisotropy α of c_α when not given (paper: 30).
 pub const DEFAULT_ALPHA: f64 = 30.0;
@@ -108,6 +109,10 @@ pub struct Options {
     /// The quad mesh's target edge length. Default: `None`, the one that gives about
     /// half as many quads as the input has triangles ([`default_edge_length`]).
     pub edge_length: Option<f64>,
+    /// Stop with [`Error::Stopped`] once the run has taken this long (counted from the
+    /// start of [`Pipeline::run`], polled between units of work of every stage).
+    /// Default: `None`, no limit.
+    pub time_limit: Option<Duration>,
 }
 
 impl Default for Options {
@@ -122,6 +127,7 @@ impl Default for Options {
             optimize: true,
             quad_mesh: false,
             edge_length: None,
+            time_limit: None,
         }
     }
 }
@@ -167,6 +173,12 @@ impl Options {
         self.quad_mesh = on;
         self
     }
+    /// With a time limit ([`Options::time_limit`]).
+    pub fn with_time_limit(mut self, limit: Duration) -> Self {
+        self.time_limit = Some(limit);
+        self
+    }
+
     /// With a quad mesh of this target edge length (and [`Options::quad_mesh`] on).
     pub fn with_edge_length(mut self, length: f64) -> Self {
         self.edge_length = Some(length);
@@ -269,6 +281,15 @@ pub enum Error {
     /// The quad mesh could not be built.
     #[error("the quad mesh stage failed: {0}")]
     QuadMesh(#[from] QuadMeshError),
+    /// The run's time limit passed, or its watch was cancelled
+    /// ([`Options::time_limit`], [`Pipeline::watch`]): no result.
+    #[error("the {} stage {stopped}", .step.name())]
+    Stopped {
+        /// The step the run was in.
+        step: Step,
+        /// Why, and what the stage had done.
+        stopped: Stopped,
+    },
 }
 
 impl Error {
@@ -281,6 +302,7 @@ impl Error {
             Error::Pipeline(e) => Some(e.stage()),
             Error::InvalidLayout { .. } => Some("layout"),
             Error::QuadMesh(_) => Some("quad mesh"),
+            Error::Stopped { step, .. } => Some(step.name()),
         }
     }
 
@@ -293,6 +315,7 @@ impl Error {
             Error::Pipeline(e) => e.to_string(),
             Error::InvalidLayout { summary } => format!("the layout is not valid: {summary}"),
             Error::QuadMesh(e) => e.to_string(),
+            Error::Stopped { stopped, .. } => stopped.to_string(),
         }
     }
 }
@@ -516,6 +539,10 @@ pub struct Pipeline<'a> {
     options: Options,
     name: String,
     on_step: Box<dyn FnMut(Step) + 'a>,
+    on_progress: Option<Listener>,
+    watch: Watch,
+    /// The step running, for [`Error::Stopped`].
+    step: Step,
 }
 
 impl std::fmt::Debug for Pipeline<'_> {
@@ -523,6 +550,7 @@ impl std::fmt::Debug for Pipeline<'_> {
         f.debug_struct("Pipeline")
             .field("options", &self.options)
             .field("name", &self.name)
+            .field("watch", &self.watch)
             .finish_non_exhaustive()
     }
 }
@@ -534,6 +562,9 @@ impl<'a> Pipeline<'a> {
             options: options.clone(),
             name: String::new(),
             on_step: Box::new(|_| {}),
+            on_progress: None,
+            watch: Watch::new(),
+            step: Step::Field,
         }
     }
 
@@ -551,14 +582,60 @@ impl<'a> Pipeline<'a> {
         self
     }
 
+    /// Calls `on_progress` with what the running step has done so far, e.g. the loops
+    /// the greedy has added and the indicators it has left: often (every loop search),
+    /// so that it should be cheap. Default: nothing.
+    pub fn on_progress(mut self, on_progress: impl FnMut(&Progress) + Send + 'static) -> Self {
+        self.on_progress = Some(Box::new(on_progress));
+        self
+    }
+
+    /// Runs under `watch`, which another thread may [`Watch::cancel`] (the run then
+    /// ends with [`Error::Stopped`]). [`Options::time_limit`], if any, replaces the
+    /// watch's own limit as the run starts. Default: a watch of the pipeline's own.
+    pub fn watch(mut self, watch: Watch) -> Self {
+        self.watch = watch;
+        self
+    }
+
+    /// Starts `step`: tells the callback, and remembers it for [`Error::Stopped`].
+    fn enter(&mut self, step: Step) {
+        self.step = step;
+        (self.on_step)(step);
+    }
+
+    /// Sets the watch up for a run: its time limit from now, its listener.
+    fn start_watch(&mut self) {
+        if let Some(limit) = self.options.time_limit {
+            self.watch.set_time_limit(limit);
+        }
+        if let Some(listener) = self.on_progress.take() {
+            self.watch.on_progress(listener);
+        }
+    }
+
+    /// `result`, unless the watch has stopped the run: then [`Error::Stopped`], whatever
+    /// the stage that saw it made of it (an error, a warning, or a result just in time).
+    fn unless_stopped<T>(&self, result: Result<T, Error>) -> Result<T, Error> {
+        match self.watch.check() {
+            Err(stopped) => Err(Error::Stopped {
+                step: self.step,
+                stopped,
+            }),
+            Ok(()) => result,
+        }
+    }
+
     /// The cross field of `mesh` alone, with the default field options and features
     /// as [`Options::features`] and [`Options::scale`] say.
     pub fn field(mut self, mesh: &TriMesh) -> Result<FieldOutput, Error> {
         self.options.validate()?;
+        self.start_watch();
         let start = Instant::now();
         let features = self.features(mesh);
-        (self.on_step)(Step::Field);
-        let (field, seconds) = field_of(mesh, features, &self.field_options(mesh))?;
+        self.enter(Step::Field);
+        let field = field_of(mesh, features, &self.field_options(mesh));
+        let (field, seconds) = self.unless_stopped(field)?;
         let report = field_report(&self.name, mesh, &field, seconds, start);
         Ok(FieldOutput { field, report })
     }
@@ -567,6 +644,12 @@ impl<'a> Pipeline<'a> {
     pub fn run(mut self, mesh: &TriMesh) -> Result<Output, Error> {
         self.options.validate()?;
         mesh.require_closed_connected()?;
+        self.start_watch();
+        let output = self.run_steps(mesh);
+        self.unless_stopped(output)
+    }
+
+    fn run_steps(&mut self, mesh: &TriMesh) -> Result<Output, Error> {
         let start = Instant::now();
         let mut stages = match self.options.target_patches {
             None => self.stages(mesh, self.options.scale, 0, start)?,
@@ -581,13 +664,16 @@ impl<'a> Pipeline<'a> {
         let input_faces = mesh.n_faces();
         let mut warnings = Vec::new();
         let optimization_quads = if self.options.optimize {
-            (self.on_step)(Step::Optimize);
-            optimize_stage(&mut stages, input_faces, start, &mut warnings)
+            self.enter(Step::Optimize);
+            let quads = optimize_stage(&mut stages, input_faces, start, &self.watch, &mut warnings);
+            // A stopped optimization is no warning but the end of the run.
+            self.unless_stopped(Ok(()))?;
+            quads
         } else {
             None
         };
         let quads = (self.options.quad_mesh && stages.run.layout.checks.valid).then(|| {
-            (self.on_step)(Step::QuadMesh);
+            self.enter(Step::QuadMesh);
             let edge = self.options.edge_length.unwrap_or_else(|| {
                 default_edge_length(&stages.run.layout, input_faces, &QuadMeshOptions::default())
             });
@@ -597,7 +683,7 @@ impl<'a> Pipeline<'a> {
                     quad_report(&mut stages, &quads, Instant::now(), start);
                     Ok(quads)
                 }
-                _ => quad_stage(&mut stages, edge, start),
+                _ => quad_stage(&mut stages, edge, start, &self.watch),
             }
         });
         Ok(Output {
@@ -633,10 +719,11 @@ impl<'a> Pipeline<'a> {
     ) -> Result<Stages, Error> {
         let features = self.features(mesh);
         let feature_angle = features.angle_deg();
-        (self.on_step)(Step::Field);
+        self.enter(Step::Field);
         let field_options = field_options_at(mesh, scale);
         let scale = field_options.scale_on(mesh);
         let (field, field_seconds) = field_of(mesh, features, &field_options)?;
+        self.unless_stopped(Ok(()))?;
         let options = PipelineOptions {
             propagation: PropagationOptions {
                 alpha: self.options.alpha,
@@ -644,6 +731,7 @@ impl<'a> Pipeline<'a> {
             },
             separation: SeparationOptions {
                 min_intersections: min_patches,
+                watch: self.watch.clone(),
                 ..SeparationOptions::default()
             },
             ..PipelineOptions::default()
@@ -658,16 +746,17 @@ impl<'a> Pipeline<'a> {
             target_patches: None,
             optimized: false,
         });
-        let on_step = &mut self.on_step;
+        let (on_step, current) = (&mut self.on_step, &mut self.step);
         let mut run = loops_and_layout(field, &options, |stage| {
-            on_step(match stage {
+            *current = match stage {
                 Stage::Loops => Step::Loops,
                 Stage::Layout => Step::Layout,
                 Stage::Subdivide => Step::Subdivide,
-            });
+            };
+            on_step(*current);
         })?;
         let extra = if self.options.extra_loops {
-            (self.on_step)(Step::ExtraLoops);
+            self.enter(Step::ExtraLoops);
             let t = Instant::now();
             let extra = add_extra_loops(&mut run, &options, &ExtraLoopOptions::default())?;
             run.seconds.loops += t.elapsed().as_secs_f64();
@@ -857,13 +946,15 @@ fn optimize_stage(
     stages: &mut Stages,
     input_faces: usize,
     start: Instant,
+    watch: &Watch,
     warnings: &mut Vec<Warning>,
 ) -> Option<QuadMesh> {
     if !stages.run.layout.checks.valid {
         return None;
     }
     let t = Instant::now();
-    let options = OptimizeOptions::default();
+    let mut options = OptimizeOptions::default();
+    options.quad_mesh.watch = watch.clone();
     let edge = options.edge_length_for(&stages.run.layout, input_faces);
     let outcome = quad_mesh_of_run(
         &mut stages.run,
@@ -908,9 +999,13 @@ fn quad_stage(
     stages: &mut Stages,
     edge_length: f64,
     start: Instant,
+    watch: &Watch,
 ) -> Result<QuadMesh, QuadMeshError> {
     let t = Instant::now();
-    let options = QuadMeshOptions::default();
+    let options = QuadMeshOptions {
+        watch: watch.clone(),
+        ..QuadMeshOptions::default()
+    };
     let quads = if stages.optimized.is_some() {
         quad_mesh(&stages.run.layout, edge_length, &options)?
     } else {

@@ -57,6 +57,7 @@ mod shortest_path;
 #[cfg(test)]
 mod test_rng;
 mod union_find;
+pub mod watch;
 
 pub use facade::{Error, FeatureChoice, Options, Output, Pipeline, Scale, Step, layout};
 pub use glam::DVec3;

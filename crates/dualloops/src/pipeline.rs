@@ -31,6 +31,7 @@ use crate::primal::{CrowdedNode, Layout, LayoutError, LayoutOptions, NO_PATCH, b
 use crate::propagate::{PropagationGraph, PropagationOptions};
 use crate::quadmesh::{QuadMesh, QuadMeshError, QuadMeshOptions, quad_mesh};
 use crate::separate::{SeparateError, Separation, SeparationOptions, separate};
+use crate::watch::Stopped;
 
 /// Options of [`loops_and_layout`].
 #[derive(Debug, Clone)]
@@ -84,13 +85,18 @@ pub enum PipelineError {
     /// The surface could not be subdivided.
     #[error(transparent)]
     Subdivide(#[from] FieldError),
+    /// The watch stopped the stages ([`SeparationOptions::watch`]).
+    #[error(transparent)]
+    Stopped(#[from] Stopped),
 }
 
 impl PipelineError {
     /// The stage that failed: `"loops"` or `"layout"`.
     pub fn stage(&self) -> &'static str {
         match self {
-            PipelineError::Separate(_) | PipelineError::Subdivide(_) => "loops",
+            PipelineError::Separate(_)
+            | PipelineError::Subdivide(_)
+            | PipelineError::Stopped(_) => "loops",
             PipelineError::Layout(_) => "layout",
         }
     }
@@ -132,7 +138,8 @@ pub struct LayoutRun {
 
 /// Runs the loop and layout stages on `field`, subdividing the surface or letting loops
 /// run along each other while the layout is not good (see the module documentation).
-/// `on_stage` is told each stage as it starts.
+/// `on_stage` is told each stage as it starts. The watch of
+/// [`SeparationOptions::watch`] is polled between stages too.
 pub fn loops_and_layout(
     field: CrossField,
     options: &PipelineOptions,
@@ -204,6 +211,8 @@ fn attempt(
     on_stage: &mut impl FnMut(Stage),
     seconds: &mut StageSeconds,
 ) -> Result<LayoutRun, PipelineError> {
+    let watch = &options.separation.watch;
+    watch.check()?;
     on_stage(Stage::Loops);
     let t = Instant::now();
     let covering = Covering::new(&field);
@@ -214,13 +223,19 @@ fn attempt(
         keep_loops_apart: apart,
         ..options.separation.clone()
     };
-    let separation = separate(&field, &covering, &graph, &separation_options)?;
+    watch.check()?;
+    let separation =
+        separate(&field, &covering, &graph, &separation_options).map_err(|e| match e {
+            SeparateError::Stopped(s) => PipelineError::Stopped(s),
+            e => e.into(),
+        })?;
     drop(graph);
     seconds.loops += t.elapsed().as_secs_f64();
     on_stage(Stage::Layout);
     let t = Instant::now();
     let layout = build_layout(&field, &separation.loops, &options.layout)?;
     seconds.primal += t.elapsed().as_secs_f64();
+    watch.check()?;
     Ok(LayoutRun {
         field,
         covering,
@@ -297,6 +312,7 @@ pub fn quad_mesh_of_run(
         return Ok(best.1);
     }
     for crowded_node in [CrowdedNode::Last, CrowdedNode::Widest, CrowdedNode::First] {
+        options.watch.check()?;
         if crowded_node == layout_options.crowded_node {
             continue;
         }
@@ -322,6 +338,8 @@ pub fn quad_mesh_of_run(
             }
         }
     }
+    // A search cut short is no result.
+    options.watch.check()?;
     if let Some(layout) = best.2 {
         run.layout = layout;
     }

@@ -86,6 +86,7 @@ pub fn quad_mesh(
     if !(edge_length.is_finite() && edge_length > 0.0) {
         return Err(QuadMeshError::EdgeLength(edge_length));
     }
+    options.watch.check()?;
     let mesh = &layout.mesh;
     let edge_arcs = EdgeArcs::new(layout);
     let mut patch_faces: Vec<Vec<u32>> = vec![Vec::new(); layout.patches.len()];
@@ -239,7 +240,10 @@ pub fn quad_mesh(
         tutte_patches,
         refused_moves: 0,
     };
+    options.watch.check()?;
     relax::relax(&mut quad, mesh, &slides, options);
+    // A relaxation cut short is no result.
+    options.watch.check()?;
     Ok(quad)
 }
 

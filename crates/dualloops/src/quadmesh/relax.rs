@@ -22,6 +22,7 @@ use super::smooth::{smooth, smooth_free};
 use super::types::{QuadMesh, QuadMeshOptions};
 use super::{disc, foldover, global_smooth, untangle};
 use crate::mesh::TriMesh;
+use crate::watch::{Progress, Watch};
 
 /// The most passes of the variational untangling (charts, then tangent planes).
 const FOLDOVER_PASSES: usize = 3;
@@ -78,7 +79,14 @@ pub(super) fn relax(
     let placed = (quad.positions.clone(), quad.anchors.clone());
     // A recipe's result, and how many corners its local steps left inverted. The
     // variational untangling runs only where those are fewer than `bar`.
-    let run = |quad: &mut QuadMesh, recipe: Recipe, bar: usize| {
+    let watch = &options.watch;
+    let mut passes = 0;
+    let mut run = |quad: &mut QuadMesh, recipe: Recipe, bar: usize| {
+        passes += 1;
+        watch.report(|| Progress {
+            what: "relaxation",
+            counts: vec![(quad.quads.len(), "quads"), (passes, "passes")],
+        });
         quad.positions.clone_from(&placed.0);
         quad.anchors.clone_from(&placed.1);
         quad.refused_moves = 0;
@@ -91,11 +99,14 @@ pub(super) fn relax(
         // Each round frees more vertices around the corners still bad.
         let mut freed = slides.clone();
         for _ in 0..RELEASE_ROUNDS {
+            if watch.is_stopped() {
+                break;
+            }
             release_and_untangle(quad, surface, &mut freed, &stars, options);
         }
         // What the local moves cannot undo, all the vertices around it at once.
         let local = inverted_corners(quad, surface);
-        let result = if options.foldover_rounds > 0 && local.0 < bar {
+        let result = if options.foldover_rounds > 0 && local.0 < bar && !watch.is_stopped() {
             foldover_passes(
                 quad,
                 surface,
@@ -103,6 +114,7 @@ pub(super) fn relax(
                 &stars,
                 options.foldover_rounds,
                 local,
+                watch,
             )
         } else {
             local
@@ -144,6 +156,9 @@ pub(super) fn relax(
         quad.refused_moves,
     );
     for (recipe, bar) in recipes {
+        if watch.is_stopped() {
+            break;
+        }
         let (result, _) = run(quad, recipe, bar);
         if better(result, best) {
             best = result;
@@ -231,9 +246,10 @@ fn foldover_passes(
     stars: &Stars,
     rounds: u32,
     mut count: (usize, f64),
+    watch: &Watch,
 ) -> (usize, f64) {
     for _ in 0..FOLDOVER_PASSES {
-        if count.0 == 0 {
+        if count.0 == 0 || watch.is_stopped() {
             break;
         }
         let before = count.0;

@@ -6,6 +6,8 @@
 use glam::DVec3;
 use thiserror::Error;
 
+use crate::watch::{Stopped, Watch};
+
 /// Options of the quad mesh.
 #[derive(Debug, Clone, PartialEq)]
 pub struct QuadMeshOptions {
@@ -35,6 +37,9 @@ pub struct QuadMeshOptions {
     /// The fewest segments per loop. Default: `1`. (Loops whose arcs would otherwise
     /// give two quad edges between the same two vertices get more.)
     pub min_resolution: u32,
+    /// Polled between the relaxation's passes; the quad mesh reports its passes to it.
+    /// Default: [`Watch::default`], which never stops.
+    pub watch: Watch,
 }
 
 impl Default for QuadMeshOptions {
@@ -46,6 +51,7 @@ impl Default for QuadMeshOptions {
             untangle_sweeps: 200,
             foldover_rounds: 40,
             min_resolution: 1,
+            watch: Watch::default(),
         }
     }
 }
@@ -94,6 +100,9 @@ pub enum QuadMeshError {
     /// The quad mesh would need more vertices than fit in 32-bit indices.
     #[error("the quad mesh would have {0} vertices: use a longer edge length")]
     TooLarge(u64),
+    /// The watch stopped the quad mesh ([`QuadMeshOptions::watch`]).
+    #[error(transparent)]
+    Stopped(#[from] Stopped),
 }
 
 /// A pure quad mesh whose base complex is the layout.

@@ -33,6 +33,7 @@ use crate::propagate::{
 };
 use crate::shortest_path::{ShortestPaths, Ties};
 use crate::union_find::UnionFind;
+use crate::watch::{Progress, Stopped, Watch};
 
 /// Options of the greedy.
 #[derive(Debug, Clone, PartialEq)]
@@ -61,6 +62,9 @@ pub struct SeparationOptions {
     /// intersections (patches), for layouts finer than the singularities need
     /// (`refine`). Default: `0` (none added).
     pub min_intersections: usize,
+    /// Polled between loop searches; the greedy reports its loops and the SIs left
+    /// uncut to it. Default: [`Watch::default`], which never stops.
+    pub watch: Watch,
 }
 
 impl Default for SeparationOptions {
@@ -73,6 +77,7 @@ impl Default for SeparationOptions {
             prune: true,
             swap_trials: 12,
             min_intersections: 0,
+            watch: Watch::default(),
         }
     }
 }
@@ -83,6 +88,9 @@ pub enum SeparateError {
     /// The loops found do not form an arrangement (an internal inconsistency).
     #[error("the loop arrangement is inconsistent: {0}")]
     Arrangement(#[from] ArrangeError),
+    /// The watch stopped the greedy ([`SeparationOptions::watch`]).
+    #[error(transparent)]
+    Stopped(#[from] Stopped),
 }
 
 /// What the greedy did, for the report and the tests.
@@ -169,7 +177,7 @@ pub fn separate(
 ) -> Result<Separation, SeparateError> {
     let mesh = field.mesh();
     let mut greedy = Greedy::new(field, covering, graph, options);
-    greedy.run(options);
+    greedy.run(options)?;
     let mut arrangement = Arrangement::new(mesh, field.singularities(), &greedy.loops)?;
     for _ in 0..options.max_rounds {
         if greedy.loops.len() >= options.max_loops {
@@ -181,7 +189,7 @@ pub fn separate(
         }
         greedy.stats.rounds += 1;
         let before = greedy.loops.len();
-        greedy.run(options);
+        greedy.run(options)?;
         if greedy.loops.len() == before {
             break;
         }
@@ -194,6 +202,7 @@ pub fn separate(
             field.singularities(),
             &mut greedy.loops,
             &mut arrangement,
+            &options.watch,
         )?;
     }
     let mut loops = std::mem::take(&mut greedy.loops);
@@ -422,10 +431,11 @@ impl<'a> Greedy<'a> {
         self.field.mesh()
     }
 
-    /// Greedy steps until no candidate is left.
-    fn run(&mut self, options: &SeparationOptions) {
+    /// Greedy steps until no candidate is left, or the watch stops them.
+    fn run(&mut self, options: &SeparationOptions) -> Result<(), Stopped> {
         while self.loops.len() < options.max_loops {
-            self.fill_candidates();
+            self.progress(&options.watch)?;
+            self.fill_candidates(&options.watch)?;
             // The largest candidate; ties to the earliest computed.
             let Some(best) = (0..self.candidates.len()).max_by(|&a, &b| {
                 let (ca, cb) = (self.candidates[a].lp.cost, self.candidates[b].lp.cost);
@@ -461,10 +471,27 @@ impl<'a> Greedy<'a> {
             self.candidates = kept;
             self.loops.push(c.lp);
         }
+        Ok(())
     }
 
-    /// Computes candidates for uncut SIs that no candidate cuts, longest SI first.
-    fn fill_candidates(&mut self) {
+    /// Reports the loops added and the SIs left uncut to `watch`, and polls it.
+    fn progress(&self, watch: &Watch) -> Result<(), Stopped> {
+        watch.report(|| Progress {
+            what: "separation",
+            counts: vec![
+                (self.loops.len(), "loops added"),
+                (
+                    self.uncut.iter().filter(|&&u| u).count(),
+                    "indicators uncut",
+                ),
+            ],
+        });
+        watch.check()
+    }
+
+    /// Computes candidates for uncut SIs that no candidate cuts, longest SI first
+    /// (polling `watch` before each search).
+    fn fill_candidates(&mut self, watch: &Watch) -> Result<(), Stopped> {
         let n = self.sis.len();
         let mut covered = vec![false; n];
         for c in &self.candidates {
@@ -485,6 +512,7 @@ impl<'a> Greedy<'a> {
             if covered[i as usize] {
                 continue;
             }
+            watch.check()?;
             match self.candidate(i as usize) {
                 Some(lp) => {
                     let cut = LoopCut::new(self.mesh(), self.covering, &lp);
@@ -507,6 +535,7 @@ impl<'a> Greedy<'a> {
                 None => self.hopeless[i as usize] = true,
             }
         }
+        Ok(())
     }
 
     /// The candidate of SI `i`: the cheapest minimal loop through one of its vertices,
@@ -754,12 +783,14 @@ fn prune(
     singularities: &[crate::field::Singularity],
     loops: &mut Vec<Loop>,
     arrangement: &mut Arrangement,
+    watch: &Watch,
 ) -> Result<usize, SeparateError> {
     let mut removed = 0;
     loop {
         let now = shortfall(arrangement);
         let mut dropped = None;
         for i in most_crossed_first(arrangement, loops.len()) {
+            watch.check()?;
             let without = Arrangement::new(mesh, singularities, &all_but(loops, i))?;
             let after = shortfall(&without);
             if after.0 <= now.0 && after.1 <= now.1 && after.2 <= now.2 {
@@ -824,14 +855,20 @@ fn swap(
                     break;
                 }
                 let before = greedy.loops.len();
-                greedy.run(options);
+                greedy.run(options)?;
                 if greedy.loops.len() == before {
                     break;
                 }
                 trial = Arrangement::new(mesh, field.singularities(), &greedy.loops)?;
             }
             let mut new_loops = greedy.loops;
-            prune(mesh, field.singularities(), &mut new_loops, &mut trial)?;
+            prune(
+                mesh,
+                field.singularities(),
+                &mut new_loops,
+                &mut trial,
+                &options.watch,
+            )?;
             let after = shortfall(&trial);
             if after.0 <= now.0
                 && after.1 <= now.1
@@ -877,6 +914,7 @@ fn refine(
     let mut scratch = SearchScratch::default();
     let budget = REFINE_TRIES_PER_PATCH * options.min_intersections.max(1);
     while arrangement.intersections() < options.min_intersections && tried.len() < budget {
+        options.watch.check()?;
         let sources = loops
             .iter()
             .flat_map(|l| l.vertices.iter().copied())

@@ -24,4 +24,5 @@ mod quadmesh;
 mod refined_lookups;
 mod separate;
 mod shapes;
+mod time_limit;
 mod trimesh;
