@@ -551,7 +551,10 @@ def sorted_entries(manifest):
 
 
 def run_corpus(binary: str, out: Path, limit: float, only=None):
-    manifest = json.loads((out / "MANIFEST.json").read_text())["meshes"]
+    # Smallest first: the quick answers come before the long runs.
+    manifest = sorted(
+        json.loads((out / "MANIFEST.json").read_text())["meshes"], key=lambda m: m["faces"]
+    )
     help_text = subprocess.run([binary, "layout", "--help"], capture_output=True, text=True).stdout
     has_limit = "--time-limit" in help_text
     say(f"{binary}: --time-limit {'supported' if has_limit else 'absent: a wall-clock timeout'}")
