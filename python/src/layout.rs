@@ -4,7 +4,7 @@
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::time::Instant;
 
-use dualloops::facade::{self, FeatureChoice, Options, Output, Pipeline, Scale};
+use dualloops::facade::{self, FeatureChoice, Options, Output, ParseError, Pipeline, Scale};
 use dualloops::primal::NO_PATCH;
 use numpy::PyReadonlyArray2;
 use pyo3::prelude::*;
@@ -27,20 +27,9 @@ pub enum ScaleArg {
 fn scale_of(arg: &ScaleArg) -> PyResult<Scale> {
     match arg {
         ScaleArg::Number(x) => Ok(Scale::Length(*x)),
-        ScaleArg::Text(s) => {
-            let (number, percent) = match s.trim().strip_suffix('%') {
-                Some(n) => (n.trim(), true),
-                None => (s.trim(), false),
-            };
-            match number.parse::<f64>() {
-                Ok(x) if percent => Ok(Scale::Percent(x)),
-                Ok(x) => Ok(Scale::Length(x)),
-                Err(_) => Err(value_error(format!(
-                    "scale must be a positive length, or a percentage of the bounding-box \
-                     diagonal such as \"2%\", got {s:?}"
-                ))),
-            }
-        }
+        ScaleArg::Text(s) => s
+            .parse()
+            .map_err(|e: ParseError| value_error(e.to_string())),
     }
 }
 
@@ -58,18 +47,9 @@ pub enum FeaturesArg {
 fn features_of(arg: &FeaturesArg) -> PyResult<FeatureChoice> {
     match arg {
         FeaturesArg::Angle(deg) => Ok(FeatureChoice::Angle(*deg)),
-        FeaturesArg::Text(s) if s.eq_ignore_ascii_case("auto") => Ok(FeatureChoice::Auto),
-        FeaturesArg::Text(s) if s.eq_ignore_ascii_case("off") => Ok(FeatureChoice::Off),
         FeaturesArg::Text(s) => s
-            .trim()
-            .parse::<f64>()
-            .map(FeatureChoice::Angle)
-            .map_err(|_| {
-                value_error(format!(
-                    "features must be \"auto\", \"off\" or an angle in degrees between 0 and \
-                     180, got {s:?}"
-                ))
-            }),
+            .parse()
+            .map_err(|e: ParseError| value_error(e.to_string())),
     }
 }
 

@@ -154,7 +154,7 @@ BAD_OPTIONS = {
     "alpha NaN": (dict(alpha=float("nan")), "alpha"),
     "alpha bool": (dict(alpha=True), "alpha"),
     "scale 0": (dict(scale=0.0), "scale must be positive"),
-    "scale negative percent": (dict(scale="-2%"), "scale must be positive"),
+    "scale negative percent": (dict(scale="-2%"), "scale must be a positive length"),
     "scale text": (dict(scale="big"), "scale must be"),
     "scale and patches": (dict(scale="2%", patches=10), "exclude each other"),
     "patches 0": (dict(patches=0), "patches must be at least 1"),

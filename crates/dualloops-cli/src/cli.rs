@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 
 use clap::{Args, Parser, Subcommand};
-use dualloops::facade::{DEFAULT_ALPHA, FeatureChoice, Scale};
+use dualloops::facade::{DEFAULT_ALPHA, FeatureChoice, ParseError, Scale};
 
 /// Coarse quad layouts that follow principal curvature (Dual Loops Meshing).
 ///
@@ -76,8 +76,8 @@ pub struct LayoutArgs {
     /// Also refine the layout into a quad mesh (quads.obj).
     #[arg(long)]
     pub quad_mesh: bool,
-    /// Target edge length of the quad mesh (default: the one that gives about half as
-    /// many quads as the input has triangles).
+    /// Target edge length of the quad mesh; implies `--quad-mesh` (default: the one
+    /// that gives about half as many quads as the input has triangles).
     #[arg(long, value_parser = parse_positive)]
     pub edge_length: Option<f64>,
     /// Stop after this many seconds with exit 1 and a message that names the stage
@@ -131,35 +131,11 @@ pub struct BenchArgs {
 }
 
 fn parse_scale(s: &str) -> Result<Scale, String> {
-    let (number, percent) = match s.trim().strip_suffix('%') {
-        Some(n) => (n.trim(), true),
-        None => (s.trim(), false),
-    };
-    match number.parse::<f64>() {
-        Ok(x) if x.is_finite() && x > 0.0 => Ok(if percent {
-            Scale::Percent(x)
-        } else {
-            Scale::Length(x)
-        }),
-        _ => Err(format!(
-            "expected a positive length, or a percentage of the bounding-box diagonal such as `2%`, got {s:?}"
-        )),
-    }
+    s.parse().map_err(|e: ParseError| e.to_string())
 }
 
 fn parse_features(s: &str) -> Result<FeatureChoice, String> {
-    if s.eq_ignore_ascii_case("off") {
-        return Ok(FeatureChoice::Off);
-    }
-    if s.eq_ignore_ascii_case("auto") {
-        return Ok(FeatureChoice::Auto);
-    }
-    match s.parse::<f64>() {
-        Ok(deg) if deg > 0.0 && deg < 180.0 => Ok(FeatureChoice::Angle(deg)),
-        _ => Err(format!(
-            "expected an angle in degrees between 0 and 180, or `off`, got {s:?}"
-        )),
-    }
+    s.parse().map_err(|e: ParseError| e.to_string())
 }
 
 fn parse_alpha(s: &str) -> Result<f64, String> {

@@ -47,7 +47,7 @@ fn options(args: &LayoutArgs) -> Options {
         options = options.with_target_patches(n as usize);
     }
     if let Some(e) = args.edge_length {
-        options.edge_length = Some(e);
+        options = options.with_edge_length(e);
     }
     // A limit too long for a `Duration` is none.
     if let Some(limit) = args

@@ -1075,3 +1075,23 @@ fn a_time_limit_exits_1_naming_the_stage_and_leaves_good_files_alone() {
         );
     }
 }
+
+#[test]
+fn an_edge_length_alone_asks_for_the_quad_mesh() {
+    let dir = tempfile::tempdir().unwrap();
+    let out_dir = dir.path().join("out");
+    let o = dualloops(&[
+        "layout",
+        "-o",
+        out_dir.to_str().unwrap(),
+        "--no-optimize",
+        "--edge-length",
+        "0.1",
+        "--quiet",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(out_dir.join("quads.obj").is_file());
+    let report: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out_dir.join("report.json")).unwrap()).unwrap();
+    assert!(report["quad_mesh"]["faces"].as_u64().is_some_and(|n| n > 0));
+}

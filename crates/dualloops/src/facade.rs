@@ -71,6 +71,60 @@ pub enum Scale {
     Percent(f64),
 }
 
+/// A [`Scale`] or [`FeatureChoice`] written as text could not be read.
+#[derive(Debug, Clone, PartialEq, Eq, Error)]
+#[error("{what} must be {expected}, got {text:?}")]
+pub struct ParseError {
+    what: &'static str,
+    expected: &'static str,
+    text: String,
+}
+
+/// `"0.05"` in model units, or `"2%"` of the bounding-box diagonal; positive.
+impl std::str::FromStr for Scale {
+    type Err = ParseError;
+
+    fn from_str(s: &str) -> Result<Scale, ParseError> {
+        let (number, percent) = match s.trim().strip_suffix('%') {
+            Some(n) => (n.trim(), true),
+            None => (s.trim(), false),
+        };
+        match number.parse::<f64>() {
+            Ok(x) if x.is_finite() && x > 0.0 && percent => Ok(Scale::Percent(x)),
+            Ok(x) if x.is_finite() && x > 0.0 => Ok(Scale::Length(x)),
+            _ => Err(ParseError {
+                what: "the scale",
+                expected: "a positive length, or a percentage of the bounding-box diagonal \
+                           such as `2%`",
+                text: s.to_owned(),
+            }),
+        }
+    }
+}
+
+/// `"auto"`, `"off"` (any case), or an angle in degrees in (0, 180) such as `"60"`.
+impl std::str::FromStr for FeatureChoice {
+    type Err = ParseError;
+
+    fn from_str(s: &str) -> Result<FeatureChoice, ParseError> {
+        let t = s.trim();
+        if t.eq_ignore_ascii_case("auto") {
+            return Ok(FeatureChoice::Auto);
+        }
+        if t.eq_ignore_ascii_case("off") {
+            return Ok(FeatureChoice::Off);
+        }
+        match t.parse::<f64>() {
+            Ok(deg) if deg > 0.0 && deg < 180.0 => Ok(FeatureChoice::Angle(deg)),
+            _ => Err(ParseError {
+                what: "features",
+                expected: "`auto`, `off` or an angle in degrees between 0 and 180",
+                text: s.to_owned(),
+            }),
+        }
+    }
+}
+
 impl Scale {
     /// The scale in model units on a surface whose bounding-box diagonal is `diagonal`.
     pub fn on(self, diagonal: f64) -> f64 {
