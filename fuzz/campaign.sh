@@ -7,6 +7,8 @@
 set -u
 cd "$(dirname "$0")"
 mkdir -p logs corpus_run
+[ -n "${SKIP_BUILD:-}" ] || cargo +nightly fuzz build -O || exit 1
+bin=${CARGO_TARGET_DIR:-target}/x86_64-unknown-linux-gnu/release
 targets=("$@")
 [ ${#targets[@]} -eq 0 ] && targets=(obj off ply stl pipeline_tiny)
 for t in "${targets[@]}"; do
@@ -16,12 +18,14 @@ for t in "${targets[@]}"; do
     esac
     r=RUNS_$t; s=SECONDS_$t
     runs=${!r:-$runs}; secs=${!s:-$secs}
-    mkdir -p "corpus_run/$t"
+    mkdir -p "corpus_run/$t" "artifacts/$t"
     echo "$(date -u +%FT%TZ) $t: runs=$runs max_total_time=$secs max_len=$len timeout=$timeout"
     start=$(date +%s)
-    RAYON_NUM_THREADS=1 cargo +nightly fuzz run -O "$t" "corpus_run/$t" "corpus/$t" -- \
+    # The binary of `cargo +nightly fuzz build -O`, run directly: `cargo fuzz run` would
+    # first wait for the target folder's lock while another cargo command holds it.
+    RAYON_NUM_THREADS=1 "$bin/$t" -artifact_prefix="$PWD/artifacts/$t/" "corpus_run/$t" "corpus/$t" \
         -jobs=1 -workers=1 -runs="$runs" -max_total_time="$secs" -max_len="$len" \
-        -timeout="$timeout" "${mem[@]}" -print_final_stats=1 > "logs/$t.cargo.log" 2>&1
+        -timeout="$timeout" "${mem[@]}" -print_final_stats=1 > "logs/$t.out.log" 2>&1
     rc=$?
     # With -jobs, libFuzzer writes the job's output to fuzz-0.log in the working folder.
     [ -f fuzz-0.log ] && mv fuzz-0.log "logs/$t.log"

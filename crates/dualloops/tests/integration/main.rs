@@ -14,6 +14,7 @@ mod features;
 mod field;
 mod indicators;
 mod io_fuzz;
+mod io_hostile_headers;
 mod io_roundtrip;
 mod io_shared_meshes;
 mod io_tobj_diff;
