@@ -12,6 +12,7 @@ mod extra;
 mod facade;
 mod features;
 mod field;
+mod fuzz_regressions;
 mod indicators;
 mod io_fuzz;
 mod io_hostile_headers;
