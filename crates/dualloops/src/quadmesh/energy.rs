@@ -7,7 +7,7 @@
 use argmin::core::{CostFunction, Error, Executor, Gradient, State};
 use argmin::solver::linesearch::MoreThuenteLineSearch;
 use argmin::solver::quasinewton::LBFGS;
-use std::cell::RefCell;
+use std::cell::{Cell, RefCell};
 
 use glam::DVec3;
 
@@ -18,6 +18,13 @@ use crate::mesh::TriMesh;
 
 /// L-BFGS's memory: how many past steps shape its model of the Hessian.
 const MEMORY: usize = 7;
+
+/// Most energy evaluations per L-BFGS iteration of [`Corners::minimise`], on average,
+/// before it gives up. A step needs one or two, its line search a few more; argmin runs
+/// the line search without a bound of its own, and where the energy is nearly flat or
+/// rises in every direction it tries (tiny folded regions, found by fuzzing) it would
+/// never end.
+const EVALUATIONS_PER_ITERATION: u64 = 64;
 
 /// The weight θ of the area term against the shape term.
 const THETA: f64 = 1.0 / 128.0;
@@ -169,6 +176,7 @@ impl Corners {
         let problem = Cached {
             corners: self,
             last: RefCell::new(None),
+            budget: Cell::new(EVALUATIONS_PER_ITERATION.saturating_mul(iterations.max(1))),
         };
         let result = Executor::new(problem, solver)
             .configure(|state| state.param(vec![0.0; self.n_params]).max_iters(iterations))
@@ -271,6 +279,24 @@ impl Corners {
 struct Cached<'a> {
     corners: &'a Corners,
     last: RefCell<Option<(Vec<f64>, Vec<f64>)>>,
+    /// Evaluations left ([`EVALUATIONS_PER_ITERATION`]): at zero, an error ends the run.
+    budget: Cell<u64>,
+}
+
+impl Cached<'_> {
+    /// Takes one evaluation from the budget, or fails when none is left.
+    fn spend(&self) -> Result<(), Error> {
+        match self.budget.get().checked_sub(1) {
+            Some(left) => {
+                self.budget.set(left);
+                Ok(())
+            }
+            None => Err(argmin::core::ArgminError::ConditionViolated {
+                text: "the energy was evaluated too often".to_owned(),
+            }
+            .into()),
+        }
+    }
 }
 
 impl CostFunction for Cached<'_> {
@@ -278,6 +304,7 @@ impl CostFunction for Cached<'_> {
     type Output = f64;
 
     fn cost(&self, x: &Self::Param) -> Result<f64, Error> {
+        self.spend()?;
         let mut g = Vec::new();
         let e = self.corners.energy(x, Some(&mut g));
         *self.last.borrow_mut() = Some((x.clone(), g));
@@ -295,6 +322,7 @@ impl Gradient for Cached<'_> {
         {
             return Ok(g.clone());
         }
+        self.spend()?;
         let mut g = Vec::new();
         self.corners.energy(x, Some(&mut g));
         Ok(g)

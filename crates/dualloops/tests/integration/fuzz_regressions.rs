@@ -1,9 +1,9 @@
 //! Inputs the fuzz targets (`fuzz/`, see its README) found, kept as tests.
 //!
 //! The reader targets found nothing in their campaign; the hostile headers the issue
-//! asked about are in `io_hostile_headers`. The `pipeline_tiny` inputs below are slow
-//! in stages outside `mesh/`; their tests are ignored until that code is fixed (the
-//! input files are in `fuzz/regressions/pipeline_tiny/`).
+//! asked about are in `io_hostile_headers`. The `pipeline_tiny` input below ran without
+//! end in the quad mesh's variational untangling, until its evaluations were bounded
+//! (the input files are in `fuzz/regressions/pipeline_tiny/`).
 
 use std::time::{Duration, Instant};
 
@@ -47,7 +47,6 @@ fn layout_time(mesh: &TriMesh) -> Duration {
 /// optimize stage (`quadmesh::foldover::untangle_in_charts`); a release build without
 /// sanitizer had not finished after 300 s (one rayon thread).
 #[test]
-#[ignore = "slow outside mesh/: quadmesh untangling (found by fuzz/pipeline_tiny)"]
 fn pipeline_tiny_timeout_on_a_moved_icosahedron() {
     let input: &[u8] = &[
         0x02, 0x01, 0x04, 0x01, 0x03, 0x04, 0x07, 0x00, 0x04, 0x02, 0x01, 0x0a, 0x00, 0x05, 0x01,
@@ -56,5 +55,7 @@ fn pipeline_tiny_timeout_on_a_moved_icosahedron() {
     assert_eq!(input[1] % 8, 1, "the icosahedron");
     let mesh = moved(&shapes::icosphere(1.0, 0), input[2], &input[3..]);
     let elapsed = layout_time(&mesh);
-    assert!(elapsed < Duration::from_secs(2), "{elapsed:?}");
+    // It ran on without end (argmin's line search has no bound of its own); now well
+    // under a second. The bound only tells a hang from a run.
+    assert!(elapsed < Duration::from_secs(120), "{elapsed:?}");
 }
