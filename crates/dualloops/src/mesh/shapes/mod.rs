@@ -24,12 +24,14 @@
 //! ring), the dependent length is clamped too, as documented per function.
 
 mod boxes;
+mod from_bytes;
 mod sphere;
 mod subdivision;
 mod sweep;
 mod torus;
 
 pub use boxes::{MAX_BOX_RESOLUTION, capped_cylinder, rounded_box, sharp_box};
+pub use from_bytes::tiny_from_bytes;
 pub use sphere::{
     MAX_GEODESIC_FREQUENCY, MAX_ICOSPHERE_SUBDIVISIONS, ellipsoid, geodesic_sphere, icosphere,
 };
