@@ -432,14 +432,7 @@ fn a_node_of_valence_one_makes_the_layout_invalid() {
     }
     let singular: Vec<u32> = field.singularities().iter().map(|s| s.vertex).collect();
     assert!(path.iter().all(|v| !singular.contains(v)));
-    let figure_eight = dualloops::propagate::Loop {
-        sheets: vec![0; path.len()],
-        graph_edges: Vec::new(),
-        corners: Vec::new(),
-        start: (path[0], 0),
-        cost: 0.0,
-        vertices: path,
-    };
+    let figure_eight = crate::common::bare_loop(path);
     let layout = build_layout(&field, &[figure_eight], &LayoutOptions::default()).unwrap();
     let one: Vec<_> = layout.nodes.iter().filter(|n| n.valence == 1).collect();
     assert_eq!(one.len(), 2, "the two lobes: {:?}", layout.nodes);

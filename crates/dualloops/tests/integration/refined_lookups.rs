@@ -10,8 +10,9 @@ use dualloops::features::{FeatureOptions, Features};
 use dualloops::field::{FieldOptions, cross_field, cross_field_of_shape};
 use dualloops::mesh::{NONE, TriMesh, shapes};
 use dualloops::primal::{LayoutOptions, LayoutProblem, build_layout};
-use dualloops::propagate::Loop;
 use dualloops::{DVec3, Options, layout};
+
+use crate::common::bare_loop;
 
 /// The boundary of a union of unit cubes (`voxels`, face-connected, no two meeting
 /// only at an edge or a corner), each square face a grid of `n` × `n` cells split
@@ -101,18 +102,6 @@ fn with_duplicate(mesh: &TriMesh, moved: u32, onto: u32) -> Option<TriMesh> {
     let mut positions = mesh.positions().to_vec();
     positions[moved as usize] = positions[onto as usize];
     TriMesh::new(positions, mesh.triangles().to_vec()).ok()
-}
-
-/// A bare loop along the vertex path `vertices`.
-fn bare_loop(vertices: Vec<u32>) -> Loop {
-    Loop {
-        sheets: vec![0; vertices.len()],
-        graph_edges: Vec::new(),
-        corners: Vec::new(),
-        start: (vertices[0], 0),
-        cost: 0.0,
-        vertices,
-    }
 }
 
 /// A loop round one triangle leaves that triangle's region without an interior vertex

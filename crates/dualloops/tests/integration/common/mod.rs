@@ -177,3 +177,16 @@ pub const OCTAHEDRON_FACES: [[u32; 3]; 8] = [
     [0, 3, 5],
 ];
 pub mod quads;
+
+/// A loop along the closed vertex path `vertices` on sheet 0, with no graph edges or
+/// corners: for tests where only its path matters.
+pub fn bare_loop(vertices: Vec<u32>) -> Loop {
+    Loop {
+        sheets: vec![0; vertices.len()],
+        graph_edges: Vec::new(),
+        corners: Vec::new(),
+        start: (vertices[0], 0),
+        cost: 0.0,
+        vertices,
+    }
+}
