@@ -60,15 +60,6 @@ fn time_limit_s() -> u64 {
     }
 }
 
-/// Whether this build's `layout` takes `--time-limit`.
-fn has_time_limit() -> bool {
-    let out = Command::new(env!("CARGO_BIN_EXE_dualloops"))
-        .args(["layout", "--help"])
-        .output()
-        .expect("the binary runs");
-    String::from_utf8_lossy(&out.stdout).contains("--time-limit")
-}
-
 /// How one run ended: its status, or `None` when it was killed at `deadline`.
 struct Run {
     status: Option<ExitStatus>,
@@ -77,9 +68,9 @@ struct Run {
     stderr: String,
 }
 
-/// Runs `dualloops layout MESH` with stdout and stderr in files (no pipe to fill up
-/// while waiting), killed at `deadline`.
-fn run_layout(mesh: &Path, work: &Path, limit: Option<u64>, deadline: Duration) -> Run {
+/// Runs `dualloops layout MESH --time-limit LIMIT` with stdout and stderr in files (no
+/// pipe to fill up while waiting), killed at `deadline`.
+fn run_layout(mesh: &Path, work: &Path, limit: u64, deadline: Duration) -> Run {
     let stem = mesh.file_stem().unwrap().to_string_lossy().into_owned();
     let (out_path, err_path) = (
         work.join(format!("{stem}.stdout")),
@@ -90,14 +81,11 @@ fn run_layout(mesh: &Path, work: &Path, limit: Option<u64>, deadline: Duration) 
         .arg(mesh)
         .arg("-o")
         .arg(work.join(&stem))
-        .args(["--json", "--quiet"])
+        .args(["--json", "--quiet", "--time-limit", &limit.to_string()])
         .current_dir(work)
         .stdin(Stdio::null())
         .stdout(File::create(&out_path).unwrap())
         .stderr(File::create(&err_path).unwrap());
-    if let Some(s) = limit {
-        cmd.args(["--time-limit", &s.to_string()]);
-    }
     let start = Instant::now();
     let mut child = cmd.spawn().expect("the binary runs");
     let status = loop {
@@ -160,6 +148,9 @@ fn judge(run: &Run) -> (String, Option<String>) {
                 Some(format!("a panic: {first}"))
             } else if !first.starts_with("error: ") || err.lines().count() != 1 {
                 Some(format!("not a one-line message: {err:?}"))
+            } else if code == 1 && !first.contains(" stage ") {
+                // Exit 1 is a stage that failed or stopped: the message must say which.
+                Some(format!("the message names no stage: {first}"))
             } else {
                 None
             };
@@ -173,10 +164,9 @@ fn judge(run: &Run) -> (String, Option<String>) {
 }
 
 /// Heavy tier: on every corpus mesh the CLI either makes a valid layout (exit 0), or
-/// says in one line why not (exit 1 or 2): never a panic. Each run has
-/// `DUALLOOPS_CORPUS_TIME_LIMIT` seconds (600 by default): the CLI's own
-/// `--time-limit` where it has one (and then one that overruns it by more than
-/// [`GRACE_S`] fails), else a wall-clock timeout, reported and not failed.
+/// says in one line why not (exit 1 naming the stage, or exit 2 for a refused input):
+/// never a panic. Each run has `--time-limit` `DUALLOOPS_CORPUS_TIME_LIMIT` seconds
+/// (600 by default); one still running [`GRACE_S`] seconds past it fails.
 #[test]
 #[ignore = "heavy: a layout run on each mesh of $DUALLOOPS_CORPUS, minutes"]
 fn the_corpus() {
@@ -184,41 +174,27 @@ fn the_corpus() {
         return;
     };
     let limit = time_limit_s();
-    let cli_limit = has_time_limit().then_some(limit);
-    let deadline = Duration::from_secs(limit + if cli_limit.is_some() { GRACE_S } else { 0 });
+    let deadline = Duration::from_secs(limit + GRACE_S);
     eprintln!(
-        "corpus: {} meshes, {limit} s each ({})",
-        meshes.len(),
-        if cli_limit.is_some() {
-            "--time-limit"
-        } else {
-            "wall-clock timeout: this build has no --time-limit"
-        }
+        "corpus: {} meshes, --time-limit {limit} s each",
+        meshes.len()
     );
     let work = tempfile::tempdir().unwrap();
     let mut failures = Vec::new();
-    let mut timeouts = Vec::new();
     for mesh in &meshes {
         let name = mesh.file_name().unwrap().to_string_lossy().into_owned();
-        let run = run_layout(mesh, work.path(), cli_limit, deadline);
+        let run = run_layout(mesh, work.path(), limit, deadline);
         let (line, problem) = judge(&run);
         let mark = if problem.is_some() { "FAIL" } else { "ok  " };
         eprintln!("{mark} {name:28} {:7.1} s  {line}", run.seconds);
         if run.status.is_none() {
-            if cli_limit.is_some() {
-                failures.push(format!(
-                    "{name}: still running {GRACE_S} s past its --time-limit"
-                ));
-            } else {
-                timeouts.push(name.clone());
-            }
+            failures.push(format!(
+                "{name}: still running {GRACE_S} s past its --time-limit"
+            ));
         }
         if let Some(p) = problem {
             failures.push(format!("{name}: {p}"));
         }
-    }
-    if !timeouts.is_empty() {
-        eprintln!("timed out (not a failure without --time-limit): {timeouts:?}");
     }
     assert!(
         failures.is_empty(),
