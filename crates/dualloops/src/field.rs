@@ -120,7 +120,22 @@ pub enum FieldError {
     /// Subdividing the surface failed (a bug: a valid mesh always splits).
     #[error("subdividing the surface failed: {0}")]
     Subdivide(String),
+    /// Singularities stay on neighbouring vertices: splitting the edges between them
+    /// made new singularities (the field turns by about 45° across such an edge), or
+    /// took more than [`MAX_SPLIT_ROUNDS`] rounds.
+    #[error(
+        "singularities stay on neighbouring vertices after {splits} edge splits (the field \
+         turns by about 45° across the edges between them; a finer or smoother mesh helps)"
+    )]
+    AdjacentSingularities {
+        /// The edges split so far.
+        splits: usize,
+    },
 }
+
+/// Most rounds of splitting the edges between singular vertices (one split per face per
+/// round, so chains of neighbouring singularities take a few).
+pub const MAX_SPLIT_ROUNDS: usize = 16;
 
 /// A singular vertex of the cross field.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -344,15 +359,27 @@ pub fn cross_field_with_features(
         correction,
         input_face,
     );
-    // Split edges between singular vertices; a split never creates a new singularity
-    // (the new vertex sees the same field on both halves of each face), so this ends.
+    // Split edges between singular vertices. The new vertex sees the same field on both
+    // halves of each face, so a split moves no singularity and makes none, and this ends
+    // within a few rounds (one split per face per round). Except where the field turns by
+    // half a quarter turn (45°) across the edge: the two crossings of the split edge
+    // around the new vertex then round apart, the new vertex is singular too, next to
+    // the others, and splitting would go on without end (a fuzzed box found it).
+    let mut rounds = 0;
     while let Some((mesh, frame, angle, correction, input_face, n)) = split_singular_edges(&field) {
+        rounds += 1;
+        let before = field.singularities.len();
         let total = field.edges_split + n;
         let features = field
             .features
             .on_refined(&mesh)
             .map_err(|e| FieldError::Subdivide(e.to_string()))?;
         field = finish(mesh, frame, angle, total, features, correction, input_face);
+        if field.singularities.len() > before || rounds > MAX_SPLIT_ROUNDS {
+            return Err(FieldError::AdjacentSingularities {
+                splits: field.edges_split,
+            });
+        }
     }
     Ok(field)
 }

@@ -6,17 +6,31 @@
 //! untangling (argmin's line search has no bound of its own) until its energy
 //! evaluations were bounded; they are replayed here as the fuzz target builds them
 //! ([`shapes::tiny_from_bytes`]).
+//!
+//! The `layout_tiny` input, kept in `fuzz/regressions/layout_tiny/`, is a moved 48-face
+//! box on which the field's splitting of edges between neighbouring singularities never
+//! ended (each split made a new singularity next to the old ones, and the mesh grew
+//! without bound: over 10 GB in 300 s).
 
 use std::path::PathBuf;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
+use dualloops::field::FieldError;
 use dualloops::mesh::shapes;
-use dualloops::{Error, Options, TriMesh, layout};
+use dualloops::{Error, Options, Pipeline, TriMesh, layout};
+
+use crate::common::Rng;
 
 /// The kept inputs of the fuzz target `pipeline_tiny`.
 fn pipeline_tiny_inputs() -> Vec<(String, Vec<u8>)> {
-    let dir =
-        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../fuzz/regressions/pipeline_tiny");
+    kept_inputs("pipeline_tiny")
+}
+
+/// The inputs kept in `fuzz/regressions/<target>/`, by name.
+fn kept_inputs(target: &str) -> Vec<(String, Vec<u8>)> {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../fuzz/regressions")
+        .join(target);
     let mut inputs: Vec<(String, Vec<u8>)> = std::fs::read_dir(&dir)
         .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
         .map(|e| {
@@ -70,4 +84,85 @@ fn the_moved_icosahedron_is_one_of_them() {
         .expect("the icosahedron's input");
     let soup = shapes::tiny_from_bytes(bytes).expect("a soup");
     assert_eq!(soup.triangles.len(), 20);
+}
+
+/// The mesh the pipeline targets build from `bytes`, if any.
+fn tiny_mesh(bytes: &[u8]) -> Option<TriMesh> {
+    let soup = shapes::tiny_from_bytes(bytes)?;
+    TriMesh::from_soup(soup).ok().map(|(mesh, _)| mesh)
+}
+
+/// The moved box of `layout_tiny`: the field stage ends at once, with the error that
+/// says why (its singularities cannot be kept off each other's edges), where it grew
+/// the mesh without end before.
+#[test]
+fn the_field_ends_on_the_kept_layout_tiny_input() {
+    let inputs = kept_inputs("layout_tiny");
+    assert!(!inputs.is_empty());
+    for (name, bytes) in &inputs {
+        let mesh = tiny_mesh(bytes).expect("the input makes a valid mesh");
+        let start = Instant::now();
+        let result = layout(&mesh, &Options::default().with_optimize(false));
+        eprintln!(
+            "{name}: {} faces, {:.2} s: {}",
+            mesh.n_faces(),
+            start.elapsed().as_secs_f64(),
+            match &result {
+                Ok(o) => format!("{} patches", o.layout().patches.len()),
+                Err(e) => e.to_string(),
+            }
+        );
+        assert!(
+            matches!(
+                result,
+                Err(Error::Field(FieldError::AdjacentSingularities { .. }))
+            ),
+            "{name}: {:?}",
+            result.err()
+        );
+    }
+}
+
+/// On tiny meshes made from random bytes (as the fuzz targets make them), the field
+/// either has no two singularities on one edge (what the loops and the arrangement
+/// assume) or is the error that says they could not be split apart: never a field that
+/// breaks the assumption, and never a run that does not end.
+#[test]
+fn no_field_leaves_singularities_on_one_edge() {
+    let mut rng = Rng(31);
+    let (mut fields, mut refused) = (0, 0);
+    for case in 0..400 {
+        let len = 8 + rng.below(120);
+        let mut bytes: Vec<u8> = (0..len).map(|_| rng.below(256) as u8).collect();
+        // Half of them on the built-in shapes (even first byte), where fields are found.
+        if case % 2 == 0 {
+            bytes[0] &= !1;
+        }
+        let Some(mesh) = tiny_mesh(&bytes) else {
+            continue;
+        };
+        match Pipeline::new(&Options::default()).field(&mesh) {
+            Ok(out) => {
+                let field = &out.field;
+                let m = field.mesh();
+                let singular: Vec<bool> = field
+                    .vertex_index_quarters()
+                    .iter()
+                    .map(|&q| q != 0)
+                    .collect();
+                for e in 0..m.n_edges() as u32 {
+                    let [a, b] = m.edge_vertices(e);
+                    assert!(
+                        !(singular[a as usize] && singular[b as usize]),
+                        "case {case} ({bytes:?}): singular vertices {a} and {b} share an edge"
+                    );
+                }
+                fields += 1;
+            }
+            Err(Error::Field(FieldError::AdjacentSingularities { .. })) => refused += 1,
+            Err(_) => {}
+        }
+    }
+    eprintln!("{fields} fields, {refused} refused for neighbouring singularities");
+    assert!(fields >= 100, "only {fields} fields");
 }
