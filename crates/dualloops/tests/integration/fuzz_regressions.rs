@@ -7,10 +7,10 @@
 //! evaluations were bounded; they are replayed here as the fuzz target builds them
 //! ([`shapes::tiny_from_bytes`]).
 //!
-//! The `layout_tiny` input, kept in `fuzz/regressions/layout_tiny/`, is a moved 48-face
-//! box on which the field's splitting of edges between neighbouring singularities never
-//! ended (each split made a new singularity next to the old ones, and the mesh grew
-//! without bound: over 10 GB in 300 s).
+//! The `layout_tiny` inputs, kept in `fuzz/regressions/layout_tiny/`, are moved boxes
+//! (48 and 12 faces) on which the field's splitting of edges between neighbouring
+//! singularities never ended (each split made a new singularity next to the old ones,
+//! and the mesh grew without bound: over 10 GB in 300 s).
 
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
@@ -92,7 +92,7 @@ fn tiny_mesh(bytes: &[u8]) -> Option<TriMesh> {
     TriMesh::from_soup(soup).ok().map(|(mesh, _)| mesh)
 }
 
-/// The moved box of `layout_tiny`: the field stage ends at once, with the error that
+/// The moved boxes of `layout_tiny`: the field stage ends at once, with the error that
 /// says why (its singularities cannot be kept off each other's edges), where it grew
 /// the mesh without end before.
 #[test]
