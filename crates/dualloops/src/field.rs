@@ -125,7 +125,7 @@ pub enum FieldError {
     /// took more than [`MAX_SPLIT_ROUNDS`] rounds.
     #[error(
         "singularities stay on neighbouring vertices after {splits} edge splits (the field \
-         turns by about 45° across the edges between them; a finer or smoother mesh helps)"
+         turns by about 45° across the edges between them)"
     )]
     AdjacentSingularities {
         /// The edges split so far.
