@@ -20,7 +20,9 @@ targets=("$@")
 [ ${#targets[@]} -eq 0 ] && targets=(obj off ply stl layout_tiny pipeline_tiny)
 for t in "${targets[@]}"; do
     case $t in
-        layout_tiny | pipeline_tiny) runs=100000 secs=1200 len=1024 timeout=10 mem=(-rss_limit_mb=2048) ;;
+        # 30 s: a tiny layout that takes a few seconds in a release build takes four
+        # times that under the instrumentation; a hang still stops the campaign.
+        layout_tiny | pipeline_tiny) runs=100000 secs=1200 len=1024 timeout=30 mem=(-rss_limit_mb=2048) ;;
         *) runs=10000000 secs=600 len=2048 timeout=2 mem=(-rss_limit_mb=1024 -malloc_limit_mb=256) ;;
     esac
     r=RUNS_$t; s=SECONDS_$t

@@ -7,10 +7,13 @@
 //! evaluations were bounded; they are replayed here as the fuzz target builds them
 //! ([`shapes::tiny_from_bytes`]).
 //!
-//! The `layout_tiny` inputs, kept in `fuzz/regressions/layout_tiny/`, are moved boxes
-//! (48 and 12 faces) on which the field's splitting of edges between neighbouring
+//! Of the `layout_tiny` inputs, kept in `fuzz/regressions/layout_tiny/`, two are moved
+//! boxes (48 and 12 faces) on which the field's splitting of edges between neighbouring
 //! singularities never ended (each split made a new singularity next to the old ones,
-//! and the mesh grew without bound: over 10 GB in 300 s).
+//! and the mesh grew without bound: over 10 GB in 300 s). The third, a moved 180-face
+//! shape, is only slow: three attempts (kept apart, subdivided, then along each other)
+//! take a few seconds in a release build, over the campaign's first timeout of 10 s
+//! under AddressSanitizer.
 
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
@@ -92,17 +95,25 @@ fn tiny_mesh(bytes: &[u8]) -> Option<TriMesh> {
     TriMesh::from_soup(soup).ok().map(|(mesh, _)| mesh)
 }
 
-/// The moved boxes of `layout_tiny`: the field stage ends at once, with the error that
-/// says why (its singularities cannot be kept off each other's edges), where it grew
-/// the mesh without end before.
+/// Every kept `layout_tiny` input ends (under a limit that only tells a hang from a
+/// run), and the moved boxes end at once in the field stage, with the error that says
+/// why (their singularities cannot be kept off each other's edges), where they grew the
+/// mesh without end before.
 #[test]
-fn the_field_ends_on_the_kept_layout_tiny_input() {
+fn the_layout_ends_on_every_kept_layout_tiny_input() {
     let inputs = kept_inputs("layout_tiny");
-    assert!(!inputs.is_empty());
+    assert!(inputs.len() >= 3, "{} inputs", inputs.len());
+    let options = Options::default()
+        .with_optimize(false)
+        .with_time_limit(Duration::from_secs(120));
+    let boxes = [
+        "timeout-55a22bf06e91ab1d2e047ac45fa41f32b1a645a8",
+        "timeout-5db63e1ab22f10b4b98d3087205b5a6793039f67",
+    ];
     for (name, bytes) in &inputs {
         let mesh = tiny_mesh(bytes).expect("the input makes a valid mesh");
         let start = Instant::now();
-        let result = layout(&mesh, &Options::default().with_optimize(false));
+        let result = layout(&mesh, &options);
         eprintln!(
             "{name}: {} faces, {:.2} s: {}",
             mesh.n_faces(),
@@ -113,13 +124,19 @@ fn the_field_ends_on_the_kept_layout_tiny_input() {
             }
         );
         assert!(
-            matches!(
-                result,
-                Err(Error::Field(FieldError::AdjacentSingularities { .. }))
-            ),
-            "{name}: {:?}",
-            result.err()
+            !matches!(result, Err(Error::Stopped { .. })),
+            "{name} ran on"
         );
+        if boxes.contains(&name.as_str()) {
+            assert!(
+                matches!(
+                    result,
+                    Err(Error::Field(FieldError::AdjacentSingularities { .. }))
+                ),
+                "{name}: {:?}",
+                result.err()
+            );
+        }
     }
 }
 
