@@ -10,10 +10,10 @@
 //! Of the `layout_tiny` inputs, kept in `fuzz/regressions/layout_tiny/`, two are moved
 //! boxes (48 and 12 faces) on which the field's splitting of edges between neighbouring
 //! singularities never ended (each split made a new singularity next to the old ones,
-//! and the mesh grew without bound: over 10 GB in 300 s). The third, a moved 180-face
-//! shape, is only slow: three attempts (kept apart, subdivided, then along each other)
-//! take a few seconds in a release build, over the campaign's first timeout of 10 s
-//! under AddressSanitizer.
+//! and the mesh grew without bound: over 10 GB in 300 s). The others (moved shapes of
+//! 96 and 180 faces) are only slow: up to three attempts (kept apart, subdivided, then
+//! along each other) take one to a few seconds in a release build, and exceeded the
+//! campaign's timeout under AddressSanitizer on a loaded machine.
 
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
@@ -102,7 +102,7 @@ fn tiny_mesh(bytes: &[u8]) -> Option<TriMesh> {
 #[test]
 fn the_layout_ends_on_every_kept_layout_tiny_input() {
     let inputs = kept_inputs("layout_tiny");
-    assert!(inputs.len() >= 3, "{} inputs", inputs.len());
+    assert!(inputs.len() >= 4, "{} inputs", inputs.len());
     let options = Options::default()
         .with_optimize(false)
         .with_time_limit(Duration::from_secs(120));
