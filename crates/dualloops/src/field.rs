@@ -121,8 +121,9 @@ pub enum FieldError {
     #[error("subdividing the surface failed: {0}")]
     Subdivide(String),
     /// Singularities stay on neighbouring vertices: splitting the edges between them
-    /// made new singularities (the field turns by about 45° across such an edge), or
-    /// took more than [`MAX_SPLIT_ROUNDS`] rounds.
+    /// kept making new ones (the field turns by about 45° across such an edge), beyond
+    /// one split per input face (at least [`MIN_SPLIT_BUDGET`]) or [`MAX_SPLIT_ROUNDS`]
+    /// rounds.
     #[error(
         "singularities stay on neighbouring vertices after {splits} edge splits (the field \
          turns by about 45° across the edges between them)"
@@ -134,8 +135,12 @@ pub enum FieldError {
 }
 
 /// Most rounds of splitting the edges between singular vertices (one split per face per
-/// round, so chains of neighbouring singularities take a few).
-pub const MAX_SPLIT_ROUNDS: usize = 16;
+/// round, so chains of neighbouring singularities take a few, folded faces dozens).
+pub const MAX_SPLIT_ROUNDS: usize = 256;
+
+/// The fewest edge splits allowed between singular vertices, whatever the face count:
+/// a 12-face cube has a singularity at every vertex.
+pub const MIN_SPLIT_BUDGET: usize = 64;
 
 /// A singular vertex of the cross field.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -360,25 +365,24 @@ pub fn cross_field_with_features(
         input_face,
     );
     // Split edges between singular vertices. The new vertex sees the same field on both
-    // halves of each face, so a split moves no singularity and makes none, and this ends
-    // within a few rounds (one split per face per round). Except where the field turns by
-    // half a quarter turn (45°) across the edge: the two crossings of the split edge
-    // around the new vertex then round apart, the new vertex is singular too, next to
-    // the others, and splitting would go on without end (a fuzzed box found it).
+    // halves of each face, so a split moves no singularity and usually makes none, and
+    // this ends within a few rounds (one split per face per round). Except where the
+    // field turns by half a quarter turn (45°) across the edge: the two crossings of the
+    // split edge around the new vertex may round apart, and the new vertex is singular
+    // too, next to the others. On folded faces that still ends, after dozens of rounds;
+    // on a fuzzed box the splits doubled every round without end. Hence a budget.
+    let budget = mesh.n_faces().max(MIN_SPLIT_BUDGET);
     let mut rounds = 0;
     while let Some((mesh, frame, angle, correction, input_face, n)) = split_singular_edges(&field) {
         rounds += 1;
-        let before = field.singularities.len();
         let total = field.edges_split + n;
         let features = field
             .features
             .on_refined(&mesh)
             .map_err(|e| FieldError::Subdivide(e.to_string()))?;
         field = finish(mesh, frame, angle, total, features, correction, input_face);
-        if field.singularities.len() > before || rounds > MAX_SPLIT_ROUNDS {
-            return Err(FieldError::AdjacentSingularities {
-                splits: field.edges_split,
-            });
+        if total > budget || rounds > MAX_SPLIT_ROUNDS {
+            return Err(FieldError::AdjacentSingularities { splits: total });
         }
     }
     Ok(field)
