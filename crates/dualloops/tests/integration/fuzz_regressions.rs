@@ -20,7 +20,7 @@ use std::time::{Duration, Instant};
 
 use dualloops::field::FieldError;
 use dualloops::mesh::shapes;
-use dualloops::{Error, Options, Pipeline, TriMesh, layout};
+use dualloops::{Error, Options, Output, Pipeline, TriMesh, layout};
 
 use crate::common::Rng;
 
@@ -56,23 +56,9 @@ fn the_pipeline_ends_on_every_kept_pipeline_tiny_input() {
     // The limit only tells a hang from a run (each takes about a second at most).
     let options = Options::default().with_time_limit(Duration::from_secs(120));
     for (name, bytes) in &inputs {
-        let soup = shapes::tiny_from_bytes(bytes).expect("each input makes a soup");
-        let Ok((mesh, _)) = TriMesh::from_soup(soup) else {
-            continue;
-        };
-        let result = layout(&mesh, &options);
-        eprintln!(
-            "{name}: {} faces, {}",
-            mesh.n_faces(),
-            match &result {
-                Ok(o) => format!("{} patches", o.layout().patches.len()),
-                Err(e) => e.to_string(),
-            }
-        );
-        assert!(
-            !matches!(result, Err(Error::Stopped { .. })),
-            "{name} ran on"
-        );
+        if let Some(mesh) = tiny_mesh(bytes) {
+            let _ = replay(name, &mesh, &options);
+        }
     }
 }
 
@@ -95,6 +81,27 @@ fn tiny_mesh(bytes: &[u8]) -> Option<TriMesh> {
     TriMesh::from_soup(soup).ok().map(|(mesh, _)| mesh)
 }
 
+/// Runs the layout of kept input `name` with `options` (whose time limit tells a hang
+/// from a run), prints how it ended, and fails if the limit stopped it.
+fn replay(name: &str, mesh: &TriMesh, options: &Options) -> Result<Output, Error> {
+    let start = Instant::now();
+    let result = layout(mesh, options);
+    eprintln!(
+        "{name}: {} faces, {:.2} s: {}",
+        mesh.n_faces(),
+        start.elapsed().as_secs_f64(),
+        match &result {
+            Ok(o) => format!("{} patches", o.layout().patches.len()),
+            Err(e) => e.to_string(),
+        }
+    );
+    assert!(
+        !matches!(result, Err(Error::Stopped { .. })),
+        "{name} ran on"
+    );
+    result
+}
+
 /// Every kept `layout_tiny` input ends (under a limit that only tells a hang from a
 /// run), and the moved boxes end at once in the field stage, with the error that says
 /// why (their singularities cannot be kept off each other's edges), where they grew the
@@ -112,21 +119,7 @@ fn the_layout_ends_on_every_kept_layout_tiny_input() {
     ];
     for (name, bytes) in &inputs {
         let mesh = tiny_mesh(bytes).expect("the input makes a valid mesh");
-        let start = Instant::now();
-        let result = layout(&mesh, &options);
-        eprintln!(
-            "{name}: {} faces, {:.2} s: {}",
-            mesh.n_faces(),
-            start.elapsed().as_secs_f64(),
-            match &result {
-                Ok(o) => format!("{} patches", o.layout().patches.len()),
-                Err(e) => e.to_string(),
-            }
-        );
-        assert!(
-            !matches!(result, Err(Error::Stopped { .. })),
-            "{name} ran on"
-        );
+        let result = replay(name, &mesh, &options);
         if boxes.contains(&name.as_str()) {
             assert!(
                 matches!(
