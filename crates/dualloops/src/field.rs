@@ -121,13 +121,10 @@ pub enum FieldError {
     #[error("subdividing the surface failed: {0}")]
     Subdivide(String),
     /// Singularities stay on neighbouring vertices: splitting the edges between them
-    /// kept making new ones (the field turns by about 45° across such an edge), beyond
-    /// one split per input face (at least [`MIN_SPLIT_BUDGET`]) or [`MAX_SPLIT_ROUNDS`]
-    /// rounds.
-    #[error(
-        "singularities stay on neighbouring vertices after {splits} edge splits (the field \
-         turns by about 45° across the edges between them)"
-    )]
+    /// went on beyond one split per input face (at least [`MIN_SPLIT_BUDGET`]) or
+    /// [`MAX_SPLIT_ROUNDS`] rounds. A guard: a split makes no new singularity, so this
+    /// is not expected.
+    #[error("singularities stay on neighbouring vertices after {splits} edge splits")]
     AdjacentSingularities {
         /// The edges split so far.
         splits: usize,
@@ -274,21 +271,31 @@ impl CrossField {
             [None, Some(1), Some(2)],
             [None, None, None],
         ];
+        let on_parent = |h: usize| {
+            let (child, i) = (h / 3, h % 3);
+            ON_PARENT[child % 4][i].map(|j| 3 * (child / 4) + j as usize)
+        };
         let correction = (0..mesh.n_halfedges())
-            .map(|h| {
-                let (child, i) = (h / 3, h % 3);
-                ON_PARENT[child % 4][i]
-                    .map_or(0.0, |j| self.correction[3 * (child / 4) + j as usize])
-            })
+            .map(|h| on_parent(h).map_or(0.0, |p| self.correction[p]))
             .collect();
+        // The halves of a parent edge keep its matching, so the mid-edge vertices are
+        // regular (see `Quarters`).
+        let quarters = Quarters::Inherited(
+            (0..mesh.n_halfedges())
+                .map(|h| on_parent(h).map(|p| self.matching[p]))
+                .collect(),
+        );
         Ok(finish(
             mesh,
-            per_child(&self.frame),
-            per_child(&self.angle),
+            Parts {
+                frame: per_child(&self.frame),
+                angle: per_child(&self.angle),
+                correction,
+                input_face: per_child(&self.input_face),
+                quarters,
+            },
             self.edges_split,
             features,
-            correction,
-            per_child(&self.input_face),
         ))
     }
     /// The smallest angle between `dir` (a tangent vector of face `f`) and any of the
@@ -355,32 +362,30 @@ pub fn cross_field_with_features(
     let transport = transport_angles(mesh, &frame, &correction);
     let angle = solve_angles(mesh, &frame, &transport, curvature, &features, options)?;
     let input_face = (0..mesh.n_faces() as u32).collect();
-    let mut field = finish(
-        mesh.clone(),
+    let parts = Parts {
         frame,
         angle,
-        0,
-        features,
         correction,
         input_face,
-    );
+        quarters: Quarters::Rounded,
+    };
+    let mut field = finish(mesh.clone(), parts, 0, features);
     // Split edges between singular vertices. The new vertex sees the same field on both
-    // halves of each face, so a split moves no singularity and usually makes none, and
-    // this ends within a few rounds (one split per face per round). Except where the
-    // field turns by half a quarter turn (45°) across the edge: the two crossings of the
-    // split edge around the new vertex may round apart, and the new vertex is singular
-    // too, next to the others. On folded faces that still ends, after dozens of rounds;
-    // on a fuzzed box the splits doubled every round without end. Hence a budget.
+    // halves of each face, and the halves keep their edge's matching (`Quarters`), so a
+    // split moves no singularity and makes none, and this ends within a few rounds (one
+    // split per face per round). The budget is a guard: when the halves rounded the
+    // field's 45° turns afresh, the new vertices could be singular too, and on a fuzzed
+    // box the splits doubled every round without end.
     let budget = mesh.n_faces().max(MIN_SPLIT_BUDGET);
     let mut rounds = 0;
-    while let Some((mesh, frame, angle, correction, input_face, n)) = split_singular_edges(&field) {
+    while let Some((mesh, parts, n)) = split_singular_edges(&field) {
         rounds += 1;
         let total = field.edges_split + n;
         let features = field
             .features
             .on_refined(&mesh)
             .map_err(|e| FieldError::Subdivide(e.to_string()))?;
-        field = finish(mesh, frame, angle, total, features, correction, input_face);
+        field = finish(mesh, parts, total, features);
         if total > budget || rounds > MAX_SPLIT_ROUNDS {
             return Err(FieldError::AdjacentSingularities { splits: total });
         }
@@ -694,29 +699,111 @@ fn solve_angles(
     Ok(angle)
 }
 
-/// Matchings, vertex indices and singularities for given angles.
-fn finish(
-    mesh: TriMesh,
+/// The per-face and per-half-edge data of a field on a mesh, before [`finish`] derives
+/// the rest.
+struct Parts {
     frame: Vec<DVec3>,
     angle: Vec<f64>,
-    edges_split: usize,
-    features: Features,
     correction: Vec<f64>,
     input_face: Vec<u32>,
-) -> CrossField {
-    let transport = transport_angles(&mesh, &frame, &correction);
-    let matching: Vec<u8> = (0..mesh.n_halfedges() as u32)
-        .map(|h| match mesh.twin(h) {
-            Some(t) => {
-                let r = (angle[(h / 3) as usize] + transport[h as usize] - angle[(t / 3) as usize])
-                    / FRAC_PI_2;
-                (r.round() as i64).rem_euclid(4) as u8
-            }
-            None => 0,
+    quarters: Quarters,
+}
+
+/// Where the matchings come from.
+///
+/// Rounding the field's turn across a half-edge to quarter turns is a decision, and it
+/// must be made once per edge: where the field turns by about 45° across an edge, the
+/// two half-edges (each with its own transport angle, equal and opposite up to rounding
+/// noise) could round to different quarter turns. Then the edge's ends disagree about
+/// it, a spurious index appears at one of them, and the covering's sheets do not close.
+/// The halves of a split edge must keep their parent's decision for the same reason,
+/// or the new mid-edge vertex gets that index: splitting edges between singularities
+/// then made new ones next to them, round after round.
+enum Quarters {
+    /// Round every edge's turn, once per edge.
+    Rounded,
+    /// Per half-edge of a refined mesh, the parent's matching where the half-edge lies
+    /// on a parent half-edge; rounded, once per edge, elsewhere.
+    Inherited(Vec<Option<u8>>),
+}
+
+/// The turn of the field across half-edge `h` rounded to quarter turns: direction k of
+/// `face(h)` is direction k + r (modulo 4) of the face across.
+fn rounded_quarters(mesh: &TriMesh, angle: &[f64], transport: &[f64], h: u32) -> i32 {
+    match mesh.twin(h) {
+        Some(t) => {
+            let r = (angle[(h / 3) as usize] + transport[h as usize] - angle[(t / 3) as usize])
+                / FRAC_PI_2;
+            r.round() as i32
+        }
+        None => 0,
+    }
+}
+
+/// `q` moved by the fewest quarter turns to be `matching` modulo 4.
+fn nearest_with_matching(q: i32, matching: u8) -> i32 {
+    q + match (i32::from(matching) - q).rem_euclid(4) {
+        0 => 0,
+        1 => 1,
+        3 => -1,
+        _ => 2,
+    }
+}
+
+/// Per half-edge, the field's turn across it rounded to quarter turns (its matching
+/// modulo 4), consistent across every edge: where the two half-edges of an edge were
+/// rounded apart (a turn of about 45°), the second is moved by a quarter turn to agree
+/// with the first; an inherited matching is kept (see [`Quarters`]). Each is the
+/// nearest such integer to the half-edge's own rounding, so that the turn it leaves
+/// stays within about ±45° whatever multiple of 2π the transport angle carries.
+fn consistent_quarters(
+    mesh: &TriMesh,
+    angle: &[f64],
+    transport: &[f64],
+    source: Quarters,
+) -> Vec<i32> {
+    let inherited = match source {
+        Quarters::Rounded => Vec::new(),
+        Quarters::Inherited(q) => q,
+    };
+    let inherited_at = |h: usize| inherited.get(h).copied().flatten();
+    let mut quarters: Vec<i32> = (0..mesh.n_halfedges())
+        .map(|h| {
+            let q = rounded_quarters(mesh, angle, transport, h as u32);
+            inherited_at(h).map_or(q, |m| nearest_with_matching(q, m))
         })
         .collect();
+    for e in 0..mesh.n_edges() as u32 {
+        let h = mesh.edge_halfedge(e);
+        let Some(t) = mesh.twin(h) else { continue };
+        let (h, t) = (h as usize, t as usize);
+        // A half-edge without an inherited matching gives way, else the second one.
+        let (keep, give) = if inherited_at(h).is_none() && inherited_at(t).is_some() {
+            (t, h)
+        } else {
+            (h, t)
+        };
+        let wanted = (-quarters[keep]).rem_euclid(4) as u8;
+        quarters[give] = nearest_with_matching(quarters[give], wanted);
+    }
+    quarters
+}
+
+/// The cross field from its parts: transport, matchings, vertex indices and
+/// singularities.
+fn finish(mesh: TriMesh, parts: Parts, edges_split: usize, features: Features) -> CrossField {
+    let Parts {
+        frame,
+        angle,
+        correction,
+        input_face,
+        quarters,
+    } = parts;
+    let transport = transport_angles(&mesh, &frame, &correction);
+    let quarters = consistent_quarters(&mesh, &angle, &transport, quarters);
+    let matching: Vec<u8> = quarters.iter().map(|&q| q.rem_euclid(4) as u8).collect();
     let vertex_index: Vec<i32> = (0..mesh.n_vertices() as u32)
-        .map(|v| vertex_index_quarters(&mesh, &angle, &transport, &correction, v))
+        .map(|v| vertex_index_quarters(&mesh, &angle, &transport, &correction, &quarters, v))
         .collect();
     let singularities = vertex_index
         .iter()
@@ -750,6 +837,7 @@ fn vertex_index_quarters(
     angle: &[f64],
     transport: &[f64],
     correction: &[f64],
+    quarters: &[i32],
     v: u32,
 ) -> i32 {
     if mesh.is_boundary_vertex(v) {
@@ -763,7 +851,10 @@ fn vertex_index_quarters(
         let p = mesh.prev(h);
         let Some(t) = mesh.twin(p) else { return 0 };
         let (f, g) = ((h / 3) as usize, (t / 3) as usize);
-        turn += reduce_quarter(angle[g] - angle[f] - transport[p as usize]);
+        // The turn reduced by the edge's rounded matching, not rounded here again: the
+        // edge's two ends must agree on it (see `Quarters`).
+        turn += angle[g] - angle[f] - transport[p as usize]
+            + FRAC_PI_2 * f64::from(quarters[p as usize]);
         corrected += correction[p as usize];
         let (a, b) = (mesh.halfedge_vector(h), -mesh.halfedge_vector(p));
         corner_angles += a.angle_between(b);
@@ -774,12 +865,9 @@ fn vertex_index_quarters(
 }
 
 /// Splits every edge whose two ends are singular (one per face per round). Returns the
-/// refined mesh with frames, angles and input faces carried over, or `None` when there
-/// is none.
-#[allow(clippy::type_complexity)]
-fn split_singular_edges(
-    field: &CrossField,
-) -> Option<(TriMesh, Vec<DVec3>, Vec<f64>, Vec<f64>, Vec<u32>, usize)> {
+/// refined mesh with the field's parts carried over and the number of splits, or `None`
+/// when there is none.
+fn split_singular_edges(field: &CrossField) -> Option<(TriMesh, Parts, usize)> {
     let mesh = &field.mesh;
     let singular = |v: u32| field.vertex_index[v as usize] != 0;
     let mut face_used = vec![false; mesh.n_faces()];
@@ -807,6 +895,10 @@ fn split_singular_edges(
     let mut angle = field.angle.clone();
     let mut correction = field.correction.clone();
     let mut input_face = field.input_face.clone();
+    // Every half-edge of an unsplit face keeps its matching; so do the halves of split
+    // edges and the other edges of split faces. Only the new edges inside a parent face
+    // are rounded (a turn of 0: both sides have the parent's frame and angle).
+    let mut quarters: Vec<Option<u8>> = field.matching.iter().map(|&q| Some(q)).collect();
     let n = splits.len();
     for halfedges in splits {
         let h = halfedges[0];
@@ -830,6 +922,10 @@ fn split_singular_edges(
             );
             correction[3 * f..3 * f + 3].copy_from_slice(&[cx, 0.0, cp]);
             correction.extend_from_slice(&[cx, cn, 0.0]);
+            let q = |y: u32| Some(field.matching[y as usize]);
+            let (qx, qn, qp) = (q(x), q(mesh.next(x)), q(mesh.prev(x)));
+            quarters[3 * f..3 * f + 3].copy_from_slice(&[qx, None, qp]);
+            quarters.extend_from_slice(&[qx, qn, None]);
             frame.push(frame[f]);
             angle.push(angle[f]);
             input_face.push(input_face[f]);
@@ -837,7 +933,14 @@ fn split_singular_edges(
     }
     // Midpoint splits keep a valid, consistently oriented mesh.
     let refined = TriMesh::new(positions, triangles).ok()?;
-    Some((refined, frame, angle, correction, input_face, n))
+    let parts = Parts {
+        frame,
+        angle,
+        correction,
+        input_face,
+        quarters: Quarters::Inherited(quarters),
+    };
+    Some((refined, parts, n))
 }
 
 #[cfg(test)]

@@ -18,7 +18,7 @@
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
-use dualloops::field::FieldError;
+use dualloops::field::{CrossField, FieldError};
 use dualloops::mesh::shapes;
 use dualloops::{Error, Options, Output, Pipeline, TriMesh, layout};
 
@@ -103,9 +103,10 @@ fn replay(name: &str, mesh: &TriMesh, options: &Options) -> Result<Output, Error
 }
 
 /// Every kept `layout_tiny` input ends (under a limit that only tells a hang from a
-/// run), and the moved boxes end at once in the field stage, with the error that says
-/// why (their singularities cannot be kept off each other's edges), where they grew the
-/// mesh without end before.
+/// run). The moved boxes grew the mesh without end, and then ended with the field's
+/// error for singularities it could not keep apart: splitting an edge made a singular
+/// midpoint, from the two halves rounding the field's 45° turn apart. Their fields now
+/// split a few edges and end, with every singularity on a vertex of the input.
 #[test]
 fn the_layout_ends_on_every_kept_layout_tiny_input() {
     let inputs = kept_inputs("layout_tiny");
@@ -113,34 +114,68 @@ fn the_layout_ends_on_every_kept_layout_tiny_input() {
     let options = Options::default()
         .with_optimize(false)
         .with_time_limit(Duration::from_secs(120));
-    let boxes = [
-        "timeout-55a22bf06e91ab1d2e047ac45fa41f32b1a645a8",
-        "timeout-5db63e1ab22f10b4b98d3087205b5a6793039f67",
-    ];
     for (name, bytes) in &inputs {
         let mesh = tiny_mesh(bytes).expect("the input makes a valid mesh");
         let result = replay(name, &mesh, &options);
-        if boxes.contains(&name.as_str()) {
-            assert!(
-                matches!(
-                    result,
-                    Err(Error::Field(FieldError::AdjacentSingularities { .. }))
-                ),
-                "{name}: {:?}",
-                result.err()
+        assert!(
+            !matches!(
+                result,
+                Err(Error::Field(FieldError::AdjacentSingularities { .. }))
+            ),
+            "{name}: {:?}",
+            result.err()
+        );
+        let field = Pipeline::new(&options).field(&mesh).expect("a field");
+        check_split_field(name, &mesh, &field.field);
+    }
+}
+
+/// What splitting edges must keep: no singularity on a split midpoint (each sees the
+/// field of one face on either side, so it is regular), the matchings of every edge
+/// inverse to each other, the indices summing to 4χ on a closed mesh (Poincaré–Hopf, in
+/// quarter turns),
+/// and no two singularities on one edge.
+fn check_split_field(name: &str, input: &TriMesh, field: &CrossField) {
+    let m = field.mesh();
+    let index = field.vertex_index_quarters();
+    for (v, &q) in index.iter().enumerate().skip(input.n_vertices()) {
+        assert_eq!(q, 0, "{name}: split midpoint {v} is singular");
+    }
+    for h in 0..m.n_halfedges() as u32 {
+        if let Some(t) = m.twin(h) {
+            assert_eq!(
+                (field.matching(h) + field.matching(t)) % 4,
+                0,
+                "{name}: half-edges {h} and {t} disagree"
             );
         }
+    }
+    let closed = (0..m.n_halfedges() as u32).all(|h| m.twin(h).is_some());
+    let sum: i32 = index.iter().sum();
+    if closed {
+        assert_eq!(
+            i64::from(sum),
+            4 * m.euler_characteristic(),
+            "{name}: index sum"
+        );
+    }
+    for e in 0..m.n_edges() as u32 {
+        let [a, b] = m.edge_vertices(e);
+        assert!(
+            index[a as usize] == 0 || index[b as usize] == 0,
+            "{name}: singular vertices {a} and {b} share an edge"
+        );
     }
 }
 
 /// On tiny meshes made from random bytes (as the fuzz targets make them), the field
-/// either has no two singularities on one edge (what the loops and the arrangement
-/// assume) or is the error that says they could not be split apart: never a field that
-/// breaks the assumption, and never a run that does not end.
+/// keeps what splitting edges must keep ([`check_split_field`]), and is never refused
+/// for singularities it could not keep apart: never a field that breaks the loops'
+/// assumptions, and never a run that does not end.
 #[test]
 fn no_field_leaves_singularities_on_one_edge() {
     let mut rng = Rng(31);
-    let (mut fields, mut refused) = (0, 0);
+    let (mut fields, mut refused, mut split) = (0, 0, 0);
     for case in 0..400 {
         let len = 8 + rng.below(120);
         let mut bytes: Vec<u8> = (0..len).map(|_| rng.below(256) as u8).collect();
@@ -153,26 +188,18 @@ fn no_field_leaves_singularities_on_one_edge() {
         };
         match Pipeline::new(&Options::default()).field(&mesh) {
             Ok(out) => {
-                let field = &out.field;
-                let m = field.mesh();
-                let singular: Vec<bool> = field
-                    .vertex_index_quarters()
-                    .iter()
-                    .map(|&q| q != 0)
-                    .collect();
-                for e in 0..m.n_edges() as u32 {
-                    let [a, b] = m.edge_vertices(e);
-                    assert!(
-                        !(singular[a as usize] && singular[b as usize]),
-                        "case {case} ({bytes:?}): singular vertices {a} and {b} share an edge"
-                    );
-                }
+                check_split_field(&format!("case {case} ({bytes:?})"), &mesh, &out.field);
                 fields += 1;
+                split += usize::from(out.field.edges_split() > 0);
             }
             Err(Error::Field(FieldError::AdjacentSingularities { .. })) => refused += 1,
             Err(_) => {}
         }
     }
-    eprintln!("{fields} fields, {refused} refused for neighbouring singularities");
+    eprintln!(
+        "{fields} fields ({split} with edges split), {refused} refused for neighbouring singularities"
+    );
+    assert_eq!(refused, 0, "fields refused for neighbouring singularities");
+    assert!(split >= 20, "only {split} fields split edges");
     assert!(fields >= 100, "only {fields} fields");
 }
