@@ -227,7 +227,10 @@ fn the_pipeline_lays_out_a_creased_surface_with_a_duplicated_position() {
 /// long. The split vertices' rounding (relative to their coordinates) then exceeded the
 /// feature transfer's tolerance (relative to the segment's length): the field stage
 /// failed with "feature curve 31: vertices 383 and 572 are not joined on the refined
-/// surface".
+/// surface". Those splits came from the halves of split edges rounding the field's
+/// 45° turns afresh (86 splits, 29 singularities becoming 69); since the halves keep
+/// their edge's matching, a few splits separate the singularities and make none, and
+/// the edges stay long.
 #[test]
 fn feature_curves_follow_edges_split_to_tiny_lengths() {
     let base = plus_prism(3);
@@ -238,5 +241,11 @@ fn feature_curves_follow_edges_split_to_tiny_lengths() {
     let field = cross_field_of_shape(&mesh, Features::auto(&mesh), &FieldOptions::default())
         .unwrap_or_else(|e| panic!("{e}"));
     assert!(!field.features().is_empty(), "the creases are features");
+    let (split, singular) = (field.edges_split(), field.singularities().len());
+    eprintln!("{split} edges split, {singular} singularities");
+    assert!(
+        split <= singular,
+        "{split} edges split for {singular} singularities"
+    );
     field.subdivided().unwrap_or_else(|e| panic!("{e}"));
 }
