@@ -279,12 +279,10 @@ impl CrossField {
             .map(|h| on_parent(h).map_or(0.0, |p| self.correction[p]))
             .collect();
         // The halves of a parent edge keep its matching, so the mid-edge vertices are
-        // regular (see `Quarters`).
-        let quarters = Quarters::Inherited(
-            (0..mesh.n_halfedges())
-                .map(|h| on_parent(h).map(|p| self.matching[p]))
-                .collect(),
-        );
+        // regular (see `consistent_quarters`).
+        let inherited = (0..mesh.n_halfedges())
+            .map(|h| on_parent(h).map(|p| self.matching[p]))
+            .collect();
         Ok(finish(
             mesh,
             Parts {
@@ -292,7 +290,7 @@ impl CrossField {
                 angle: per_child(&self.angle),
                 correction,
                 input_face: per_child(&self.input_face),
-                quarters,
+                inherited,
             },
             self.edges_split,
             features,
@@ -367,11 +365,11 @@ pub fn cross_field_with_features(
         angle,
         correction,
         input_face,
-        quarters: Quarters::Rounded,
+        inherited: Vec::new(),
     };
     let mut field = finish(mesh.clone(), parts, 0, features);
     // Split edges between singular vertices. The new vertex sees the same field on both
-    // halves of each face, and the halves keep their edge's matching (`Quarters`), so a
+    // halves of each face, and the halves keep their edge's matching (`consistent_quarters`), so a
     // split moves no singularity and makes none, and this ends within a few rounds (one
     // split per face per round). The budget is a guard: when the halves rounded the
     // field's 45° turns afresh, the new vertices could be singular too, and on a fuzzed
@@ -706,25 +704,9 @@ struct Parts {
     angle: Vec<f64>,
     correction: Vec<f64>,
     input_face: Vec<u32>,
-    quarters: Quarters,
-}
-
-/// Where the matchings come from.
-///
-/// Rounding the field's turn across a half-edge to quarter turns is a decision, and it
-/// must be made once per edge: where the field turns by about 45° across an edge, the
-/// two half-edges (each with its own transport angle, equal and opposite up to rounding
-/// noise) could round to different quarter turns. Then the edge's ends disagree about
-/// it, a spurious index appears at one of them, and the covering's sheets do not close.
-/// The halves of a split edge must keep their parent's decision for the same reason,
-/// or the new mid-edge vertex gets that index: splitting edges between singularities
-/// then made new ones next to them, round after round.
-enum Quarters {
-    /// Round every edge's turn, once per edge.
-    Rounded,
     /// Per half-edge of a refined mesh, the parent's matching where the half-edge lies
-    /// on a parent half-edge; rounded, once per edge, elsewhere.
-    Inherited(Vec<Option<u8>>),
+    /// on a parent half-edge (see [`consistent_quarters`]); empty on an unrefined one.
+    inherited: Vec<Option<u8>>,
 }
 
 /// The turn of the field across half-edge `h` rounded to quarter turns: direction k of
@@ -751,21 +733,23 @@ fn nearest_with_matching(q: i32, matching: u8) -> i32 {
 }
 
 /// Per half-edge, the field's turn across it rounded to quarter turns (its matching
-/// modulo 4), consistent across every edge: where the two half-edges of an edge were
-/// rounded apart (a turn of about 45°), the second is moved by a quarter turn to agree
-/// with the first; an inherited matching is kept (see [`Quarters`]). Each is the
-/// nearest such integer to the half-edge's own rounding, so that the turn it leaves
+/// modulo 4), decided once per edge.
+///
+/// Rounded per half-edge, the two half-edges of an edge where the field turns by about
+/// 45° (transport angles equal and opposite up to rounding noise) could round apart.
+/// Then the edge's ends disagree about it, a spurious index appears at one of them, and
+/// the covering's sheets do not close; so the second is moved by a quarter turn to agree
+/// with the first. The halves of a split edge keep their parent's matching (`inherited`)
+/// for the same reason, or the new mid-edge vertex gets that index: splitting edges
+/// between singularities then made new ones next to them, round after round. Each is
+/// the nearest such integer to the half-edge's own rounding, so that the turn it leaves
 /// stays within about ±45° whatever multiple of 2π the transport angle carries.
 fn consistent_quarters(
     mesh: &TriMesh,
     angle: &[f64],
     transport: &[f64],
-    source: Quarters,
+    inherited: &[Option<u8>],
 ) -> Vec<i32> {
-    let inherited = match source {
-        Quarters::Rounded => Vec::new(),
-        Quarters::Inherited(q) => q,
-    };
     let inherited_at = |h: usize| inherited.get(h).copied().flatten();
     let mut quarters: Vec<i32> = (0..mesh.n_halfedges())
         .map(|h| {
@@ -797,10 +781,10 @@ fn finish(mesh: TriMesh, parts: Parts, edges_split: usize, features: Features) -
         angle,
         correction,
         input_face,
-        quarters,
+        inherited,
     } = parts;
     let transport = transport_angles(&mesh, &frame, &correction);
-    let quarters = consistent_quarters(&mesh, &angle, &transport, quarters);
+    let quarters = consistent_quarters(&mesh, &angle, &transport, &inherited);
     let matching: Vec<u8> = quarters.iter().map(|&q| q.rem_euclid(4) as u8).collect();
     let vertex_index: Vec<i32> = (0..mesh.n_vertices() as u32)
         .map(|v| vertex_index_quarters(&mesh, &angle, &transport, &correction, &quarters, v))
@@ -852,7 +836,7 @@ fn vertex_index_quarters(
         let Some(t) = mesh.twin(p) else { return 0 };
         let (f, g) = ((h / 3) as usize, (t / 3) as usize);
         // The turn reduced by the edge's rounded matching, not rounded here again: the
-        // edge's two ends must agree on it (see `Quarters`).
+        // edge's two ends must agree on it (see `consistent_quarters`).
         turn += angle[g] - angle[f] - transport[p as usize]
             + FRAC_PI_2 * f64::from(quarters[p as usize]);
         corrected += correction[p as usize];
@@ -898,7 +882,7 @@ fn split_singular_edges(field: &CrossField) -> Option<(TriMesh, Parts, usize)> {
     // Every half-edge of an unsplit face keeps its matching; so do the halves of split
     // edges and the other edges of split faces. Only the new edges inside a parent face
     // are rounded (a turn of 0: both sides have the parent's frame and angle).
-    let mut quarters: Vec<Option<u8>> = field.matching.iter().map(|&q| Some(q)).collect();
+    let mut inherited: Vec<Option<u8>> = field.matching.iter().map(|&q| Some(q)).collect();
     let n = splits.len();
     for halfedges in splits {
         let h = halfedges[0];
@@ -924,8 +908,8 @@ fn split_singular_edges(field: &CrossField) -> Option<(TriMesh, Parts, usize)> {
             correction.extend_from_slice(&[cx, cn, 0.0]);
             let q = |y: u32| Some(field.matching[y as usize]);
             let (qx, qn, qp) = (q(x), q(mesh.next(x)), q(mesh.prev(x)));
-            quarters[3 * f..3 * f + 3].copy_from_slice(&[qx, None, qp]);
-            quarters.extend_from_slice(&[qx, qn, None]);
+            inherited[3 * f..3 * f + 3].copy_from_slice(&[qx, None, qp]);
+            inherited.extend_from_slice(&[qx, qn, None]);
             frame.push(frame[f]);
             angle.push(angle[f]);
             input_face.push(input_face[f]);
@@ -938,7 +922,7 @@ fn split_singular_edges(field: &CrossField) -> Option<(TriMesh, Parts, usize)> {
         angle,
         correction,
         input_face,
-        quarters: Quarters::Inherited(quarters),
+        inherited,
     };
     Some((refined, parts, n))
 }

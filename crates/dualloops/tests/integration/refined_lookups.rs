@@ -228,9 +228,9 @@ fn the_pipeline_lays_out_a_creased_surface_with_a_duplicated_position() {
 /// feature transfer's tolerance (relative to the segment's length): the field stage
 /// failed with "feature curve 31: vertices 383 and 572 are not joined on the refined
 /// surface". Those splits came from the halves of split edges rounding the field's
-/// 45° turns afresh (86 splits, 29 singularities becoming 69); since the halves keep
-/// their edge's matching, a few splits separate the singularities and make none, and
-/// the edges stay long.
+/// 45° turns afresh, each round adding singularities; since the halves keep their
+/// edge's matching, a few splits separate the singularities and make none, and the
+/// edges stay long.
 #[test]
 fn feature_curves_follow_edges_split_to_tiny_lengths() {
     let base = plus_prism(3);
