@@ -31,12 +31,14 @@
 //! * `crossing`: where every arc crosses its loop segment;
 //! * `arcs`: the arcs of a region, by three strategies (one by one, min-cost flow, one tree);
 //! * `search`: field-weighted shortest paths in a region, with their reusable scratch;
+//! * `coverage`: which feature length lies on arcs, and why the rest does not;
 //! * `deviation`: the arcs' deviation from the field, the corners' from right angles;
 //! * `checks`: [`LayoutProblem`], and the check that needs the layout's geometry.
 
 mod arcs;
 mod checks;
 mod combinatorics;
+mod coverage;
 mod crossing;
 mod deviation;
 mod embed;
@@ -54,6 +56,7 @@ use crate::mesh::{MeshError, TriMesh};
 use crate::propagate::Loop;
 
 pub use checks::{LayoutProblem, LayoutWarning};
+pub use coverage::{FeatureCoverage, UncoveredCause, UncoveredFeature};
 
 use checks::patch_disc_failures;
 use combinatorics::Combinatorics;

@@ -10,6 +10,7 @@ use dualloops::features::{FeatureOptions, Features};
 use dualloops::field::{CrossField, FieldOptions, cross_field_of_shape};
 use dualloops::mesh::{TriMesh, io, shapes};
 use dualloops::pipeline::{LayoutRun, PipelineOptions, loops_and_layout};
+use dualloops::primal::{Layout, UncoveredCause};
 use dualloops::propagate::Loop;
 use dualloops::quadmesh::{QuadMeshOptions, default_edge_length, quad_mesh};
 
@@ -275,6 +276,9 @@ fn a_sharp_box_layout_lies_on_its_edges() {
     assert_eq!(layout.patches.len(), 6);
     assert_eq!(layout.nodes.len(), 8);
     assert_eq!(layout.feature_coverage(), Some(1.0));
+    let detail = layout.feature_coverage_detail();
+    assert!(detail.uncovered.is_empty(), "{:?}", detail.uncovered);
+    assert!((detail.covered - detail.total).abs() < 1e-12 && detail.total > 0.0);
     // Every arc runs on feature edges from corner to corner.
     for (a, arc) in layout.arcs.iter().enumerate() {
         for w in arc.path.windows(2) {
@@ -315,6 +319,82 @@ fn a_sharp_box_layout_lies_on_its_edges() {
     assert_eq!(count, expected, "quad vertices on the box's edges");
 }
 
+/// The uncovered lengths by curve and cause add up to what the coverage leaves, and
+/// every entry names a curve and has a length.
+fn check_coverage_detail(name: &str, layout: &Layout, coverage: f64) {
+    let detail = layout.feature_coverage_detail();
+    let uncovered: f64 = detail.uncovered.iter().map(|u| u.length).sum();
+    assert!(
+        (detail.covered + uncovered - detail.total).abs() <= 1e-9 * detail.total,
+        "{name}: {} covered + {uncovered} uncovered != {}",
+        detail.covered,
+        detail.total
+    );
+    assert!(
+        (detail.covered / detail.total - coverage).abs() < 1e-12,
+        "{name}"
+    );
+    for u in &detail.uncovered {
+        assert!(u.length > 0.0, "{name}: {u:?}");
+        assert!(
+            (u.curve as usize) < layout.features.curves().len(),
+            "{name}: {u:?}"
+        );
+    }
+}
+
+/// An arc that leaves its box edge leaves exactly its own length uncovered, and for
+/// the one cause that is the embedding's: the node is on the feature and the feature
+/// leads to the border, so nothing but the arc's path is to blame.
+#[test]
+fn an_arc_taken_off_its_feature_is_blamed_on_the_arc() {
+    let mesh = shapes::sharp_box(DVec3::new(2.0, 1.0, 1.5), 8);
+    let mut layout = layout_run(&mesh).layout;
+    let path = std::mem::take(&mut layout.arcs[0].path);
+    let length: f64 = path
+        .windows(2)
+        .map(|w| (layout.mesh.position(w[0]) - layout.mesh.position(w[1])).length())
+        .sum();
+    // The arc's ends stay, joined by no edge.
+    layout.arcs[0].path = vec![path[0], path[path.len() - 1]];
+    let detail = layout.feature_coverage_detail();
+    let by_cause = detail.by_cause();
+    assert_eq!(
+        by_cause.keys().collect::<Vec<_>>(),
+        [&UncoveredCause::ArcElsewhere]
+    );
+    let off = by_cause[&UncoveredCause::ArcElsewhere];
+    assert!(
+        (off - length).abs() < 1e-9,
+        "{off} uncovered, the arc was {length} long"
+    );
+    check_coverage_detail("sharp box", &layout, layout.feature_coverage().unwrap());
+    // The arc's first node moved off the box's edges onto a face: the half of the arc
+    // in its region is now blamed on the node, the other half still on the arc.
+    let n = layout.arcs[0].nodes[0] as usize;
+    let node = layout.nodes[n].clone();
+    let off_feature = layout
+        .mesh
+        .one_ring(node.vertex)
+        .flat_map(|v| layout.mesh.one_ring(v).collect::<Vec<_>>())
+        .find(|&v| {
+            !layout.features.is_feature_vertex(v)
+                && layout.arrangement.vertex_region(v) == Some(node.region)
+        })
+        .expect("a face vertex near the corner");
+    layout.nodes[n].vertex = off_feature;
+    let by_cause = layout.feature_coverage_detail().by_cause();
+    assert_eq!(
+        by_cause.keys().collect::<Vec<_>>(),
+        [&UncoveredCause::NotAtNode, &UncoveredCause::ArcElsewhere]
+    );
+    let sum: f64 = by_cause.values().sum();
+    assert!(
+        (sum - length).abs() < 1e-9,
+        "{sum} uncovered, the arc was {length} long"
+    );
+}
+
 /// Feature curves on the shared mechanical parts: the layout stays valid, loops cross
 /// the curves and never run along them, and the arcs cover nearly all of them.
 #[test]
@@ -349,6 +429,7 @@ fn shared_mechanical_parts_follow_their_sharp_edges() {
         assert!(layout.checks.valid, "{name}: {:?}", layout.checks.problems);
         check_loops_cross_features(name, &run.field, &run.separation.loops);
         let coverage = layout.feature_coverage().unwrap();
+        check_coverage_detail(name, layout, coverage);
         eprintln!(
             "{name}: {} curves, {} loops, {} patches, coverage {coverage:.3}",
             layout.features.curves().len(),
