@@ -1,5 +1,6 @@
 //! Where an arc crosses its loop segment: a vertex inside the segment with nothing but
-//! its region's triangles on both sides, as cheap to reach from the two nodes as can be.
+//! its region's triangles on both sides, where a feature crosses it or else as cheap to reach
+//! from the two nodes as can be.
 
 use crate::arrange::Segment;
 
@@ -82,8 +83,10 @@ impl Embedder<'_> {
     }
 
     /// The vertex where the arc of segment `s` crosses it: among the vertices inside it
-    /// that are clean on their sides with triangles, the one that makes the arc
-    /// cheapest (distances from the nodes in `node_dist`), else the middle one.
+    /// that are clean on their sides with triangles, a feature's crossing within
+    /// [`LayoutOptions::feature_crossing_slack`](super::LayoutOptions) of the cheapest,
+    /// else the one that makes the arc cheapest (distances from the nodes in
+    /// `node_dist`), else the middle one.
     pub(super) fn crossing_position(
         &self,
         s: &Segment,
@@ -127,7 +130,24 @@ impl Embedder<'_> {
                 })
                 .fold(f64::INFINITY, f64::min)
         };
-        positions
+        // Whether a feature crosses the loop at `p` into `region` on `side`: an edge of
+        // the wedge into `p` is a feature edge whose far end the node reaches.
+        let feature_entry = |p: u32, side: Side, region: u32| -> bool {
+            let Some((_, out, inc)) = self.pass_halfedges(s.loop_id, p) else {
+                return false;
+            };
+            let wedge = match side {
+                Side::Left => self.wedge(out, inc),
+                Side::Right => self.wedge(inc, out),
+            };
+            wedge.iter().any(|&h| {
+                let w = mesh.head(h) as usize;
+                vertex_region[w] == region
+                    && node_dist[w].is_finite()
+                    && self.features.is_feature_edge(mesh.edge(h))
+            })
+        };
+        let candidates: Vec<(u32, f64, f64, bool)> = positions
             .iter()
             .zip(&along)
             .filter(|&(&p, _)| {
@@ -136,10 +156,26 @@ impl Embedder<'_> {
             })
             .map(|(&p, &a)| {
                 let cost = entry(p, Side::Left, s.left) + entry(p, Side::Right, s.right);
-                let off_middle = (a - 0.5 * total).abs();
+                let feature =
+                    feature_entry(p, Side::Left, s.left) && feature_entry(p, Side::Right, s.right);
+                (p, cost, (a - 0.5 * total).abs(), feature)
+            })
+            .collect();
+        let least = candidates
+            .iter()
+            .map(|c| c.1)
+            .filter(|c| c.is_finite())
+            .fold(f64::INFINITY, f64::min);
+        candidates
+            .into_iter()
+            .map(|(p, cost, off_middle, feature)| {
+                // A feature's crossing nearly as cheap as the cheapest crossing wins:
+                // the arcs then run on the feature through the loop.
+                let preferred = feature && cost <= self.options.feature_crossing_slack * least;
                 // Unreachable crossings last, then the cheapest, then the most central.
                 (
                     cost.is_infinite(),
+                    !preferred,
                     if cost.is_finite() { cost } else { 0.0 },
                     off_middle,
                     p,
@@ -147,9 +183,10 @@ impl Embedder<'_> {
             })
             .min_by(|a, b| {
                 a.0.cmp(&b.0)
-                    .then(a.1.total_cmp(&b.1))
+                    .then(a.1.cmp(&b.1))
                     .then(a.2.total_cmp(&b.2))
+                    .then(a.3.total_cmp(&b.3))
             })
-            .map(|(_, _, _, p)| path[p as usize])
+            .map(|(_, _, _, _, p)| path[p as usize])
     }
 }

@@ -21,7 +21,8 @@
 //! Along feature curves (paper section 6) the arcs are not plain geodesics: a feature
 //! edge costs a fraction of its length ([`LayoutOptions::feature_weight`]), a regular
 //! node sits on a feature of its region (at a corner of the curve network if it holds
-//! one), so an arc whose corridor holds a feature runs exactly on it.
+//! one), and an arc crosses its loop segment where a feature does if that is not much
+//! dearer than elsewhere, so an arc whose corridor holds a feature runs exactly on it.
 //!
 //! Submodules:
 //! * `refine`: the refined surface, the loops on it, touching passes parted;
@@ -84,6 +85,11 @@ pub struct LayoutOptions {
     /// A singular node moves onto a feature curve of its region within this many mean
     /// edge lengths (of the field's surface) of its singularity. Default: `3.0`.
     pub feature_snap: f64,
+    /// An arc crosses its loop segment where a feature crosses it (a vertex reached
+    /// over feature edges from both sides) while that costs at most this many times
+    /// the segment's cheapest crossing, so that the arc goes on along the feature.
+    /// `1.0` takes the feature's crossing only when it is the cheapest. Default: `1.5`.
+    pub feature_crossing_slack: f64,
     /// A singular node sits at its singularity only where that is at least this
     /// fraction of its region's greatest distance from the loops away from them;
     /// otherwise at the vertex of the region nearest the singularity (along the arcs'
@@ -125,6 +131,7 @@ impl Default for LayoutOptions {
             max_refinements: 2,
             feature_weight: 0.1,
             feature_snap: 3.0,
+            feature_crossing_slack: 1.5,
             singular_node_clearance: 0.5,
             crowded_node: CrowdedNode::Last,
         }

@@ -409,8 +409,9 @@ fn shared_mechanical_parts_follow_their_sharp_edges() {
     // had 0.015 before singular nodes kept clear of the loops).
     for (name, least, least_sine) in [
         // Fandisk 0.973 before the field's lengths were tied to the scale, 0.923 since
-        // (its edges are 0.65 scales long, so the field's lengths sit on their floors).
-        ("fandisk", 0.9, 0.03),
+        // (its edges are 0.65 scales long, so the field's lengths sit on their floors),
+        // 0.96 since arcs cross loops where features do (0.923 without that).
+        ("fandisk", 0.95, 0.03),
         ("joint", 0.95, 0.02),
         ("block", 0.6, 0.003),
         ("cube", 1.0, 0.5),
