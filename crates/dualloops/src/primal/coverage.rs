@@ -5,8 +5,9 @@
 //! of the features and the edge is on a way from the node to the region's border. Each
 //! feature edge on no arc gets the first cause that applies, in the order of
 //! [`UncoveredCause`]. The first three are limits of the layout's combinatorics (more
-//! loops or nodes would be needed); only [`UncoveredCause::ArcElsewhere`] is a choice of
-//! the embedding.
+//! loops or nodes would be needed). [`UncoveredCause::ArcElsewhere`] is where the
+//! embedding could have chosen otherwise, or where the features offer several ways of
+//! which an arc takes one (two feature curves between the same two corners).
 //!
 //! A dead end is decided exactly: an edge is on a way from the node to the border when
 //! it lies on a simple path from the node to the region's border vertices taken as one,
@@ -35,7 +36,7 @@ pub enum UncoveredCause {
     /// from the node to the region's border passes it.
     DeadEnd,
     /// The edge is on a way from the node to the border along the features, but the
-    /// arcs took another way.
+    /// arcs took another way (off the features, or along another feature way).
     ArcElsewhere,
 }
 
@@ -80,14 +81,7 @@ impl Layout {
         let m = &self.mesh;
         let arr = &self.arrangement;
         let features = &self.features;
-        let mut on_arc = vec![false; m.n_edges()];
-        for arc in &self.arcs {
-            for w in arc.path.windows(2) {
-                if let Some(h) = m.halfedge_between(w[0], w[1]) {
-                    on_arc[m.edge(h) as usize] = true;
-                }
-            }
-        }
+        let on_arc = self.arc_edges();
         let mut curve_of = vec![NONE; m.n_edges()];
         for (c, curve) in features.curves().iter().enumerate() {
             for (u, v) in curve.segments() {
@@ -105,43 +99,25 @@ impl Layout {
         };
         let edges: Vec<u32> = features.edges().collect();
         let edge_region: Vec<Option<u32>> = edges.iter().map(|&e| region_of(e)).collect();
-        // Pieces: a region's feature edges joined at vertices inside it (a vertex on
-        // the loops is where an arc leaves the region, not a way on).
         let inside = |v: u32| arr.vertex_region(v).is_some();
-        let mut pieces = UnionFind::new(edges.len());
-        let mut first_at: BTreeMap<(u32, u32), usize> = BTreeMap::new();
-        for (i, &e) in edges.iter().enumerate() {
-            let Some(r) = edge_region[i] else { continue };
-            for v in m.edge_vertices(e) {
-                if inside(v) {
-                    match first_at.get(&(v, r)) {
-                        Some(&j) => {
-                            pieces.union(i as u32, j as u32);
-                        }
-                        None => {
-                            first_at.insert((v, r), i);
-                        }
-                    }
-                }
-            }
-        }
         let mut node_of_region = vec![NONE; arr.regions().len()];
         for n in &self.nodes {
             if let Some(slot) = node_of_region.get_mut(n.region as usize) {
                 *slot = n.vertex;
             }
         }
-        // Dead ends: per region, its feature edges as a graph with all its vertices on
-        // the loops made one terminal T; an edge is on a way from the node to the
-        // border if it lies on a simple path from the node to T.
-        let mut dead = vec![false; edges.len()];
         let mut region_edges: BTreeMap<u32, Vec<usize>> = BTreeMap::new();
         for (i, r) in edge_region.iter().enumerate() {
             if let Some(r) = r {
                 region_edges.entry(*r).or_default().push(i);
             }
         }
-        // Per region, its vertices numbered from 1, T as 0.
+        // Per region, its feature edges as a graph: its vertices numbered from 1, all
+        // its vertices on the loops made one terminal 0 (where an arc leaves the region,
+        // not a way on). An edge is on the node's piece if it joins the node without
+        // passing the terminal, and on a way from the node to the border if it lies on
+        // a simple path from the node to the terminal.
+        let mut cause_in_region = vec![UncoveredCause::ArcElsewhere; edges.len()];
         let mut local = vec![NONE; m.n_vertices()];
         for (&r, list) in &region_edges {
             let mut vertices = Vec::new();
@@ -169,20 +145,31 @@ impl Layout {
             for &v in &vertices {
                 local[v as usize] = NONE;
             }
-            let on_way = match s {
-                NONE => vec![false; list.len()],
-                s => on_simple_paths(vertices.len() + 1, &ends, s, 0),
-            };
-            for (&i, on) in list.iter().zip(on_way) {
-                dead[i] = !on;
+            if s == NONE {
+                for &i in list {
+                    cause_in_region[i] = UncoveredCause::NotAtNode;
+                }
+                continue;
+            }
+            let mut pieces = UnionFind::new(vertices.len() + 1);
+            for &[a, b] in &ends {
+                if a != 0 && b != 0 {
+                    pieces.union(a, b);
+                }
+            }
+            let on_way = on_simple_paths(vertices.len() + 1, &ends, s, 0);
+            let node_piece = pieces.find(s);
+            for ((&i, &[a, b]), on) in list.iter().zip(&ends).zip(on_way) {
+                let end = a.max(b);
+                cause_in_region[i] = if end == 0 || pieces.find(end) != node_piece {
+                    UncoveredCause::NotAtNode
+                } else if !on {
+                    UncoveredCause::DeadEnd
+                } else {
+                    UncoveredCause::ArcElsewhere
+                };
             }
         }
-        // The piece each node sits on.
-        let node_piece = |r: u32, pieces: &mut UnionFind| -> Option<u32> {
-            let v = node_of_region[r as usize];
-            let &i = first_at.get(&(v, r))?;
-            Some(pieces.find(i as u32))
-        };
         let mut out = FeatureCoverage::default();
         let mut uncovered: BTreeMap<(u32, UncoveredCause), f64> = BTreeMap::new();
         for (i, &e) in edges.iter().enumerate() {
@@ -194,11 +181,7 @@ impl Layout {
             }
             let cause = match edge_region[i] {
                 None => UncoveredCause::AlongLoop,
-                Some(r) if node_piece(r, &mut pieces) != Some(pieces.find(i as u32)) => {
-                    UncoveredCause::NotAtNode
-                }
-                Some(_) if dead[i] => UncoveredCause::DeadEnd,
-                Some(_) => UncoveredCause::ArcElsewhere,
+                Some(_) => cause_in_region[i],
             };
             *uncovered
                 .entry((curve_of[e as usize], cause))

@@ -110,42 +110,32 @@ impl Embedder<'_> {
         }
         let last = path[((s.first + s.interior) % n) as usize];
         total += (mesh.position(last) - mesh.position(prev)).length();
-        // The cost of reaching the crossing vertex at `p` from the node on `side`.
-        let entry = |p: u32, side: Side, region: u32| -> f64 {
+        // The cost of reaching the crossing vertex at `p` from the node on `side`, and
+        // whether a feature crosses the loop there: an edge of the wedge into `p` is a
+        // feature edge whose far end the node reaches.
+        let entry = |p: u32, side: Side, region: u32| -> (f64, bool) {
             if thin(region) {
-                return 0.0;
+                return (0.0, false);
             }
             let Some((_, out, inc)) = self.pass_halfedges(s.loop_id, p) else {
-                return f64::INFINITY;
+                return (f64::INFINITY, false);
             };
             let wedge = match side {
                 Side::Left => self.wedge(out, inc),
                 Side::Right => self.wedge(inc, out),
             };
-            wedge
-                .iter()
-                .filter(|&&h| vertex_region[mesh.head(h) as usize] == region)
-                .map(|&h| {
-                    node_dist[mesh.head(h) as usize] + self.edge_weight[mesh.edge(h) as usize]
-                })
-                .fold(f64::INFINITY, f64::min)
-        };
-        // Whether a feature crosses the loop at `p` into `region` on `side`: an edge of
-        // the wedge into `p` is a feature edge whose far end the node reaches.
-        let feature_entry = |p: u32, side: Side, region: u32| -> bool {
-            let Some((_, out, inc)) = self.pass_halfedges(s.loop_id, p) else {
-                return false;
-            };
-            let wedge = match side {
-                Side::Left => self.wedge(out, inc),
-                Side::Right => self.wedge(inc, out),
-            };
-            wedge.iter().any(|&h| {
+            let mut cost = f64::INFINITY;
+            let mut feature = false;
+            for &h in &wedge {
                 let w = mesh.head(h) as usize;
-                vertex_region[w] == region
-                    && node_dist[w].is_finite()
-                    && self.features.is_feature_edge(mesh.edge(h))
-            })
+                if vertex_region[w] != region {
+                    continue;
+                }
+                let e = mesh.edge(h);
+                cost = cost.min(node_dist[w] + self.edge_weight[e as usize]);
+                feature |= node_dist[w].is_finite() && self.features.is_feature_edge(e);
+            }
+            (cost, feature)
         };
         let candidates: Vec<(u32, f64, f64, bool)> = positions
             .iter()
@@ -155,10 +145,10 @@ impl Embedder<'_> {
                     && (thin(s.right) || self.clean_side(s.loop_id, p, Side::Right))
             })
             .map(|(&p, &a)| {
-                let cost = entry(p, Side::Left, s.left) + entry(p, Side::Right, s.right);
-                let feature =
-                    feature_entry(p, Side::Left, s.left) && feature_entry(p, Side::Right, s.right);
-                (p, cost, (a - 0.5 * total).abs(), feature)
+                let (left, left_feature) = entry(p, Side::Left, s.left);
+                let (right, right_feature) = entry(p, Side::Right, s.right);
+                let feature = left_feature && right_feature;
+                (p, left + right, (a - 0.5 * total).abs(), feature)
             })
             .collect();
         let least = candidates
@@ -172,7 +162,8 @@ impl Embedder<'_> {
                 // A feature's crossing nearly as cheap as the cheapest crossing wins:
                 // the arcs then run on the feature through the loop.
                 let preferred = feature && cost <= self.options.feature_crossing_slack * least;
-                // Unreachable crossings last, then the cheapest, then the most central.
+                // Unreachable crossings last, then preferred ones, then the cheapest,
+                // then the most central.
                 (
                     cost.is_infinite(),
                     !preferred,

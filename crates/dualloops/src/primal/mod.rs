@@ -270,14 +270,7 @@ impl Layout {
         if self.features.is_empty() {
             return None;
         }
-        let mut on_arc = vec![false; self.mesh.n_edges()];
-        for arc in &self.arcs {
-            for w in arc.path.windows(2) {
-                if let Some(h) = self.mesh.halfedge_between(w[0], w[1]) {
-                    on_arc[self.mesh.edge(h) as usize] = true;
-                }
-            }
-        }
+        let on_arc = self.arc_edges();
         let (mut covered, mut total) = (0.0, 0.0);
         for e in self.features.edges() {
             let l = self.mesh.edge_length(e);
@@ -287,6 +280,19 @@ impl Layout {
             }
         }
         (total > 0.0).then(|| covered / total)
+    }
+
+    /// Per edge of [`Layout::mesh`], whether an arc runs along it.
+    fn arc_edges(&self) -> Vec<bool> {
+        let mut on_arc = vec![false; self.mesh.n_edges()];
+        for arc in &self.arcs {
+            for w in arc.path.windows(2) {
+                if let Some(h) = self.mesh.halfedge_between(w[0], w[1]) {
+                    on_arc[self.mesh.edge(h) as usize] = true;
+                }
+            }
+        }
+        on_arc
     }
 
     /// The points of arc `a`'s path.
