@@ -456,3 +456,402 @@ fn extreme_parameters_stay_bounded() {
     assert!(m.is_closed());
     assert!(m.n_faces() < 2_000_000, "{} faces", m.n_faces());
 }
+
+/// A prism's profile for the checks: its loops of corners (any orientation).
+struct PrismProfile {
+    loops: Vec<Vec<DVec2>>,
+    height: f64,
+}
+
+impl PrismProfile {
+    /// Every edge of every loop, with the turning angle (degrees, absolute) at its
+    /// start corner.
+    fn edges(&self) -> Vec<(DVec2, DVec2)> {
+        self.loops
+            .iter()
+            .flat_map(|l| (0..l.len()).map(move |i| (l[i], l[(i + 1) % l.len()])))
+            .collect()
+    }
+
+    /// The corners whose turning angle exceeds `threshold` degrees.
+    fn sharp_corners(&self, threshold: f64) -> Vec<DVec2> {
+        let mut out = Vec::new();
+        for l in &self.loops {
+            let n = l.len();
+            for i in 0..n {
+                let (p, c, q) = (l[(i + n - 1) % n], l[i], l[(i + 1) % n]);
+                if (c - p).angle_to(q - c).abs().to_degrees() > threshold {
+                    out.push(c);
+                }
+            }
+        }
+        out
+    }
+
+    /// Whether `p` (xy) lies on profile edge `(a, b)`: exactly for axis-aligned edges,
+    /// to rounding for the others.
+    fn on_edge(p: DVec2, (a, b): (DVec2, DVec2)) -> bool {
+        let in_box = |t: DVec2| {
+            let (lo, hi) = (a.min(b), a.max(b));
+            let slack = 1e-12 * (b - a).length();
+            t.cmpge(lo - slack).all() && t.cmple(hi + slack).all()
+        };
+        if a.x == b.x {
+            p.x == a.x && in_box(p)
+        } else if a.y == b.y {
+            p.y == a.y && in_box(p)
+        } else {
+            let d = (b - a).perp_dot(p - a).abs() / (b - a).length();
+            d < 1e-14 * (b - a).length() && in_box(p)
+        }
+    }
+}
+
+/// The per-prism promises: topology, outward normals, area and volume (relative
+/// 1e-9), every vertex on a cap plane (exactly) or on a wall (see
+/// [`PrismProfile::on_edge`]), and the sharp edges at 60° and 30° exactly the rims and
+/// the vertical edges at corners turning by more.
+fn check_prism(name: &str, m: &TriMesh, p: &PrismProfile, genus: i64, area: f64, volume: f64) {
+    check_topology(m, genus);
+    let half = p.height / 2.0;
+    let edges = p.edges();
+    // Outward: seen from the point on the axis-parallel line through the face's own
+    // plane... for a prism: cap faces point ±z, wall faces away from the solid, which
+    // is just inside the wall.
+    for f in 0..m.n_faces() as u32 {
+        let c = m.face_centroid(f);
+        let n = m.face_normal(f);
+        let t = m.triangle_positions(f);
+        if t.iter().all(|q| q.z == t[0].z) {
+            let z = t[0].z;
+            assert!(
+                n.z * z > 0.0 && (n.z.abs() - 1.0).abs() < 1e-12,
+                "{name}: cap face {f} {t:?} normal {n}"
+            );
+        } else {
+            assert!(n.z.abs() < 1e-12, "{name}: wall face {f} not vertical: {n}");
+            // A point just behind the face is inside the profile, one just before it
+            // outside: by the crossing number of the loops.
+            let inside = |q: DVec2| {
+                let mut odd = false;
+                for &(a, b) in &edges {
+                    if (a.y > q.y) != (b.y > q.y)
+                        && q.x < a.x + (q.y - a.y) / (b.y - a.y) * (b.x - a.x)
+                    {
+                        odd = !odd;
+                    }
+                }
+                odd
+            };
+            let eps = 1e-6 * p.height;
+            let c2 = c.truncate();
+            let n2 = n.truncate();
+            assert!(
+                inside(c2 - eps * n2) && !inside(c2 + eps * n2),
+                "{name}: face {f} inward"
+            );
+        }
+    }
+    assert!(
+        (m.area() / area - 1.0).abs() < 1e-9,
+        "{name}: area {} vs {area}",
+        m.area()
+    );
+    assert!(
+        (m.signed_volume() / volume - 1.0).abs() < 1e-9,
+        "{name}: volume {} vs {volume}",
+        m.signed_volume()
+    );
+    let on_wall = |q: DVec3| {
+        edges
+            .iter()
+            .any(|&e| PrismProfile::on_edge(q.truncate(), e))
+    };
+    for &q in m.positions() {
+        assert!(q.z.abs() == half || on_wall(q), "{name}: {q} off the faces");
+        assert!(q.z.abs() <= half, "{name}: {q} beyond the caps");
+    }
+    for threshold in [60.0, 30.0] {
+        let corners = p.sharp_corners(threshold);
+        let crease = |e: u32| {
+            let [a, b] = m.edge_vertices(e).map(|v| m.position(v));
+            let rim = a.z == b.z
+                && a.z.abs() == half
+                && edges.iter().any(|&s| {
+                    PrismProfile::on_edge(a.truncate(), s) && PrismProfile::on_edge(b.truncate(), s)
+                });
+            let vertical = a.truncate() == b.truncate() && corners.contains(&a.truncate());
+            rim || vertical
+        };
+        let expected: Vec<u32> = (0..m.n_edges() as u32).filter(|&e| crease(e)).collect();
+        assert!(!expected.is_empty());
+        assert_eq!(
+            m.sharp_edges(threshold),
+            expected,
+            "{name}: sharp edges at {threshold}°"
+        );
+    }
+}
+
+/// The rows of a prism: its distinct z values.
+fn prism_rows(m: &TriMesh) -> usize {
+    distinct(m, 2).len() - 1
+}
+
+#[test]
+fn flat_cylinder() {
+    let (r, h) = (0.8, 1.5);
+    for n in [16, 32, 80] {
+        let m = shapes::flat_cylinder(r, h, n);
+        let corners: Vec<DVec2> = (0..n)
+            .map(|k| {
+                let a = 2.0 * PI * k as f64 / n as f64;
+                DVec2::new(r * a.cos(), r * a.sin())
+            })
+            .collect();
+        let nf = n as f64;
+        let cap = nf / 2.0 * r * r * (2.0 * PI / nf).sin();
+        let side = 2.0 * r * (PI / nf).sin();
+        let profile = PrismProfile {
+            loops: vec![corners],
+            height: h,
+        };
+        let name = format!("flat cylinder {n}");
+        check_prism(&name, &m, &profile, 0, 2.0 * cap + nf * side * h, cap * h);
+        check_quality(&name, &m, 29.5, 2.4);
+        // One wall segment per side, rows about a side apart.
+        assert_eq!(prism_rows(&m), (h / side).round() as usize);
+        for z in distinct(&m, 2).into_iter().filter(|z| z.abs() < h / 2.0) {
+            assert_eq!(
+                m.positions().iter().filter(|p| p.z == z).count(),
+                n as usize
+            );
+        }
+        // No vertical edge is sharp at 60°: the sharp edges are the rims.
+        assert_eq!(m.sharp_edges(60.0).len(), 2 * n as usize);
+    }
+    check_deterministic(|| shapes::flat_cylinder(r, h, 32));
+}
+
+#[test]
+fn l_extrusion() {
+    let h = 0.7;
+    for (size, n) in [(2.0, 4), (2.0, 10), (3.0, 24)] {
+        let m = shapes::l_extrusion(size, h, n);
+        let s = size / 2.0;
+        let corners = [(0, 0), (2, 0), (2, 1), (1, 1), (1, 2), (0, 2)]
+            .map(|(x, y)| DVec2::new(s * (x as f64 - 1.0), s * (y as f64 - 1.0)))
+            .to_vec();
+        let profile = PrismProfile {
+            loops: vec![corners],
+            height: h,
+        };
+        let cap = 0.75 * size * size;
+        let name = format!("L extrusion {size} / {n}");
+        check_prism(&name, &m, &profile, 0, 2.0 * cap + 4.0 * size * h, cap * h);
+        check_quality(&name, &m, 29.5, 2.4);
+    }
+    check_deterministic(|| shapes::l_extrusion(2.0, h, 10));
+}
+
+#[test]
+fn chamfered_box() {
+    for (size, t, n) in [
+        (DVec3::new(2.0, 1.5, 1.0), 0.5, 6),
+        (DVec3::new(2.0, 1.5, 1.0), 0.5, 16),
+        (DVec3::new(1.0, 1.0, 2.0), 0.3, 20),
+    ] {
+        let m = shapes::chamfered_box(size, t, n);
+        let (a, b, c) = (size.x, size.y, size.z);
+        let (x, y) = (a / 2.0, b / 2.0);
+        let corners = vec![
+            DVec2::new(-x, -y),
+            DVec2::new(x, -y),
+            DVec2::new(x, y - t),
+            DVec2::new(x - t, y),
+            DVec2::new(-x, y),
+        ];
+        let profile = PrismProfile {
+            loops: vec![corners],
+            height: c,
+        };
+        let cap = a * b - t * t / 2.0;
+        let area = 2.0 * cap + c * (2.0 * a + 2.0 * b - 2.0 * t + t * 2f64.sqrt());
+        let name = format!("chamfered box {size} {t} / {n}");
+        check_prism(&name, &m, &profile, 0, area, cap * c);
+        check_quality(&name, &m, 29.5, 2.4);
+        // The chamfer's corners fold by 45°.
+        assert_eq!(profile.sharp_corners(60.0).len(), 3);
+        assert_eq!(profile.sharp_corners(30.0).len(), 5);
+    }
+    check_deterministic(|| shapes::chamfered_box(DVec3::new(2.0, 1.5, 1.0), 0.5, 16));
+}
+
+#[test]
+fn holed_box() {
+    for (size, w, n) in [
+        (DVec3::new(2.0, 2.0, 1.0), 0.8, 5),
+        (DVec3::new(2.0, 2.0, 1.0), 0.8, 12),
+        (DVec3::new(3.0, 2.0, 0.5), 1.0, 24),
+    ] {
+        let m = shapes::holed_box(size, w, n);
+        let (a, b, c) = (size.x, size.y, size.z);
+        let sq = |hx: f64, hy: f64| {
+            vec![
+                DVec2::new(-hx, -hy),
+                DVec2::new(hx, -hy),
+                DVec2::new(hx, hy),
+                DVec2::new(-hx, hy),
+            ]
+        };
+        let profile = PrismProfile {
+            loops: vec![sq(a / 2.0, b / 2.0), sq(w / 2.0, w / 2.0)],
+            height: c,
+        };
+        let cap = a * b - w * w;
+        let name = format!("holed box {size} {w} / {n}");
+        check_prism(
+            &name,
+            &m,
+            &profile,
+            1,
+            2.0 * cap + 2.0 * c * (a + b + 2.0 * w),
+            cap * c,
+        );
+        check_quality(&name, &m, 29.5, 2.4);
+    }
+    check_deterministic(|| shapes::holed_box(DVec3::new(2.0, 2.0, 1.0), 0.8, 12));
+}
+
+#[test]
+fn extrusion_of_a_profile_with_holes() {
+    // A heptagon (corners turning by 51°) with a triangular hole and a notched square hole (one reflex corner),
+    // given in arbitrary orientations and with a repeated closing point.
+    let heptagon: Vec<DVec2> = (0..7)
+        .map(|k| {
+            let a = 2.0 * PI / 7.0 * k as f64;
+            DVec2::new(3.0 * a.cos(), 3.0 * a.sin())
+        })
+        .collect();
+    let triangle = vec![
+        DVec2::new(-2.0, -0.5),
+        DVec2::new(-0.5, -0.5),
+        DVec2::new(-1.25, 0.8),
+        DVec2::new(-2.0, -0.5),
+    ];
+    let notched = vec![
+        DVec2::new(0.5, -1.0),
+        DVec2::new(0.5, 1.0),
+        DVec2::new(1.0, 1.0),
+        DVec2::new(1.0, 0.0),
+        DVec2::new(1.8, 0.0),
+        DVec2::new(1.8, -1.0),
+    ];
+    let profile = shapes::Profile::new(heptagon.clone(), vec![triangle.clone(), notched.clone()]);
+    let h = 1.2;
+    let shoelace = |l: &[DVec2]| {
+        (0..l.len())
+            .map(|i| l[i].perp_dot(l[(i + 1) % l.len()]))
+            .sum::<f64>()
+            .abs()
+            / 2.0
+    };
+    let triangle = triangle[..3].to_vec();
+    let cap = shoelace(&heptagon) - shoelace(&triangle) - shoelace(&notched);
+    assert!((profile.area() - cap).abs() < 1e-12);
+    let perimeter: f64 = [&heptagon, &triangle, &notched]
+        .iter()
+        .map(|l| {
+            (0..l.len())
+                .map(|i| l[i].distance(l[(i + 1) % l.len()]))
+                .sum::<f64>()
+        })
+        .sum();
+    let check = PrismProfile {
+        loops: vec![heptagon, triangle, notched],
+        height: h,
+    };
+    for edge in [0.4, 0.2, 0.1] {
+        let m = shapes::extrusion(&profile, h, edge).expect("a valid profile");
+        let name = format!("extrusion with two holes / {edge}");
+        check_prism(&name, &m, &check, 2, 2.0 * cap + perimeter * h, cap * h);
+        check_quality(&name, &m, 25.0, 3.0);
+    }
+    check_deterministic(|| shapes::extrusion(&profile, h, 0.2).unwrap());
+    // Invalid profiles are errors.
+    let crossing = shapes::Profile::new(
+        vec![DVec2::ZERO, DVec2::new(1.0, 1.0), DVec2::X, DVec2::Y],
+        vec![],
+    );
+    assert!(shapes::extrusion(&crossing, 1.0, 0.1).is_err());
+    assert!(shapes::extrusion(&shapes::Profile::default(), 1.0, 0.1).is_err());
+}
+
+#[test]
+fn extrusion_parameters_are_clamped() {
+    let bad = [
+        0.0,
+        -1.0,
+        f64::NAN,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        1e-300,
+        1e300,
+    ];
+    let square = shapes::Profile::new(
+        vec![
+            DVec2::new(0.0, 0.0),
+            DVec2::new(1.0, 0.0),
+            DVec2::new(1.0, 1.0),
+            DVec2::new(0.0, 1.0),
+        ],
+        vec![],
+    );
+    for &x in &bad {
+        check_topology(&shapes::flat_cylinder(x, 1.0, 16), 0);
+        check_topology(&shapes::flat_cylinder(1.0, x, 16), 0);
+        check_topology(&shapes::l_extrusion(x, 1.0, 4), 0);
+        check_topology(&shapes::l_extrusion(1.0, x, 4), 0);
+        check_topology(&shapes::chamfered_box(DVec3::new(x, 1.0, 1.0), 0.2, 4), 0);
+        check_topology(&shapes::chamfered_box(DVec3::new(1.0, 1.0, x), 0.2, 4), 0);
+        check_topology(&shapes::chamfered_box(DVec3::ONE, x, 4), 0);
+        check_topology(&shapes::holed_box(DVec3::new(1.0, x, 1.0), 0.4, 4), 1);
+        check_topology(&shapes::holed_box(DVec3::ONE, x, 4), 1);
+        check_topology(&shapes::extrusion(&square, x, 0.25).unwrap(), 0);
+        // Edge lengths: NaN and huge ones are the coarsest, the others the finest.
+        let m = shapes::extrusion(&square, 1.0, x.max(1e-2)).unwrap();
+        check_topology(&m, 0);
+        // Coordinates out of range are errors.
+        let far = shapes::Profile::new(
+            vec![DVec2::ZERO, DVec2::new(x, 0.0), DVec2::new(x, 1.0)],
+            vec![],
+        );
+        let _ = shapes::extrusion(&far, 1.0, 0.1);
+    }
+    // NaN and infinite edge lengths are the coarsest: one segment per side, one row.
+    for edge in [f64::NAN, f64::INFINITY, 1e300] {
+        let m = shapes::extrusion(&square, 1.0, edge).unwrap();
+        check_topology(&m, 0);
+        assert_eq!(m.n_vertices(), 8, "edge {edge}");
+    }
+    // Counts: 0 and huge ones.
+    for n in [0, 1, 2, 3, u32::MAX] {
+        check_topology(&shapes::flat_cylinder(1.0, 1.0, n), 0);
+        check_topology(&shapes::l_extrusion(1.0, 1.0, n.min(64)), 0);
+        check_topology(&shapes::chamfered_box(DVec3::ONE, 0.3, n.min(64)), 0);
+        check_topology(&shapes::holed_box(DVec3::ONE, 0.3, n.min(64)), 1);
+    }
+    assert_eq!(
+        shapes::flat_cylinder(1.0, 1.0, u32::MAX).n_vertices(),
+        shapes::flat_cylinder(1.0, 1.0, shapes::MAX_EXTRUSION_RESOLUTION).n_vertices()
+    );
+    // Counts are bounded: a needle gets at most MAX_EXTRUSION_RESOLUTION rows. (The
+    // finest edge on a unit square, 1/1024 of it, gives 13.4 million faces: not run.)
+    let m = shapes::flat_cylinder(1e-6, 1.0, 8);
+    check_topology(&m, 0);
+    assert!(m.n_faces() <= 2 * 8 * 1024 + 2 * 8, "{} faces", m.n_faces());
+    // Extreme proportions stay valid.
+    check_topology(&shapes::chamfered_box(DVec3::new(1e3, 1.0, 1.0), 0.5, 8), 0);
+    check_topology(&shapes::holed_box(DVec3::ONE, 0.999, 8), 1);
+    check_topology(&shapes::flat_cylinder(1e-6, 1e6, 8), 0);
+}

@@ -10,6 +10,11 @@
 //! | [`rounded_box`] | box ⊕ ball | 0 | graded cube grid, mapped to the offset surface |
 //! | [`sharp_box`] | box | 0 | a regular grid on every face |
 //! | [`capped_cylinder`] | capsule (segment ⊕ ball) | 0 | as [`rounded_box`] |
+//! | [`extrusion`] of a [`Profile`] | right prism over a polygon with holes | holes | wall grids, refined constrained Delaunay caps |
+//! | [`flat_cylinder`] | cylinder with flat caps (polygon prism) | 0 | as [`extrusion`] |
+//! | [`l_extrusion`] | L-shaped prism | 0 | as [`extrusion`] |
+//! | [`chamfered_box`] | box with one 45° chamfered edge | 0 | as [`extrusion`] |
+//! | [`holed_box`] | box with a square through-hole | 1 | as [`extrusion`] |
 //! | [`torus`], [`torus_auto`] | torus of revolution | 1 | staggered grid in conformal coordinates |
 //! | [`genus2`] | double torus | 2 | Catmull–Clark limit of a voxel cage |
 //! | [`demo`], [`RoundedRing`] | rounded rectangular ring | 1 | a rounded rectangle swept along a rounded rectangle |
@@ -17,6 +22,8 @@
 //! # Parameters
 //!
 //! None of these functions fails or panics: out-of-range parameters are **clamped**.
+//! (The one exception is [`extrusion`] of an arbitrary [`Profile`], which returns a
+//! [`ProfileError`] for an invalid profile; its numeric parameters are clamped too.)
 //! Every length is clamped to `[MIN_LENGTH, MAX_LENGTH]` (NaN counts as
 //! [`MIN_LENGTH`]); counts and resolutions are clamped to the range each function
 //! documents (the upper ends only bound memory). Where a shape needs a relation between
@@ -24,6 +31,7 @@
 //! ring), the dependent length is clamped too, as documented per function.
 
 mod boxes;
+mod extrusion;
 mod from_bytes;
 mod sphere;
 mod subdivision;
@@ -31,6 +39,10 @@ mod sweep;
 mod torus;
 
 pub use boxes::{MAX_BOX_RESOLUTION, capped_cylinder, rounded_box, sharp_box};
+pub use extrusion::{
+    MAX_EXTRUSION_RESOLUTION, Profile, ProfileError, chamfered_box, extrusion, flat_cylinder,
+    holed_box, l_extrusion,
+};
 pub use from_bytes::tiny_from_bytes;
 pub use sphere::{
     MAX_GEODESIC_FREQUENCY, MAX_ICOSPHERE_SUBDIVISIONS, ellipsoid, geodesic_sphere, icosphere,
