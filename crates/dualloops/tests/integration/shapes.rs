@@ -464,8 +464,7 @@ struct PrismProfile {
 }
 
 impl PrismProfile {
-    /// Every edge of every loop, with the turning angle (degrees, absolute) at its
-    /// start corner.
+    /// Every edge of every loop, as its two end corners.
     fn edges(&self) -> Vec<(DVec2, DVec2)> {
         self.loops
             .iter()
@@ -515,9 +514,8 @@ fn check_prism(name: &str, m: &TriMesh, p: &PrismProfile, genus: i64, area: f64,
     check_topology(m, genus);
     let half = p.height / 2.0;
     let edges = p.edges();
-    // Outward: seen from the point on the axis-parallel line through the face's own
-    // plane... for a prism: cap faces point ±z, wall faces away from the solid, which
-    // is just inside the wall.
+    // Outward: cap faces point ±z away from the solid, wall faces are vertical and
+    // have the solid just behind them.
     for f in 0..m.n_faces() as u32 {
         let c = m.face_centroid(f);
         let n = m.face_normal(f);
