@@ -153,8 +153,38 @@ fn pipeline(args: &LayoutArgs) -> Result<(), CliError> {
                 .join(", "),
             out.path().display()
         );
+        if let Some(layout) = &output.report.layout {
+            print_feature_coverage(layout);
+        }
     }
     Ok(())
+}
+
+/// With features on and some of their length off the arcs: how much, and the worst
+/// curve, so the user knows to look at `layout.uncovered_features`.
+fn print_feature_coverage(layout: &dualloops::report::LayoutReport) {
+    let (Some(coverage), Some(uncovered)) = (layout.feature_coverage, &layout.uncovered_features)
+    else {
+        return;
+    };
+    let Some(worst) = uncovered.first() else {
+        return;
+    };
+    let cause = serde_json::to_value(worst.cause)
+        .ok()
+        .and_then(|v| v.as_str().map(str::to_owned))
+        .unwrap_or_default();
+    eprintln!(
+        "features: {:.1} % of the sharp-feature length lies on arcs; {} curve{} not wholly on \
+         them (the longest part off: {}, {:.3} of its {:.3}, {cause}); see \
+         layout.uncovered_features in report.json",
+        100.0 * coverage,
+        uncovered.len(),
+        if uncovered.len() == 1 { "" } else { "s" },
+        worst.name,
+        worst.length,
+        worst.curve_length,
+    );
 }
 
 /// The name and contents of every output file but `report.json`, all computed before

@@ -333,6 +333,7 @@ fn layout_on_the_demo_writes_every_file_and_a_valid_layout() {
         json["input"]["euler_characteristic"]
     );
     assert!(layout["feature_coverage"].is_null());
+    assert!(layout["uncovered_features"].is_null());
     let count = |key: &str| layout[key].as_u64().unwrap_or_else(|| panic!("{key}"));
     let (nodes, arcs, patches) = (count("nodes"), count("arcs"), count("patches"));
     assert!(patches > 0 && arcs > 0 && nodes > 0, "{layout}");

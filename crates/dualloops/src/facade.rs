@@ -39,7 +39,7 @@ use crate::propagate::{Loop, PropagationOptions};
 use crate::quadmesh::{QuadMesh, QuadMeshError, QuadMeshOptions, default_edge_length, quad_mesh};
 use crate::report::{
     ArrangementReport, FieldReport, INFO_SHARP_ANGLE_DEG, InputReport, LayoutReport, LoopsReport,
-    ParamsReport, QuadMeshReport, Report, peak_memory_bytes,
+    ParamsReport, QuadMeshReport, Report, UncoveredFeatureReport, peak_memory_bytes,
 };
 use crate::separate::{Separation, SeparationOptions, loop_deviation};
 use crate::watch::{Listener, Progress, Stopped, Watch};
@@ -1112,6 +1112,7 @@ fn layout_report(layout: &Layout, optimized: Option<&OptimizedLayout>) -> Layout
         corner_angle_deviation_deg_mean: delivered.corner_angle_deviation_deg_mean,
         arc_turning_deg_mean: delivered.arc_turning_deg_mean,
         feature_coverage: layout.feature_coverage(),
+        uncovered_features: UncoveredFeatureReport::of(layout),
         initial: Some(initial),
     }
 }

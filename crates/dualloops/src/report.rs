@@ -8,6 +8,7 @@ use serde::Serialize;
 
 use crate::field::CrossField;
 use crate::mesh::TriMesh;
+use crate::primal::{Layout, UncoveredCause};
 use glam::DVec3;
 
 /// The report format version (`"version"` in the JSON).
@@ -283,9 +284,64 @@ pub struct LayoutReport {
     pub arc_turning_deg_mean: f64,
     /// Fraction of sharp-feature length on arcs; `None` with features off.
     pub feature_coverage: Option<f64>,
+    /// The feature curves with length on no arc, the longest uncovered length first;
+    /// `None` with features off, empty when every feature lies on arcs.
+    pub uncovered_features: Option<Vec<UncoveredFeatureReport>>,
     /// The fidelity measures of the initial embedding (the delivered one while the
     /// layout is not optimized).
     pub initial: Option<LayoutFidelity>,
+}
+
+/// One feature curve not (or not wholly) on arcs, in `layout.uncovered_features`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct UncoveredFeatureReport {
+    /// `feature_N`, N its index among the feature curves.
+    pub name: String,
+    /// Its length on no arc, in model units.
+    pub length: f64,
+    /// Its whole length.
+    pub curve_length: f64,
+    /// Why most of that length is on no arc: `along_loop`, `not_at_node`, `dead_end` or
+    /// `arc_elsewhere` ([`crate::primal::UncoveredCause`]).
+    pub cause: UncoveredCause,
+    /// Its first vertex's position.
+    pub from: [f64; 3],
+    /// Its last vertex's position (the first again for a closed curve).
+    pub to: [f64; 3],
+}
+
+impl UncoveredFeatureReport {
+    /// `layout.uncovered_features` of `layout` (from
+    /// [`Layout::feature_coverage_detail`]): `None` without features.
+    pub fn of(layout: &Layout) -> Option<Vec<UncoveredFeatureReport>> {
+        if layout.features.is_empty() {
+            return None;
+        }
+        let m = &layout.mesh;
+        let curves = layout.features.curves();
+        let position = |v: u32| m.position(v).to_array();
+        let detail = layout.feature_coverage_detail();
+        let report = detail
+            .by_curve()
+            .into_iter()
+            .filter_map(|u| {
+                let curve = curves.get(u.curve as usize)?;
+                let (&first, &last) = (curve.vertices.first()?, curve.vertices.last()?);
+                Some(UncoveredFeatureReport {
+                    name: format!("feature_{}", u.curve),
+                    length: u.length,
+                    curve_length: curve
+                        .segments()
+                        .map(|(a, b)| m.position(a).distance(m.position(b)))
+                        .sum(),
+                    cause: u.cause,
+                    from: position(first),
+                    to: position(if curve.closed { first } else { last }),
+                })
+            })
+            .collect();
+        Some(report)
+    }
 }
 
 /// The fidelity measures of one embedding of the layout (`layout.initial`, and those

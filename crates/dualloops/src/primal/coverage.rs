@@ -15,13 +15,17 @@
 
 use std::collections::BTreeMap;
 
+use serde::Serialize;
+
 use crate::mesh::NONE;
 use crate::union_find::UnionFind;
 
 use super::Layout;
 
-/// Why a feature edge lies on no arc, the first that applies.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+/// Why a feature edge lies on no arc, the first that applies. In `report.json` (key
+/// `layout.uncovered_features`) a cause is its name in snake case (`not_at_node`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize)]
+#[serde(rename_all = "snake_case")]
 pub enum UncoveredCause {
     /// A loop runs along the edge (the triangles on its two sides lie in different
     /// regions), or the edge is on the surface's boundary: arcs cross loops, they do not
@@ -63,7 +67,48 @@ pub struct FeatureCoverage {
     pub uncovered: Vec<UncoveredFeature>,
 }
 
+/// One feature curve's length on no arc, all causes together.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct UncoveredCurve {
+    /// The curve, as in [`UncoveredFeature::curve`].
+    pub curve: u32,
+    /// Its length on no arc.
+    pub length: f64,
+    /// The cause of most of that length (the first in [`UncoveredCause`]'s order on a
+    /// tie).
+    pub cause: UncoveredCause,
+}
+
 impl FeatureCoverage {
+    /// Every curve with length on no arc, the longest uncovered length first (ties by
+    /// curve index), with the cause of most of it.
+    pub fn by_curve(&self) -> Vec<UncoveredCurve> {
+        // `uncovered` is ordered by curve then cause: one run per curve, in which the
+        // first longest length names the cause.
+        let mut out: Vec<(UncoveredCurve, f64)> = Vec::new();
+        for u in &self.uncovered {
+            match out.last_mut() {
+                Some((last, most)) if last.curve == u.curve => {
+                    last.length += u.length;
+                    if u.length > *most {
+                        (last.cause, *most) = (u.cause, u.length);
+                    }
+                }
+                _ => out.push((
+                    UncoveredCurve {
+                        curve: u.curve,
+                        length: u.length,
+                        cause: u.cause,
+                    },
+                    u.length,
+                )),
+            }
+        }
+        let mut out: Vec<UncoveredCurve> = out.into_iter().map(|(c, _)| c).collect();
+        out.sort_by(|a, b| b.length.total_cmp(&a.length).then(a.curve.cmp(&b.curve)));
+        out
+    }
+
     /// The uncovered length of every cause.
     pub fn by_cause(&self) -> BTreeMap<UncoveredCause, f64> {
         let mut out = BTreeMap::new();

@@ -57,7 +57,7 @@ use crate::mesh::{MeshError, TriMesh};
 use crate::propagate::Loop;
 
 pub use checks::{LayoutProblem, LayoutWarning};
-pub use coverage::{FeatureCoverage, UncoveredCause, UncoveredFeature};
+pub use coverage::{FeatureCoverage, UncoveredCause, UncoveredCurve, UncoveredFeature};
 
 use checks::patch_disc_failures;
 use combinatorics::Combinatorics;
@@ -283,7 +283,7 @@ impl Layout {
     }
 
     /// Per edge of [`Layout::mesh`], whether an arc runs along it.
-    fn arc_edges(&self) -> Vec<bool> {
+    pub(crate) fn arc_edges(&self) -> Vec<bool> {
         let mut on_arc = vec![false; self.mesh.n_edges()];
         for arc in &self.arcs {
             for w in arc.path.windows(2) {

@@ -25,7 +25,7 @@
 //!    feature line).
 //! 3. quality: `quality` (scaled Jacobians and angles of the corners, inverted corners,
 //!    which of two results is better), `fidelity` (the quad mesh against the layout and
-//!    its field).
+//!    its field), `feature_distance` (the quad edges against the covered features).
 //! 4. parametrization: `patch` (each patch as a disc of triangles, its harmonic map to
 //!    the unit square and its inverse), `chart` (a flattening of the surface around some
 //!    points, and the chart under a region of quads).
@@ -44,6 +44,7 @@
 mod chart;
 mod disc;
 mod energy;
+mod feature_distance;
 mod fidelity;
 mod foldover;
 mod geometry;
@@ -65,6 +66,7 @@ use rayon::prelude::*;
 
 use crate::mesh::TriMesh;
 use crate::primal::{Layout, NO_PATCH};
+pub use feature_distance::FeatureDistance;
 pub(crate) use fidelity::segment_deviation;
 pub use geometry::closest_point_near;
 use patch::{EdgeArcs, PatchDisc};

@@ -13,6 +13,7 @@ use dualloops::pipeline::{LayoutRun, PipelineOptions, loops_and_layout};
 use dualloops::primal::{Layout, UncoveredCause};
 use dualloops::propagate::Loop;
 use dualloops::quadmesh::{QuadMeshOptions, default_edge_length, quad_mesh};
+use dualloops::report::UncoveredFeatureReport;
 
 use crate::common::quads::check_quad_mesh;
 
@@ -279,6 +280,7 @@ fn a_sharp_box_layout_lies_on_its_edges() {
     let detail = layout.feature_coverage_detail();
     assert!(detail.uncovered.is_empty(), "{:?}", detail.uncovered);
     assert!((detail.covered - detail.total).abs() < 1e-12 && detail.total > 0.0);
+    assert_eq!(UncoveredFeatureReport::of(layout), Some(Vec::new()));
     // Every arc runs on feature edges from corner to corner.
     for (a, arc) in layout.arcs.iter().enumerate() {
         for w in arc.path.windows(2) {
@@ -300,11 +302,22 @@ fn a_sharp_box_layout_lies_on_its_edges() {
     let field = field_with(&mesh, Features::none(&mesh));
     let off = loops_and_layout(field, &PipelineOptions::default(), |_| {}).unwrap();
     assert_eq!(off.layout.feature_coverage(), None);
+    assert_eq!(UncoveredFeatureReport::of(&off.layout), None);
     // The quad mesh keeps its corners at the box's corners and its arc points on the
     // box's edges, through the relaxation: 8 corners and n − 1 points per edge.
     let quads = quad_mesh(layout, 0.2, &QuadMeshOptions::default()).unwrap();
     let report = check_quad_mesh("sharp box", &mesh, layout, &quads, 0);
     assert_eq!(report.base_complex_patches, 6);
+    // Every box edge is on an arc, and quad edges run along all of it.
+    let distance = quads.feature_distance(layout);
+    assert!(
+        (distance.length - detail.total).abs() < 1e-12,
+        "{distance:?}"
+    );
+    assert!(
+        distance.max < 1e-9 * distance.mean_edge_length,
+        "{distance:?}"
+    );
     let on_edge = |p: DVec3| {
         let d = (p.abs() - size * 0.5).abs();
         d.cmplt(DVec3::splat(1e-9)).bitmask().count_ones() >= 2
@@ -341,6 +354,38 @@ fn check_coverage_detail(name: &str, layout: &Layout, coverage: f64) {
             "{name}: {u:?}"
         );
     }
+    // The report's list: one entry per curve with length off the arcs, longest first,
+    // its length that of its causes together, its cause the one of most length.
+    let report = UncoveredFeatureReport::of(layout).expect("features are on");
+    let mut curves: Vec<u32> = detail.uncovered.iter().map(|u| u.curve).collect();
+    curves.dedup();
+    assert_eq!(report.len(), curves.len(), "{name}");
+    assert!(
+        report.windows(2).all(|w| w[0].length >= w[1].length),
+        "{name}"
+    );
+    for r in &report {
+        let curve: u32 = r
+            .name
+            .strip_prefix("feature_")
+            .and_then(|n| n.parse().ok())
+            .expect("feature_N");
+        let parts: Vec<_> = detail
+            .uncovered
+            .iter()
+            .filter(|u| u.curve == curve)
+            .collect();
+        let length: f64 = parts.iter().map(|u| u.length).sum();
+        assert!((r.length - length).abs() <= 1e-12 * length, "{name}: {r:?}");
+        assert!(r.length <= r.curve_length * (1.0 + 1e-12), "{name}: {r:?}");
+        let most = parts.iter().map(|u| u.length).fold(0.0, f64::max);
+        assert!(
+            parts.iter().any(|u| u.cause == r.cause && u.length == most),
+            "{name}: {r:?}"
+        );
+    }
+    let off: f64 = report.iter().map(|r| r.length).sum();
+    assert!((off - uncovered).abs() <= 1e-9 * detail.total, "{name}");
 }
 
 /// An arc that leaves its box edge leaves exactly its own length uncovered, and for
