@@ -4,7 +4,6 @@
 
 use std::collections::{HashMap, HashSet};
 
-use dualloops::DVec3;
 use dualloops::covering::Covering;
 use dualloops::features::{FeatureOptions, Features};
 use dualloops::field::{CrossField, FieldOptions, cross_field_of_shape};
@@ -14,6 +13,7 @@ use dualloops::primal::{Layout, UncoveredCause};
 use dualloops::propagate::Loop;
 use dualloops::quadmesh::{QuadMeshOptions, default_edge_length, quad_mesh};
 use dualloops::report::UncoveredFeatureReport;
+use dualloops::{DVec3, FeatureChoice, Options, layout};
 
 use crate::common::quads::check_quad_mesh;
 
@@ -528,6 +528,67 @@ fn check_sheets(name: &str, field: &CrossField, covering: &Covering, loops: &[Lo
                     dir.dot(t).abs() < std::f64::consts::FRAC_1_SQRT_2,
                     "{name}: loop {i} at feature vertex {v} heads along the feature's line"
                 );
+            }
+        }
+    }
+}
+
+/// Machined prisms (`shapes::extrusion`): valid layouts whose arcs follow their creases
+/// (the cylinder's two rims wholly: two caps and a ring of four patches), quad meshes
+/// without inverted corners whose edges stay near the covered creases. The other shapes'
+/// coverage floors are today's (issue 32 asks 100 %): the L's arcs leave a piece of one
+/// crease (another way along the features), the chamfer's two parallel creases share
+/// one arc, and the holed box's regions hold creases away from their nodes.
+#[test]
+fn machined_prisms_have_their_creases_on_arcs() {
+    let (radius, height) = (0.5, 1.0);
+    let cases = [
+        (
+            "flat cylinder",
+            shapes::flat_cylinder(radius, height, 32),
+            60.0,
+            1.0,
+        ),
+        ("L extrusion", shapes::l_extrusion(2.0, 0.6, 16), 60.0, 0.99),
+        (
+            "chamfered box",
+            shapes::chamfered_box(DVec3::new(2.0, 1.5, 1.0), 0.3, 16),
+            30.0,
+            0.94,
+        ),
+        (
+            "holed box",
+            shapes::holed_box(DVec3::new(2.0, 2.0, 0.6), 0.8, 16),
+            60.0,
+            0.89,
+        ),
+    ];
+    for (name, mesh, angle, floor) in cases {
+        let options = Options::default()
+            .with_features(FeatureChoice::Angle(angle))
+            .with_quad_mesh(true);
+        let out = layout(&mesh, &options).expect("a layout");
+        let l = out.layout();
+        assert!(l.checks.valid, "{name}: {:?}", l.checks.problems);
+        let coverage = l.feature_coverage().expect("features");
+        assert!(coverage >= floor, "{name}: coverage {coverage}");
+        check_coverage_detail(name, l, coverage);
+        let quads = out.quads().expect("a quad mesh");
+        let quality = quads.quality(&l.mesh);
+        assert!(quality.scaled_jacobian_min > 0.0, "{name}: {quality:?}");
+        let distance = quads.feature_distance(l);
+        assert!(
+            distance.max < distance.mean_edge_length,
+            "{name}: {distance:?}"
+        );
+        if name == "flat cylinder" {
+            assert_eq!(l.features.curves().len(), 2);
+            assert_eq!((l.patches.len(), l.nodes.len()), (6, 8));
+            for n in &l.nodes {
+                let p = l.mesh.position(n.vertex);
+                let on_rim = (p.z.abs() - height / 2.0).abs() < 1e-12
+                    && (p.truncate().length() - radius).abs() < 1e-9;
+                assert!(on_rim, "{name}: node at {p}");
             }
         }
     }
