@@ -1,15 +1,15 @@
 //! Why feature length lies on no arc: per mesh, the layout's feature coverage and the
 //! uncovered length by cause ([`dualloops::primal::UncoveredCause`]), then the curves
-//! with the most uncovered length. With `--quad-mesh`, also how far the covered features
-//! are from the quad mesh's edges ([`dualloops::quadmesh::FeatureDistance`]) and its
-//! least scaled Jacobian.
+//! with the most uncovered length (as `layout.uncovered_features` lists them). With
+//! `--quad-mesh`, also how far the covered features are from the quad mesh's edges
+//! ([`dualloops::quadmesh::FeatureDistance`]) and its least scaled Jacobian.
 //!
 //! `cargo run --release -p dualloops --example feature_coverage -- [--angle DEG]
 //! [--no-extra-loops] [--quad-mesh] FILE...` (features at 60° and extra loops on by
 //! default, as `--features 60 --extra-loops` on the command line).
 
 use dualloops::mesh::io;
-use dualloops::primal::UncoveredFeature;
+use dualloops::report::UncoveredFeatureReport;
 use dualloops::{FeatureChoice, Options, layout};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -70,21 +70,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         for (cause, length) in c.by_cause() {
             println!("  {:5.1}%  {cause:?}", 100.0 * length / c.total);
         }
-        let mut worst: Vec<&UncoveredFeature> = c.uncovered.iter().collect();
-        worst.sort_by(|a, b| b.length.total_cmp(&a.length).then(a.curve.cmp(&b.curve)));
-        for u in worst.iter().take(8) {
-            let curve = &l.features.curves()[u.curve as usize];
-            let length: f64 = curve
-                .segments()
-                .map(|(a, b)| (l.mesh.position(a) - l.mesh.position(b)).length())
-                .sum();
+        // The curves with the most length off the arcs, as the report lists them.
+        for u in UncoveredFeatureReport::of(l)
+            .unwrap_or_default()
+            .iter()
+            .take(8)
+        {
             println!(
-                "    curve {:3} ({:.3} long, {}): {:.3} {:?}",
-                u.curve,
-                length,
-                if curve.closed { "closed" } else { "open" },
-                u.length,
-                u.cause
+                "    {} ({:.3} long): {:.3} off the arcs, mostly {:?}",
+                u.name, u.curve_length, u.length, u.cause
             );
         }
     }

@@ -46,6 +46,7 @@ pub mod mesh;
 pub mod optimize;
 mod ord_f64;
 pub mod pipeline;
+mod polygon;
 pub mod preview;
 pub mod primal;
 pub mod propagate;

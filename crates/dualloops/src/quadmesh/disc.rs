@@ -40,6 +40,7 @@ use super::region::around_inverted;
 use super::slide::Slides;
 use super::types::QuadMesh;
 use crate::mesh::{NONE, TriMesh};
+use crate::polygon::{segments_meet, signed_area};
 use glam::{DVec2, DVec3};
 use spade::{
     AngleLimit, ConstrainedDelaunayTriangulation, Point2, RefinementParameters, Triangulation,
@@ -238,14 +239,6 @@ fn boundary_cycle(quads: &[[u32; 4]], n: usize) -> Option<Vec<u32>> {
     (cycle.len() == n_boundary).then_some(cycle)
 }
 
-/// The signed area of a polygon: positive where it is counter-clockwise.
-fn signed_area(polygon: &[DVec2]) -> f64 {
-    (0..polygon.len())
-        .map(|i| polygon[i].perp_dot(polygon[(i + 1) % polygon.len()]))
-        .sum::<f64>()
-        / 2.0
-}
-
 /// Whether a closed polygon is simple: no two of its edges meet but neighbours at their
 /// shared vertex, and no neighbours fold back onto each other.
 fn is_simple(polygon: &[DVec2]) -> bool {
@@ -272,28 +265,6 @@ fn is_simple(polygon: &[DVec2]) -> bool {
         }
     }
     true
-}
-
-/// Whether the closed segments a–b and p–q share a point.
-fn segments_meet(a: DVec2, b: DVec2, p: DVec2, q: DVec2) -> bool {
-    let lo = a.min(b).max(p.min(q));
-    let hi = a.max(b).min(p.max(q));
-    if lo.x > hi.x || lo.y > hi.y {
-        return false;
-    }
-    let side = |o: DVec2, d: DVec2, x: DVec2| (d - o).perp_dot(x - o);
-    let (d1, d2) = (side(a, b, p), side(a, b, q));
-    let (d3, d4) = (side(p, q, a), side(p, q, b));
-    if ((d1 > 0.0 && d2 < 0.0) || (d1 < 0.0 && d2 > 0.0))
-        && ((d3 > 0.0 && d4 < 0.0) || (d3 < 0.0 && d4 > 0.0))
-    {
-        return true;
-    }
-    // Touching or collinear: within the boxes already, so a zero side means contact.
-    let on = |o: DVec2, d: DVec2, x: DVec2, s: f64| {
-        s == 0.0 && x.cmpge(o.min(d)).all() && x.cmple(o.max(d)).all()
-    };
-    on(a, b, p, d1) || on(a, b, q, d2) || on(p, q, a, d3) || on(p, q, b, d4)
 }
 
 /// The inside of a simple counter-clockwise polygon, triangulated: its vertices first

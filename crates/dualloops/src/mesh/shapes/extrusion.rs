@@ -21,6 +21,7 @@ use thiserror::Error;
 use super::{MAX_LENGTH, clamp_or_min, finish, length, split_quad};
 use crate::mesh::TriMesh;
 use crate::mesh::build::PolygonSoup;
+use crate::polygon::{segments_meet, signed_area};
 
 /// The largest extrusion resolution: the target edge length is at least the profile's
 /// size (the longer side of its bounding box, or the height if larger) over this, and a flat cylinder has at most this
@@ -117,8 +118,9 @@ pub enum ProfileError {
 /// Every profile edge is split into `max(1, round(length / edge))` equal segments, the
 /// walls into `max(1, round(height / edge))` equal rows; the caps are refined to no
 /// angle below 30° where the boundary segments allow (they are never split) and to
-/// triangles of about the walls' size. With segments and rows of similar lengths and no
-/// profile corner sharper than about 60°, the least angle is about 25–30°.
+/// triangles of about the walls' size. The walls' cells are as square as the segments
+/// and rows allow; a profile corner sharper than 60° or very uneven segments limit the
+/// caps' angles.
 ///
 /// Parameters: `height` is clamped like every length and to at least 1/1000 of the
 /// profile's size (the longer side of its bounding box); `edge` to
@@ -483,20 +485,6 @@ fn normalized_loops(profile: &Profile) -> Result<Vec<Vec<DVec2>>, ProfileError> 
     Ok(loops)
 }
 
-/// The signed area (counter-clockwise positive) of a closed loop.
-fn signed_area(l: &[DVec2]) -> f64 {
-    let n = l.len();
-    if n < 3 {
-        return 0.0;
-    }
-    // About the first point, for less cancellation.
-    let o = l[0];
-    (1..n - 1)
-        .map(|i| (l[i] - o).perp_dot(l[i + 1] - o))
-        .sum::<f64>()
-        / 2.0
-}
-
 /// Errors if two edges of the loops cross, overlap or touch, other than consecutive
 /// edges of a loop at their common point (which must not fold back onto each other).
 fn check_simple(loops: &[Vec<DVec2>]) -> Result<(), ProfileError> {
@@ -549,7 +537,7 @@ fn check_simple(loops: &[Vec<DVec2>]) -> Result<(), ProfileError> {
                 let (u, v) = (p - shared, q - shared);
                 u.perp_dot(v) == 0.0 && u.dot(v) > 0.0
             } else {
-                segments_touch(s.a, s.b, t.a, t.b)
+                segments_meet(s.a, s.b, t.a, t.b)
             };
             if bad {
                 return Err(ProfileError::SelfIntersecting {
@@ -565,26 +553,6 @@ fn check_simple(loops: &[Vec<DVec2>]) -> Result<(), ProfileError> {
 /// Whether edges `i` and `j` of a loop of `n` edges are consecutive.
 fn adjacent(i: usize, j: usize, n: usize) -> bool {
     (i + 1) % n == j || (j + 1) % n == i
-}
-
-/// Whether the closed segments `ab` and `cd` have a point in common.
-fn segments_touch(a: DVec2, b: DVec2, c: DVec2, d: DVec2) -> bool {
-    let orient = |p: DVec2, q: DVec2, r: DVec2| (q - p).perp_dot(r - p);
-    let on = |p: DVec2, q: DVec2, r: DVec2| {
-        // r on segment pq, given that the three are collinear.
-        r.cmpge(p.min(q)).all() && r.cmple(p.max(q)).all()
-    };
-    let (d1, d2) = (orient(c, d, a), orient(c, d, b));
-    let (d3, d4) = (orient(a, b, c), orient(a, b, d));
-    if ((d1 > 0.0 && d2 < 0.0) || (d1 < 0.0 && d2 > 0.0))
-        && ((d3 > 0.0 && d4 < 0.0) || (d3 < 0.0 && d4 > 0.0))
-    {
-        return true;
-    }
-    (d1 == 0.0 && on(c, d, a))
-        || (d2 == 0.0 && on(c, d, b))
-        || (d3 == 0.0 && on(a, b, c))
-        || (d4 == 0.0 && on(a, b, d))
 }
 
 /// Errors unless every hole (loops `1..`) is inside the outer loop and outside every
@@ -662,16 +630,22 @@ mod tests {
             e(bow, vec![]),
             Some(ProfileError::SelfIntersecting { .. })
         ));
-        // A hole outside, a hole crossing the boundary, nested holes, a touching hole.
+        // A hole outside, a hole crossing the boundary, a hole around the outer loop, nested
+        // holes, a touching hole.
         let far: Vec<DVec2> = square(0.1).iter().map(|p| *p + DVec2::X * 5.0).collect();
         assert_eq!(
             e(square(1.0), vec![far]),
             Some(ProfileError::MisplacedHole { loop_index: 1 })
         );
+        let crossing: Vec<DVec2> = square(0.5).iter().map(|p| *p + DVec2::X * 0.8).collect();
         assert!(matches!(
-            e(square(1.0), vec![square(1.5)]),
-            Some(ProfileError::SelfIntersecting { .. }) | Some(ProfileError::MisplacedHole { .. })
+            e(square(1.0), vec![crossing]),
+            Some(ProfileError::SelfIntersecting { .. })
         ));
+        assert_eq!(
+            e(square(1.0), vec![square(1.5)]),
+            Some(ProfileError::MisplacedHole { loop_index: 1 })
+        );
         assert_eq!(
             e(square(1.0), vec![square(0.5), square(0.2)]),
             Some(ProfileError::MisplacedHole { loop_index: 2 })
