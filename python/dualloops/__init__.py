@@ -217,7 +217,9 @@ def layout(
         Vertex positions (converted to float64).
     faces : array_like, (m, 3)
         Triangles as 0-based vertex indices (any integer dtype). The surface must be
-        one closed, manifold, orientable component. It is validated and repaired as
+        closed, manifold and orientable; each of its connected components is laid
+        out on its own, and the arrays number their patches on from one component to
+        the next (``report["components"]`` has each one's counts). It is validated and repaired as
         the CLI's readers do: faces with a repeated vertex, duplicate faces and unused
         vertices are dropped, inconsistent orientations fixed.
     scale : float or str, optional
@@ -258,8 +260,7 @@ def layout(
     ------
     ValueError
         Bad arrays (shape, dtype, NaN, index out of range), a surface the layout cannot
-        run on (non-manifold, non-orientable, open, several components, zero-area
-        faces), or options out of range.
+        run on (non-manifold, non-orientable, open, zero-area faces), or options out of range.
     LayoutError
         A stage failed, or the layout it made is not valid, or the quad mesh asked for
         could not be built. In the latter two cases ``e.result`` is the

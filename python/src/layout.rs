@@ -4,7 +4,8 @@
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::time::Instant;
 
-use dualloops::facade::{self, FeatureChoice, Options, Output, ParseError, Pipeline, Scale};
+use dualloops::Layouts;
+use dualloops::facade::{self, FeatureChoice, Options, ParseError, Pipeline, Scale};
 use dualloops::primal::NO_PATCH;
 use numpy::PyReadonlyArray2;
 use pyo3::prelude::*;
@@ -74,7 +75,7 @@ fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
 enum Outcome {
     /// The pipeline made an output (valid or not), from the mesh built in `seconds`.
     Done {
-        output: Box<Output>,
+        output: Box<Layouts>,
         face_map: Vec<i64>,
         load_seconds: f64,
     },
@@ -102,7 +103,7 @@ fn compute(
         };
         let load_seconds = start.elapsed().as_secs_f64();
         let face_map = input_face_map(&triangles, n_vertices, &mesh);
-        match Pipeline::new(options).named(name).run(&mesh) {
+        match Pipeline::new(options).named(name).run_components(&mesh) {
             Ok(output) => Outcome::Done {
                 output: Box::new(output),
                 face_map,
@@ -131,19 +132,18 @@ fn compute(
     }
 }
 
-/// The result dict of an output: arrays, the report (as `json.load` reads the CLI's
-/// report.json), validity, problems, warnings, and `error`, the message of
-/// [`Output::check`] (`None` when the layout is valid and its quad mesh, if asked for,
-/// was built).
+/// The result dict of the layouts of a surface's components: arrays (in the combined
+/// numbering of [`Layouts`]), the report (as `json.load` reads the CLI's report.json),
+/// validity, problems, warnings, and `error`, the message of [`Layouts::check`] (`None`
+/// when every layout is valid and its quad mesh, if asked for, was built).
 fn result_dict<'py>(
     py: Python<'py>,
-    output: &Output,
+    layouts: &Layouts,
     face_map: &[i64],
     load_seconds: f64,
 ) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
-    let delivered = output.delivered();
-    let patch_of_mesh_face = output.patch_of_input_face();
+    let patch_of_mesh_face = layouts.patch_of_input_face();
     let patch_of_face: Vec<i64> = face_map
         .iter()
         .map(|&f| {
@@ -155,18 +155,18 @@ fn result_dict<'py>(
         })
         .collect();
     d.set_item("patch_of_face", vec_array(py, patch_of_face))?;
-    d.set_item("nodes", points_array(py, &delivered.node_positions())?)?;
+    d.set_item("nodes", points_array(py, &layouts.node_positions())?)?;
     let arcs = PyList::empty(py);
-    for arc in delivered.arc_polylines().iter() {
+    for arc in &layouts.arc_polylines() {
         arcs.append(points_array(py, arc)?)?;
     }
     d.set_item("arcs", arcs)?;
-    let singularities = output.singularities();
+    let singularities = layouts.singularities();
     let positions: Vec<_> = singularities.iter().map(|s| s.0).collect();
     d.set_item("singularities", points_array(py, &positions)?)?;
     let index: Vec<i64> = singularities.iter().map(|s| i64::from(s.1)).collect();
     d.set_item("singularity_index", vec_array(py, index))?;
-    match output.quads() {
+    match layouts.quads() {
         Some(q) => {
             let flat: Vec<i64> = q.quads.iter().flat_map(|c| c.map(i64::from)).collect();
             let patch: Vec<i64> = q.quad_patch.iter().map(|&p| i64::from(p)).collect();
@@ -181,21 +181,32 @@ fn result_dict<'py>(
             d.set_item("quad_patch", py.None())?;
         }
     }
-    let mut report = output.report.clone();
+    let mut report = layouts.report.clone();
     report.timings_s.load = Some(load_seconds);
     d.set_item("report", to_python(py, &report)?)?;
-    d.set_item("valid", output.is_valid())?;
-    let problems: Vec<String> = output
-        .layout()
-        .checks
-        .problems
-        .iter()
-        .map(ToString::to_string)
-        .collect();
+    d.set_item("valid", layouts.is_valid())?;
+    let several = layouts.parts.len() > 1;
+    let in_component = |c: usize, text: String| {
+        if several {
+            format!("component {} of {}: {text}", c + 1, layouts.parts.len())
+        } else {
+            text
+        }
+    };
+    let mut problems = Vec::new();
+    let mut warnings = Vec::new();
+    for (c, part) in layouts.parts.iter().enumerate() {
+        let output = &part.output;
+        for p in &output.layout().checks.problems {
+            problems.push(in_component(c, p.to_string()));
+        }
+        for w in &output.warnings {
+            warnings.push(in_component(c, w.to_string()));
+        }
+    }
     d.set_item("problems", problems)?;
-    let warnings: Vec<String> = output.warnings.iter().map(ToString::to_string).collect();
     d.set_item("warnings", warnings)?;
-    d.set_item("error", output.check().err().map(|e| e.to_string()))?;
+    d.set_item("error", layouts.check().err().map(|e| e.to_string()))?;
     Ok(d)
 }
 

@@ -244,7 +244,7 @@ fn info_dict<'py>(
     d.set_item("mean_edge_length", mesh.mean_edge_length())?;
     d.set_item("repairs", to_python(py, repairs)?)?;
     d.set_item("repair_messages", repairs.messages())?;
-    let problem = mesh.require_closed_connected().err().map(|e| e.to_string());
+    let problem = mesh.require_closed().err().map(|e| e.to_string());
     d.set_item("layout_possible", problem.is_none())?;
     d.set_item("layout_problem", problem)?;
     Ok(d)

@@ -127,11 +127,6 @@ BAD_INPUTS = {
 NOT_LAYOUTABLE = {
     "single triangle": (TET_V[:3], [[0, 1, 2]], "boundary"),
     "open tetrahedron": (TET_V, TET_F[:3], "boundary"),
-    "two components": (
-        np.vstack([TET_V, TET_V + 5]),
-        np.vstack([TET_F, TET_F + 4]),
-        "connected components",
-    ),
 }
 
 

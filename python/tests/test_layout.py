@@ -178,6 +178,38 @@ def test_invalid_layout_is_a_layout_error_with_the_result():
     assert result.patch_of_face.shape == (4,)
 
 
+def test_two_components_are_laid_out_each_on_its_own(cli, mesh_path, tmp_path):
+    """torus.obj and 3holes.obj in one surface, the second moved away and its faces
+    first: the patches of both, each face in a patch of its own shape, equal to the
+    CLI on the same file."""
+    tv, tf = dualloops.load(mesh_path("torus.obj"))
+    hv, hf = dualloops.load(mesh_path("3holes.obj"))
+    hv = hv + (tv.max(axis=0) - hv.min(axis=0)) + 1.0
+    v = np.vstack([tv, hv])
+    f = np.vstack([hf + len(tv), tf])
+    both = dualloops.layout(v, f, optimize=False, quad_mesh=True)
+    torus = dualloops.layout(tv, tf, optimize=False, quad_mesh=True)
+    holes = dualloops.layout(hv, hf, optimize=False, quad_mesh=True)
+    assert both.valid and both.error is None
+    assert both.patches == torus.patches + holes.patches
+    components = both.report["components"]
+    assert [c["faces"] for c in components] == [len(hf), len(tf)]
+    assert [c["patches"] for c in components] == [holes.patches, torus.patches]
+    # 3holes comes first (its faces do): its patches first, the torus's after them.
+    first = both.patch_of_face[: len(hf)]
+    assert np.array_equal(first, holes.patch_of_face)
+    assert np.array_equal(both.patch_of_face[len(hf):], torus.patch_of_face + holes.patches)
+    v_quads, q = both.quads
+    assert len(q) == len(holes.quads[1]) + len(torus.quads[1])
+    assert len(both.nodes) == len(holes.nodes) + len(torus.nodes)
+    path = tmp_path / "both.obj"
+    with open(path, "w") as out:
+        out.writelines(f"v {x!r} {y!r} {z!r}\n" for x, y, z in v)
+        out.writelines(f"f {a + 1} {b + 1} {c + 1}\n" for a, b, c in f)
+    expected = run_cli(cli, path, tmp_path / "out", "--no-optimize", "--quad-mesh")
+    assert stable(both.report) == stable(expected)
+
+
 def test_time_limit_stops_with_a_layout_error_naming_the_stage(rockerarm):
     _, (v, f) = rockerarm
     with pytest.raises(dualloops.LayoutError, match="stage stopped at the time limit of 0.000001 s") as info:

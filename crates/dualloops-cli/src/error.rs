@@ -53,13 +53,15 @@ pub enum CliError {
 impl CliError {
     /// The CLI's error for one of the library's pipeline on the surface `name`: a
     /// surface unfit for the layout is the user's (exit 2), a failed stage is not.
+    /// A failure on one component of several is of the same kind as the component's,
+    /// with the component named in the message.
     pub fn of_layout(name: &str, e: dualloops::Error) -> CliError {
         match e {
             dualloops::Error::Surface(source) => CliError::Surface {
                 name: name.to_owned(),
                 source,
             },
-            e @ dualloops::Error::Stopped { .. } => CliError::Stopped {
+            e if matches!(e.root(), dualloops::Error::Stopped { .. }) => CliError::Stopped {
                 stage: e.stage().unwrap_or("setup"),
                 message: e.message(),
             },

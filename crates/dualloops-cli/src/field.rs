@@ -23,7 +23,7 @@ pub fn write_outputs(
     if with_lines {
         out.write("field.obj", &field_obj(field))?;
     }
-    out.write("singularities.obj", &singularities_obj(field))?;
+    out.write("singularities.obj", &singularities_obj(&[field]))?;
     let png = render_png(&field_scene(field), &PreviewOptions::default()).map_err(|e| {
         CliError::Stage {
             stage: "preview",
@@ -89,19 +89,34 @@ fn field_obj(field: &CrossField) -> Vec<u8> {
     obj.finish()
 }
 
-/// The singular vertices as points, each with its index in a comment.
-pub fn singularities_obj(field: &CrossField) -> Vec<u8> {
+/// The singular vertices of every field (one per component) as points, each with its
+/// index in a comment (and its component, when there are several).
+pub fn singularities_obj(fields: &[&CrossField]) -> Vec<u8> {
     let mut obj = ObjWriter::new();
     obj.comment(&format!(
         "{} cross-field singularities, index sum {}",
-        field.singularities().len(),
-        field.index_sum()
+        fields
+            .iter()
+            .map(|f| f.singularities().len())
+            .sum::<usize>(),
+        fields.iter().map(|f| f.index_sum()).sum::<f64>()
     ));
     obj.object("singularities");
-    for s in field.singularities() {
-        obj.comment(&format!("vertex {} index {}", s.vertex, s.index()));
-        let v = obj.vertex(field.mesh().position(s.vertex));
-        obj.point(v);
+    for (c, field) in fields.iter().enumerate() {
+        for s in field.singularities() {
+            if fields.len() > 1 {
+                obj.comment(&format!(
+                    "component {} vertex {} index {}",
+                    c + 1,
+                    s.vertex,
+                    s.index()
+                ));
+            } else {
+                obj.comment(&format!("vertex {} index {}", s.vertex, s.index()));
+            }
+            let v = obj.vertex(field.mesh().position(s.vertex));
+            obj.point(v);
+        }
     }
     obj.finish()
 }

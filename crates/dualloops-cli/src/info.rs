@@ -137,7 +137,7 @@ fn print_human(
             writeln!(out, "  {label:<22}{m}")?;
         }
     }
-    if let Err(e) = surface.mesh.require_closed_connected() {
+    if let Err(e) = surface.mesh.require_closed() {
         writeln!(out, "  layout                not possible: {e}")?;
     }
     Ok(())

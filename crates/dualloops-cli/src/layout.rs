@@ -4,12 +4,10 @@
 use std::path::Path;
 use std::time::{Duration, Instant};
 
-use dualloops::DVec3;
-use dualloops::facade::{Error, Options, Output, Pipeline};
+use dualloops::facade::{Error, Options, Pipeline};
 use dualloops::field::CrossField;
 use dualloops::mesh::io::ObjWriter;
-use dualloops::propagate::Loop;
-use dualloops::quadmesh::QuadMesh;
+use dualloops::{DVec3, Layouts};
 
 use crate::cli::LayoutArgs;
 use crate::error::CliError;
@@ -59,29 +57,41 @@ fn options(args: &LayoutArgs) -> Options {
     options
 }
 
-/// Runs the pipeline on `surface`, showing its steps on `progress`, and completes the
-/// report with the load time; a warning goes to stderr unless `quiet`.
+/// Runs the pipeline on `surface` (each connected component on its own), showing its
+/// steps on `progress`, and completes the report with the load time; a warning goes to
+/// stderr unless `quiet`.
 pub fn layout_surface(
     surface: &Surface,
     options: &Options,
     start: Instant,
     progress: &mut Progress,
     warn: &mut dyn FnMut(&str),
-) -> Result<Output, CliError> {
+) -> Result<Layouts, CliError> {
     let detail = progress.detail();
-    let mut output = Pipeline::new(options)
+    let mut layouts = Pipeline::new(options)
         .named(surface.name.as_str())
         .on_step(|step| progress.stage(step.name()))
         .on_progress(detail)
-        .run(&surface.mesh)
+        .run_components(&surface.mesh)
         .map_err(|e| CliError::of_layout(&surface.name, e))?;
-    for w in &output.warnings {
-        warn(&w.to_string());
+    let several = layouts.parts.len() > 1;
+    for (c, part) in layouts.parts.iter().enumerate() {
+        for w in &part.output.warnings {
+            if several {
+                warn(&format!(
+                    "component {} of {}: {w}",
+                    c + 1,
+                    layouts.parts.len()
+                ));
+            } else {
+                warn(&w.to_string());
+            }
+        }
     }
-    let timings = &mut output.report.timings_s;
+    let timings = &mut layouts.report.timings_s;
     timings.load = Some(surface.load_seconds);
     timings.total = Some(start.elapsed().as_secs_f64());
-    Ok(output)
+    Ok(layouts)
 }
 
 fn pipeline(args: &LayoutArgs) -> Result<(), CliError> {
@@ -90,7 +100,7 @@ fn pipeline(args: &LayoutArgs) -> Result<(), CliError> {
     progress.stage("load");
     let surface = input::load(args.input.as_deref())?;
     let quiet = args.quiet;
-    let output = layout_surface(
+    let layouts = layout_surface(
         &surface,
         &options(args),
         start,
@@ -102,27 +112,27 @@ fn pipeline(args: &LayoutArgs) -> Result<(), CliError> {
         },
     )?;
     progress.stage("writing");
-    let quad_mesh = output.quads();
-    let mut files = files(&output, quad_mesh, &args.output)?;
-    if let Some(q) = quad_mesh {
-        files.push(("quads.obj", quads_obj(q)));
+    let mut files = files(&layouts, &args.output)?;
+    if let Some(quads) = quads_obj(&layouts) {
+        files.push(("quads.obj", quads));
     }
     let out = OutputDir::create(&args.output)?;
     for (name, bytes) in &files {
         out.write(name, bytes)?;
     }
     // Last, so that a report.json on disk means the other files are there too.
-    out.write_report(&output.report)?;
+    out.write_report(&layouts.report)?;
     progress.finish();
     if args.json {
-        print_json(&output.report)?;
+        print_json(&layouts.report)?;
     }
-    match output.check() {
-        Err(Error::InvalidLayout { summary }) => {
+    match layouts.check() {
+        Err(e) if matches!(e.root(), Error::InvalidLayout { .. }) => {
             return Err(CliError::Stage {
                 stage: "layout",
                 message: format!(
-                    "the layout is not valid: {summary}; all files were written to {}",
+                    "{}; all files were written to {}",
+                    e.message(),
                     out.path().display()
                 ),
             });
@@ -131,33 +141,62 @@ fn pipeline(args: &LayoutArgs) -> Result<(), CliError> {
         Ok(()) => {}
     }
     if !args.quiet && !args.json {
+        print_summary(&surface.name, &layouts, &files, out.path());
+    }
+    Ok(())
+}
+
+/// The run's one-line summary (one per component when there are several), then the
+/// feature coverage when some of it is off the arcs.
+fn print_summary(name: &str, layouts: &Layouts, files: &[(&str, Vec<u8>)], out: &Path) {
+    let several = layouts.parts.len() > 1;
+    let wrote = format!(
+        "wrote {} and report.json to {}",
+        files
+            .iter()
+            .map(|(name, _)| *name)
+            .collect::<Vec<_>>()
+            .join(", "),
+        out.display()
+    );
+    for (c, part) in layouts.parts.iter().enumerate() {
+        let output = &part.output;
         let l = output.layout();
         let subdivided = match output.run.subdivisions {
             0 => String::new(),
             1 => " (on the surface subdivided once, to give the loops room)".to_owned(),
             n => format!(" (on the surface subdivided {n} times, to give the loops room)"),
         };
+        let what = if several {
+            format!("{name}, component {} of {}", c + 1, layouts.parts.len())
+        } else {
+            name.to_owned()
+        };
+        let end = if several {
+            String::new()
+        } else {
+            format!("; {wrote}")
+        };
         eprintln!(
-            "{}: {} quad patches, {} nodes ({} irregular), {} arcs from {} dual loops{subdivided}; \
-             wrote {} and report.json to {}",
-            surface.name,
+            "{what}: {} quad patches, {} nodes ({} irregular), {} arcs from {} dual loops\
+             {subdivided}{end}",
             l.patches.len(),
             l.nodes.len(),
             l.irregular_nodes(),
             l.arcs.len(),
             output.loops().len(),
-            files
-                .iter()
-                .map(|(name, _)| *name)
-                .collect::<Vec<_>>()
-                .join(", "),
-            out.path().display()
         );
-        if let Some(layout) = &output.report.layout {
-            print_feature_coverage(layout);
-        }
     }
-    Ok(())
+    if several {
+        eprintln!(
+            "{name}: {} components, {} quad patches in all; {wrote}",
+            layouts.parts.len(),
+            layouts.patches(),
+        );
+    }
+    if let Some(layout) = &layouts.report.layout {
+        print_feature_coverage(layout);
+    }
 }
 
 /// With features on and some of their length off the arcs: how much, and the worst
@@ -187,63 +226,71 @@ fn print_feature_coverage(layout: &dualloops::report::LayoutReport) {
     );
 }
 
-/// The name and contents of every output file but `report.json`, all computed before
-/// any is written, so that a failure leaves the output folder as it was.
+/// The name and contents of every output file but `report.json` and `quads.obj`, all
+/// computed before any is written, so that a failure leaves the output folder as it was.
 ///
-/// `view.html` shows `quads` too, and the report as it stands (complete but for the
+/// `view.html` shows the quads too, and the report as it stands (complete but for the
 /// writing's own time).
-fn files(
-    run: &Output,
-    quads: Option<&QuadMesh>,
-    output: &Path,
-) -> Result<Vec<(&'static str, Vec<u8>)>, CliError> {
-    let field = run.field();
-    let delivered = run.delivered();
-    let colours = layout_files::face_colours(delivered);
-    let ply =
-        layout_files::patches_ply(delivered, &colours).map_err(|source| CliError::Output {
+fn files(layouts: &Layouts, output: &Path) -> Result<Vec<(&'static str, Vec<u8>)>, CliError> {
+    let fields: Vec<&CrossField> = layouts.parts.iter().map(|p| p.output.field()).collect();
+    let mesh = layouts.surface();
+    let colours = layout_files::joined_face_colours(layouts);
+    let ply = layout_files::patches_ply(&mesh, &layouts.face_patch(), layouts.patches(), &colours)
+        .map_err(|source| CliError::Output {
             path: output.join("patches.ply"),
             source,
         })?;
-    let arcs = delivered.arc_polylines();
-    let nodes = delivered.node_positions();
-    let singularities: Vec<(DVec3, i32)> = run.singularities();
+    let arcs = layouts.arc_polylines();
+    let nodes = layouts.node_positions();
+    let singularities: Vec<(DVec3, i32)> = layouts.singularities();
+    let quads = layouts.quads();
     let view = view::view_html(&ViewScene {
-        mesh: &delivered.layout.mesh,
+        mesh: &mesh,
         face_colours: &colours,
         arcs: &arcs,
         nodes: &nodes,
         singularities: &singularities,
-        quads: quads.map(|q| (q.positions.as_slice(), q.quads.as_slice())),
-        report: &run.report,
+        quads: quads
+            .as_ref()
+            .map(|q| (q.positions.as_slice(), q.quads.as_slice())),
+        report: &layouts.report,
     })
     .map_err(|e| CliError::Stage {
         stage: "viewer",
         message: e.to_string(),
     })?;
     Ok(vec![
-        ("singularities.obj", field::singularities_obj(field)),
-        ("loops.obj", loops_obj(field, run.loops())),
-        ("layout.obj", layout_files::layout_obj(delivered)),
+        ("singularities.obj", field::singularities_obj(&fields)),
+        ("loops.obj", loops_obj(layouts)),
+        ("layout.obj", layout_files::layout_obj(layouts)),
         ("patches.ply", ply),
         (
             "preview.png",
-            layout_files::layout_preview(delivered, field, &colours)?,
+            layout_files::layout_preview(&mesh, &colours, &arcs, &fields)?,
         ),
         ("view.html", view),
     ])
 }
 
-/// `quads.obj`: the quad mesh, its quads grouped `g patch_N` by layout patch.
-fn quads_obj(quads: &QuadMesh) -> Vec<u8> {
+/// `quads.obj`: the quad mesh (all components', [`Layouts::quads`]), its quads grouped
+/// `g patch_N` by layout patch; `None` without one.
+fn quads_obj(layouts: &Layouts) -> Option<Vec<u8>> {
+    let quads = layouts.quads()?;
     let mut obj = ObjWriter::new();
+    let edge = match quads.edge_lengths.as_slice() {
+        [one] => one.to_string(),
+        all => all
+            .iter()
+            .map(f64::to_string)
+            .collect::<Vec<_>>()
+            .join(", "),
+    };
     obj.comment(&format!(
         "dualloops quad mesh: {} vertices, {} quads; the first {} vertices are the \
-         layout's nodes; target edge length {}",
-        quads.n_vertices(),
+         layout's nodes; target edge length {edge}",
+        quads.positions.len(),
         quads.quads.len(),
         quads.nodes,
-        quads.edge_length
     ));
     let base = obj.vertices(&quads.positions);
     let mut current = u32::MAX;
@@ -254,26 +301,32 @@ fn quads_obj(quads: &QuadMesh) -> Vec<u8> {
         }
         obj.face(&q.map(|v| base + v));
     }
-    obj.finish()
+    Some(obj.finish())
 }
 
-/// The loops as closed polylines, one object each.
-fn loops_obj(field: &CrossField, loops: &[Loop]) -> Vec<u8> {
-    let mesh = field.mesh();
+/// The loops as closed polylines, one object each, numbered on from one component to
+/// the next.
+fn loops_obj(layouts: &Layouts) -> Vec<u8> {
     let mut obj = ObjWriter::new();
-    obj.comment(&format!("{} dual loops", loops.len()));
-    for (i, lp) in loops.iter().enumerate() {
-        obj.object(&format!("loop_{i}"));
-        obj.comment(&format!("c_alpha cost {}", lp.cost));
-        let mut ids: Vec<_> = lp
-            .vertices
-            .iter()
-            .map(|&v| obj.vertex(mesh.position(v)))
-            .collect();
-        if let Some(&first) = ids.first() {
-            ids.push(first);
+    let count: usize = layouts.parts.iter().map(|p| p.output.loops().len()).sum();
+    obj.comment(&format!("{count} dual loops"));
+    let mut i = 0;
+    for part in &layouts.parts {
+        let mesh = part.output.field().mesh();
+        for lp in part.output.loops() {
+            obj.object(&format!("loop_{i}"));
+            i += 1;
+            obj.comment(&format!("c_alpha cost {}", lp.cost));
+            let mut ids: Vec<_> = lp
+                .vertices
+                .iter()
+                .map(|&v| obj.vertex(mesh.position(v)))
+                .collect();
+            if let Some(&first) = ids.first() {
+                ids.push(first);
+            }
+            obj.polyline(&ids);
         }
-        obj.polyline(&ids);
     }
     obj.finish()
 }

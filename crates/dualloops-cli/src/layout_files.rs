@@ -5,6 +5,7 @@ use dualloops::facade::{Delivered, arc_vertices};
 use dualloops::field::CrossField;
 use dualloops::mesh::io::{ObjWriter, PlyWriter};
 use dualloops::preview::{PreviewOptions, Scene, render_png};
+use dualloops::{DVec3, Layouts, TriMesh};
 
 use crate::error::CliError;
 use crate::field;
@@ -16,92 +17,121 @@ const UNASSIGNED_COLOUR: [u8; 3] = [90, 90, 90];
 /// get a colour of their own off the palette.
 const PALETTE_SIZE: usize = 12;
 
-/// `layout.obj`: the refined surface's triangles grouped `g patch_N` (then
+/// `layout.obj`: the refined surfaces' triangles grouped `g patch_N` (then
 /// `g unassigned` for triangles in no patch, if any), the arcs as `l` polylines in
 /// `o arcs` (on the surface's own vertices for the initial embedding, on points of their
-/// own for the optimized one), and the nodes as `p` points in `o nodes`.
-pub fn layout_obj(delivered: Delivered<'_>) -> Vec<u8> {
-    let layout = delivered.layout;
-    let mesh = &layout.mesh;
+/// own for the optimized one), and the nodes as `p` points in `o nodes`. With several
+/// components, the patches are numbered on from one component to the next.
+pub fn layout_obj(layouts: &Layouts) -> Vec<u8> {
+    let parts: Vec<Delivered<'_>> = layouts.parts.iter().map(|p| p.output.delivered()).collect();
+    let sum = |count: &dyn Fn(&Delivered<'_>) -> usize| parts.iter().map(count).sum::<usize>();
     let mut obj = ObjWriter::new();
     obj.comment(&format!(
         "quad layout: {} patches, {} arcs, {} nodes ({} irregular); valid: {}\n\
          surface: {} vertices, {} triangles (every input triangle split in 4)",
-        layout.patches.len(),
-        layout.arcs.len(),
-        layout.nodes.len(),
-        layout.irregular_nodes(),
-        layout.checks.valid,
-        mesh.n_vertices(),
-        mesh.n_faces()
+        sum(&|d| d.layout.patches.len()),
+        sum(&|d| d.layout.arcs.len()),
+        sum(&|d| d.layout.nodes.len()),
+        sum(&|d| d.layout.irregular_nodes()),
+        parts.iter().all(|d| d.layout.checks.valid),
+        sum(&|d| d.layout.mesh.n_vertices()),
+        sum(&|d| d.layout.mesh.n_faces()),
     ));
-    if delivered.optimized.is_some() {
+    if parts.len() > 1 {
+        obj.comment(&format!(
+            "{} connected components, each laid out on its own; patches numbered on from one \
+             to the next",
+            parts.len()
+        ));
+    }
+    if parts.iter().any(|d| d.optimized.is_some()) {
         obj.comment(
             "optimized (paper 5.4): the nodes and arcs where the relaxation of the quad mesh \
              refined from the layout put them, the triangles by the optimized patch they lie in",
         );
     }
-    let base = obj.vertices(mesh.positions());
-    let (patch_faces, unassigned) = faces_by_patch(delivered);
-    for (p, faces) in patch_faces.iter().enumerate() {
-        // Every patch gets its group, even an empty one, so that group N is patch N.
-        obj.group(&format!("patch_{p}"));
-        for &f in faces {
-            obj.face(&mesh.triangle(f).map(|v| base + v));
+    let bases: Vec<u32> = parts
+        .iter()
+        .map(|d| obj.vertices(d.layout.mesh.positions()))
+        .collect();
+    let mut unassigned_all = Vec::new();
+    let mut first_patch = 0;
+    for (d, &base) in parts.iter().zip(&bases) {
+        let mesh = &d.layout.mesh;
+        let (patch_faces, unassigned) = faces_by_patch(*d);
+        for (p, faces) in patch_faces.iter().enumerate() {
+            // Every patch gets its group, even an empty one, so that group N is patch N.
+            obj.group(&format!("patch_{}", first_patch + p));
+            for &f in faces {
+                obj.face(&mesh.triangle(f).map(|v| base + v));
+            }
         }
+        first_patch += patch_faces.len();
+        unassigned_all.extend(
+            unassigned
+                .iter()
+                .map(|&f| mesh.triangle(f).map(|v| base + v)),
+        );
     }
-    if !unassigned.is_empty() {
+    if !unassigned_all.is_empty() {
         obj.group("unassigned");
-        for &f in &unassigned {
-            obj.face(&mesh.triangle(f).map(|v| base + v));
+        for t in &unassigned_all {
+            obj.face(t);
         }
     }
     obj.object("arcs");
-    match delivered.optimized {
-        None => {
-            for a in 0..layout.arcs.len() {
-                let ids: Vec<u32> = arc_vertices(layout, a).iter().map(|&v| base + v).collect();
-                obj.polyline(&ids);
+    for (d, &base) in parts.iter().zip(&bases) {
+        match d.optimized {
+            None => {
+                for a in 0..d.layout.arcs.len() {
+                    let ids: Vec<u32> = arc_vertices(d.layout, a)
+                        .iter()
+                        .map(|&v| base + v)
+                        .collect();
+                    obj.polyline(&ids);
+                }
             }
-        }
-        Some(o) => {
-            for line in &o.arcs {
-                let first = obj.vertices(line);
-                let ids: Vec<u32> = (first..first + line.len() as u32).collect();
-                obj.polyline(&ids);
+            Some(o) => {
+                for line in &o.arcs {
+                    let first = obj.vertices(line);
+                    let ids: Vec<u32> = (first..first + line.len() as u32).collect();
+                    obj.polyline(&ids);
+                }
             }
         }
     }
     obj.object("nodes");
-    match delivered.optimized {
-        None => {
-            for node in &layout.nodes {
-                obj.point(base + node.vertex);
+    for (d, &base) in parts.iter().zip(&bases) {
+        match d.optimized {
+            None => {
+                for node in &d.layout.nodes {
+                    obj.point(base + node.vertex);
+                }
             }
-        }
-        Some(o) => {
-            let first = obj.vertices(&o.nodes);
-            for k in 0..o.nodes.len() as u32 {
-                obj.point(first + k);
+            Some(o) => {
+                let first = obj.vertices(&o.nodes);
+                for k in 0..o.nodes.len() as u32 {
+                    obj.point(first + k);
+                }
             }
         }
     }
     obj.finish()
 }
 
-/// `patches.ply`: the refined surface with a per-face `patch` id (−1 for none) and the
-/// preview's per-face colour.
-pub fn patches_ply(delivered: Delivered<'_>, face_colours: &[[u8; 3]]) -> std::io::Result<Vec<u8>> {
-    let layout = delivered.layout;
-    let ids: Vec<i32> = (0..layout.mesh.n_faces())
-        .map(|f| delivered.patch_of(f).map_or(-1, |p| p as i32))
-        .collect();
-    PlyWriter::new(&layout.mesh)
+/// `patches.ply`: the refined surface (all components, [`joined_surface`]) with a
+/// per-face `patch` id (−1 for none) and the preview's per-face colour.
+pub fn patches_ply(
+    mesh: &TriMesh,
+    face_patch: &[i32],
+    patches: usize,
+    face_colours: &[[u8; 3]],
+) -> std::io::Result<Vec<u8>> {
+    PlyWriter::new(mesh)
         .comment(&format!(
-            "dualloops quad layout: {} patches; face property patch is -1 outside every patch",
-            layout.patches.len()
+            "dualloops quad layout: {patches} patches; face property patch is -1 outside every patch"
         ))
-        .face_property_i32("patch", &ids)
+        .face_property_i32("patch", face_patch)
         .face_colors(face_colours)
         .to_bytes()
 }
@@ -109,25 +139,38 @@ pub fn patches_ply(delivered: Delivered<'_>, face_colours: &[[u8; 3]]) -> std::i
 /// `preview.png`: the refined surface coloured by patch, the arcs in black, the
 /// singularities as dots.
 pub fn layout_preview(
-    delivered: Delivered<'_>,
-    field: &CrossField,
+    mesh: &TriMesh,
     face_colours: &[[u8; 3]],
+    arcs: &[Vec<DVec3>],
+    fields: &[&CrossField],
 ) -> Result<Vec<u8>, CliError> {
-    let polylines = delivered
-        .arc_polylines()
+    let polylines = arcs
         .iter()
         .map(|points| (points.clone(), [0, 0, 0], 2.0))
         .collect();
     let scene = Scene {
-        mesh: Some(&delivered.layout.mesh),
+        mesh: Some(mesh),
         face_colors: Some(face_colours),
         polylines,
-        points: field::singularity_points(field),
+        points: fields
+            .iter()
+            .flat_map(|f| field::singularity_points(f))
+            .collect(),
     };
     render_png(&scene, &PreviewOptions::default()).map_err(|e| CliError::Stage {
         stage: "preview",
         message: e.to_string(),
     })
+}
+
+/// A colour per triangle of [`joined_surface`]: each component coloured on its own
+/// ([`face_colours`]; components share no edge, so their colours cannot clash).
+pub fn joined_face_colours(layouts: &Layouts) -> Vec<[u8; 3]> {
+    layouts
+        .parts
+        .iter()
+        .flat_map(|p| face_colours(p.output.delivered()))
+        .collect()
 }
 
 /// A colour per refined triangle: its patch's colour (see [`patch_colours`]), or

@@ -1096,3 +1096,131 @@ fn an_edge_length_alone_asks_for_the_quad_mesh() {
         serde_json::from_slice(&std::fs::read(out_dir.join("report.json")).unwrap()).unwrap();
     assert!(report["quad_mesh"]["faces"].as_u64().is_some_and(|n| n > 0));
 }
+
+/// `meshes` side by side in one OBJ file, each moved along x past the one before.
+fn obj_of(meshes: &[dualloops::TriMesh]) -> String {
+    let mut text = String::new();
+    let mut x = 0.0;
+    for m in meshes {
+        let (lo, hi) = m.bounding_box();
+        let shift = x - lo.x;
+        for p in m.positions() {
+            text.push_str(&format!("v {} {} {}\n", p.x + shift, p.y, p.z));
+        }
+        x += hi.x - lo.x + 1.0;
+    }
+    let mut base = 1;
+    for m in meshes {
+        for t in m.triangles() {
+            text.push_str(&format!(
+                "f {} {} {}\n",
+                t[0] + base,
+                t[1] + base,
+                t[2] + base
+            ));
+        }
+        base += m.n_vertices() as u32;
+    }
+    text
+}
+
+/// A file of two shapes: each gets its layout (a rounded box's six patches, a torus's
+/// one), the files show both in the combined numbering, and the independent checker
+/// finds the quad mesh's base complex to have their patches.
+#[test]
+fn a_file_of_two_shapes_gets_both_layouts() {
+    use dualloops::DVec3;
+    use dualloops::mesh::shapes;
+    let shapes = [
+        shapes::rounded_box(DVec3::new(1.0, 0.8, 0.6), 0.2, 8),
+        shapes::torus(1.0, 0.35, 32, 12),
+    ];
+    let (dir, path) = write_temp("two.obj", obj_of(&shapes).as_bytes());
+    let out = dualloops_in(
+        dir.path(),
+        &[path.to_str().unwrap(), "--quad-mesh", "--json", "-o", "out"],
+    );
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    let report: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    let patches = report["layout"]["patches"].as_u64().unwrap();
+    assert_eq!(patches, 7, "{}", report["layout"]);
+    assert_eq!(report["input"]["components"], 2);
+    let components = report["components"].as_array().expect("a components array");
+    let counts: Vec<(u64, u64, i64)> = components
+        .iter()
+        .map(|c| {
+            (
+                c["faces"].as_u64().unwrap(),
+                c["patches"].as_u64().unwrap(),
+                c["genus"].as_i64().unwrap(),
+            )
+        })
+        .collect();
+    assert_eq!(
+        counts,
+        [
+            (shapes[0].n_faces() as u64, 6, 0),
+            (shapes[1].n_faces() as u64, 1, 1)
+        ]
+    );
+    assert!(components.iter().all(|c| c["valid"] == true));
+    let read = |name: &str| std::fs::read(dir.path().join("out").join(name)).unwrap();
+    let layout_obj = String::from_utf8(read("layout.obj")).unwrap();
+    let groups = |obj: &str| -> Vec<String> {
+        let mut g: Vec<String> = obj
+            .lines()
+            .filter_map(|l| l.strip_prefix("g "))
+            .map(str::to_owned)
+            .collect();
+        g.dedup();
+        g
+    };
+    let expected: Vec<String> = (0..patches).map(|p| format!("patch_{p}")).collect();
+    assert_eq!(groups(&layout_obj), expected);
+    let ids = ply_face_patches(&read("patches.ply"));
+    assert!(ids.iter().all(|&p| p >= 0 && (p as u64) < patches));
+    assert_eq!(ids.iter().max().map(|&p| p as u64), Some(patches - 1));
+    let quads = String::from_utf8(read("quads.obj")).unwrap();
+    let mut quad_groups = groups(&quads);
+    quad_groups.sort_by_key(|g| g[6..].parse::<u64>().unwrap());
+    assert_eq!(quad_groups, expected);
+    let loops = String::from_utf8(read("loops.obj")).unwrap();
+    assert_eq!(
+        loops.lines().filter(|l| l.starts_with("o loop_")).count() as u64,
+        report["loops"]["count"].as_u64().unwrap()
+    );
+    let Some(meshes) = meshes_dir() else {
+        eprintln!("shared tools not found: the base complex is not checked");
+        return;
+    };
+    let checker = meshes.join("../tools/base_complex.py");
+    let theirs = Command::new("python3")
+        .arg(&checker)
+        .arg(dir.path().join("out/quads.obj"))
+        .arg("--json")
+        .output()
+        .expect("python3 runs");
+    assert!(theirs.status.success(), "{}", stderr(&theirs));
+    let theirs: serde_json::Value = serde_json::from_slice(&theirs.stdout).unwrap();
+    assert_eq!(theirs["patches"], patches, "{theirs}");
+}
+
+/// A shape beside a tetrahedron, too coarse for a layout: exit 1, one line naming the
+/// component, and the files still written (the box's layout is fine).
+#[test]
+fn a_failing_component_is_named_in_the_message() {
+    use dualloops::DVec3;
+    use dualloops::mesh::shapes;
+    let tet = dualloops::TriMesh::new(
+        vec![DVec3::ZERO, DVec3::X, DVec3::Y, DVec3::Z],
+        vec![[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]],
+    )
+    .unwrap();
+    let shapes = [shapes::rounded_box(DVec3::new(1.0, 0.8, 0.6), 0.2, 8), tet];
+    let (dir, path) = write_temp("two.obj", obj_of(&shapes).as_bytes());
+    let out = dualloops_in(dir.path(), &[path.to_str().unwrap(), "-o", "out"]);
+    let err = stderr(&out);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    assert!(err.contains("component 2 of 2 (4 triangles)"), "{err}");
+}

@@ -26,7 +26,10 @@ use std::time::{Duration, Instant};
 
 use thiserror::Error;
 
+use rayon::prelude::*;
+
 use crate::DVec3;
+use crate::components::{Layouts, Part, in_component};
 use crate::extra::{ExtraLoopOptions, ExtraLoops, add_extra_loops};
 use crate::features::{FeatureOptions, Features};
 use crate::field::{CrossField, FieldError, FieldOptions, cross_field_of_shape};
@@ -344,6 +347,18 @@ pub enum Error {
         /// Why, and what the stage had done.
         stopped: Stopped,
     },
+    /// One component of a surface of several failed ([`Pipeline::run_components`]).
+    #[error("component {} of {count} ({faces} triangles): {source}", .index + 1)]
+    Component {
+        /// The component, from 0, in the order of its first face in the input.
+        index: usize,
+        /// The surface's components.
+        count: usize,
+        /// The component's triangles.
+        faces: usize,
+        /// What went wrong there.
+        source: Box<Error>,
+    },
 }
 
 impl Error {
@@ -357,6 +372,16 @@ impl Error {
             Error::InvalidLayout { .. } => Some("layout"),
             Error::QuadMesh(_) => Some("quad mesh"),
             Error::Stopped { step, .. } => Some(step.name()),
+            Error::Component { source, .. } => source.stage(),
+        }
+    }
+
+    /// The error itself, or for [`Error::Component`] the component's own error (which
+    /// says what kind of failure it is).
+    pub fn root(&self) -> &Error {
+        match self {
+            Error::Component { source, .. } => source.root(),
+            e => e,
         }
     }
 
@@ -370,6 +395,16 @@ impl Error {
             Error::InvalidLayout { summary } => format!("the layout is not valid: {summary}"),
             Error::QuadMesh(e) => e.to_string(),
             Error::Stopped { stopped, .. } => stopped.to_string(),
+            Error::Component {
+                index,
+                count,
+                faces,
+                source,
+            } => format!(
+                "on component {} of {count} ({faces} triangles): {}",
+                index + 1,
+                source.message()
+            ),
         }
     }
 }
@@ -694,13 +729,119 @@ impl<'a> Pipeline<'a> {
         Ok(FieldOutput { field, report })
     }
 
-    /// Runs every step on `mesh`, which must be one closed component.
+    /// Runs every step on `mesh`, which must be one closed component
+    /// ([`Pipeline::run_components`] takes several).
     pub fn run(mut self, mesh: &TriMesh) -> Result<Output, Error> {
         self.options.validate()?;
         mesh.require_closed_connected()?;
         self.start_watch();
         let output = self.run_steps(mesh);
         self.unless_stopped(output)
+    }
+
+    /// Runs every step on each connected component of `mesh` on its own, the
+    /// components in parallel, each as if it were alone (its own field, scale and quad
+    /// density; a target patch count is shared out by area): see [`crate::components`].
+    /// The components must be closed. A component that fails fails the run, with an
+    /// [`Error::Component`] that names it (the first by index, when several fail).
+    ///
+    /// The step callback hears the steps of every component as they start, without
+    /// repeats of the step just heard; the progress listener hears all of them.
+    pub fn run_components(mut self, mesh: &TriMesh) -> Result<Layouts, Error> {
+        self.options.validate()?;
+        mesh.require_closed()?;
+        if mesh.components().count <= 1 {
+            let name = self.name.clone();
+            let output = self.run(mesh)?;
+            return Ok(Layouts::new(&name, mesh, vec![Part::whole(output, mesh)]));
+        }
+        self.start_watch();
+        let start = Instant::now();
+        let components = mesh.split_components();
+        let count = components.len();
+        let area = mesh.area();
+        let options: Vec<Options> = components
+            .iter()
+            .map(|c| {
+                let mut options = self.options.clone();
+                // The watch carries the limit, from the start of the whole run.
+                options.time_limit = None;
+                options.target_patches = self.options.target_patches.map(|n| {
+                    let share = if area > 0.0 {
+                        c.mesh.area() / area
+                    } else {
+                        0.0
+                    };
+                    ((n as f64 * share).round() as usize).max(1)
+                });
+                options
+            })
+            .collect();
+        let (watch, name) = (&self.watch, self.name.as_str());
+        let (components_ref, options_ref) = (&components, &options);
+        let (steps, heard) = std::sync::mpsc::channel::<Step>();
+        // The components run on a thread of their own, so that this one can pass their
+        // steps on, in a pool as large as the one this run was called in (which may be
+        // a pool of the caller's, as with the CLI's `--threads`).
+        let threads = rayon::current_num_threads();
+        let results: Vec<Result<Output, Error>> = std::thread::scope(|scope| {
+            let worker = scope.spawn(move || {
+                // Owned here, so that the channel closes when the last component is done.
+                let steps = steps;
+                let run = || {
+                    components_ref
+                        .par_iter()
+                        .zip(options_ref)
+                        .map(|(c, options)| {
+                            let steps = steps.clone();
+                            Pipeline::new(options)
+                                .named(name)
+                                .watch(watch.clone())
+                                .on_step(move |step| {
+                                    // Nobody listens once the run is over: nothing to tell.
+                                    let _ = steps.send(step);
+                                })
+                                .run(&c.mesh)
+                        })
+                        .collect()
+                };
+                match rayon::ThreadPoolBuilder::new().num_threads(threads).build() {
+                    Ok(pool) => pool.install(run),
+                    // No new threads to be had: the global pool's.
+                    Err(_) => run(),
+                }
+            });
+            // The step callback need not be `Send`: it hears the steps on this thread.
+            let mut last = None;
+            for step in heard {
+                if last != Some(step) {
+                    last = Some(step);
+                    self.step = step;
+                    (self.on_step)(step);
+                }
+            }
+            worker
+                .join()
+                .unwrap_or_else(|panic| std::panic::resume_unwind(panic))
+        });
+        let mut parts = Vec::with_capacity(count);
+        for (index, (result, c)) in results.into_iter().zip(components).enumerate() {
+            let output = self
+                .unless_stopped(result)
+                .map_err(|e| in_component(index, count, c.faces.len(), e))?;
+            parts.push(Part {
+                output,
+                faces: c.faces,
+                vertices: c.vertices,
+            });
+        }
+        let mut layouts = Layouts::new(&self.name, mesh, parts);
+        layouts.report.timings_s.total = Some(start.elapsed().as_secs_f64());
+        if let Some(params) = layouts.report.params.as_mut() {
+            // The count asked for the whole, not a component's share of it.
+            params.target_patches = self.options.target_patches;
+        }
+        Ok(layouts)
     }
 
     fn run_steps(&mut self, mesh: &TriMesh) -> Result<Output, Error> {
@@ -921,6 +1062,28 @@ impl<'a> Pipeline<'a> {
 /// ```
 pub fn layout(mesh: &TriMesh, options: &Options) -> Result<Output, Error> {
     Pipeline::new(options).run(mesh)
+}
+
+/// Runs every step on each connected component of `mesh` on its own
+/// ([`Pipeline::run_components`]); on a surface of one component, the same layout as
+/// [`layout`].
+///
+/// ```
+/// use dualloops::{DVec3, Options, TriMesh, layout_components, mesh::shapes};
+///
+/// let a = shapes::rounded_box(DVec3::new(1.0, 0.8, 0.6), 0.2, 8);
+/// let b = shapes::rounded_box(DVec3::new(0.6, 0.6, 0.6), 0.2, 8);
+/// let moved: Vec<DVec3> = b.positions().iter().map(|&p| p + 3.0 * DVec3::X).collect();
+/// let b = TriMesh::new(moved, b.triangles().to_vec())?;
+/// let both = TriMesh::disjoint_union([&a, &b]);
+/// let layouts = layout_components(&both, &Options::default())?;
+/// layouts.check()?;
+/// assert_eq!(layouts.parts.len(), 2);
+/// assert_eq!(layouts.patches(), 12); // six for each box
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+pub fn layout_components(mesh: &TriMesh, options: &Options) -> Result<Layouts, Error> {
+    Pipeline::new(options).run_components(mesh)
 }
 
 /// The scales the patch-count search tries lie between these percentages of the

@@ -34,6 +34,7 @@
 #![warn(missing_docs)]
 
 pub mod arrange;
+pub mod components;
 pub mod covering;
 pub mod crossing;
 pub mod curvature;
@@ -60,6 +61,9 @@ mod test_rng;
 mod union_find;
 pub mod watch;
 
-pub use facade::{Error, FeatureChoice, Options, Output, Pipeline, Scale, Step, layout};
+pub use components::{Layouts, Part};
+pub use facade::{
+    Error, FeatureChoice, Options, Output, Pipeline, Scale, Step, layout, layout_components,
+};
 pub use glam::DVec3;
 pub use mesh::{MeshError, TriMesh};

@@ -6,8 +6,10 @@ mod build;
 mod error;
 pub mod io;
 pub mod shapes;
+mod split;
 mod trimesh;
 
 pub use build::{PolygonSoup, Repairs};
 pub use error::{FaceOrigin, MeshError, SurfaceError};
+pub use split::ComponentMesh;
 pub use trimesh::{Components, NONE, Outgoing, TriMesh};

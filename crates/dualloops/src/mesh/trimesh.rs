@@ -349,16 +349,23 @@ impl TriMesh {
 
     /// Checks what the layout pipeline needs beyond validity: one closed component.
     pub fn require_closed_connected(&self) -> Result<(), SurfaceError> {
+        self.require_closed()?;
+        let components = self.components().count;
+        if components != 1 {
+            return Err(SurfaceError::SeveralComponents { components });
+        }
+        Ok(())
+    }
+
+    /// Checks that the surface has no boundary, as the layout pipeline needs (on every
+    /// component).
+    pub fn require_closed(&self) -> Result<(), SurfaceError> {
         let loops = self.boundary_loops();
         if !loops.is_empty() {
             return Err(SurfaceError::HasBoundary {
                 loops: loops.len(),
                 edges: loops.iter().map(Vec::len).sum(),
             });
-        }
-        let components = self.components().count;
-        if components != 1 {
-            return Err(SurfaceError::SeveralComponents { components });
         }
         Ok(())
     }

@@ -6,6 +6,7 @@ mod common;
 
 mod arrange;
 mod broken_inputs;
+mod components;
 mod covering;
 mod crossing;
 mod extra;
