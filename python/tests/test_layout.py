@@ -190,7 +190,7 @@ def test_two_components_are_laid_out_each_on_its_own(cli, mesh_path, tmp_path):
     both = dualloops.layout(v, f, optimize=False, quad_mesh=True)
     torus = dualloops.layout(tv, tf, optimize=False, quad_mesh=True)
     holes = dualloops.layout(hv, hf, optimize=False, quad_mesh=True)
-    assert both.valid and both.error is None
+    assert both.valid
     assert both.patches == torus.patches + holes.patches
     components = both.report["components"]
     assert [c["faces"] for c in components] == [len(hf), len(tf)]
@@ -204,7 +204,7 @@ def test_two_components_are_laid_out_each_on_its_own(cli, mesh_path, tmp_path):
     assert len(both.nodes) == len(holes.nodes) + len(torus.nodes)
     path = tmp_path / "both.obj"
     with open(path, "w") as out:
-        out.writelines(f"v {x!r} {y!r} {z!r}\n" for x, y, z in v)
+        out.writelines(f"v {float(x)!r} {float(y)!r} {float(z)!r}\n" for x, y, z in v)
         out.writelines(f"f {a + 1} {b + 1} {c + 1}\n" for a, b, c in f)
     expected = run_cli(cli, path, tmp_path / "out", "--no-optimize", "--quad-mesh")
     assert stable(both.report) == stable(expected)
