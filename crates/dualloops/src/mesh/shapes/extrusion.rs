@@ -291,20 +291,7 @@ fn prism(
     } else {
         edge.clamp(d / f64::from(MAX_EXTRUSION_RESOLUTION), d)
     };
-    // The boundary points: each loop's corners and the points splitting its edges.
-    let boundary: Vec<Vec<DVec2>> = loops
-        .iter()
-        .map(|l| {
-            let mut points = Vec::new();
-            for (i, &a) in l.iter().enumerate() {
-                let b = l[(i + 1) % l.len()];
-                let n = ((a.distance(b) / edge).round() as usize).clamp(1, max_count);
-                points.push(a);
-                points.extend((1..n).map(|k| a + (b - a) * (k as f64 / n as f64)));
-            }
-            points
-        })
-        .collect();
+    let boundary = split_loops(&loops, edge);
     let rows = ((height / edge).round() as usize).clamp(1, max_count);
     let half = height / 2.0;
     let mut zs: Vec<f64> = (0..=rows)
@@ -369,13 +356,33 @@ fn prism(
     Ok((positions, triangles))
 }
 
+/// The boundary points of `loops`: each loop's corners and the points splitting its
+/// edges into `round(length / edge)` equal segments (at least 1, at most
+/// [`MAX_EXTRUSION_RESOLUTION`]), interpolated along the edge.
+pub(super) fn split_loops(loops: &[Vec<DVec2>], edge: f64) -> Vec<Vec<DVec2>> {
+    let max_count = MAX_EXTRUSION_RESOLUTION as usize;
+    loops
+        .iter()
+        .map(|l| {
+            let mut points = Vec::new();
+            for (i, &a) in l.iter().enumerate() {
+                let b = l[(i + 1) % l.len()];
+                let n = ((a.distance(b) / edge).round() as usize).clamp(1, max_count);
+                points.push(a);
+                points.extend((1..n).map(|k| a + (b - a) * (k as f64 / n as f64)));
+            }
+            points
+        })
+        .collect()
+}
+
 /// The constrained Delaunay triangulation of the region bounded by `boundary` (loops
 /// of points, consecutive points joined), refined to no angle below [`CAP_ANGLE`] where
 /// the segments allow and to triangles of about an equilateral one of side `edge`,
 /// without splitting the segments. Returns the points added inside and the triangles
 /// (counter-clockwise) on the points numbered boundary loop by loop, then the added
 /// ones.
-fn cap_triangulation(
+pub(super) fn cap_triangulation(
     boundary: &[Vec<DVec2>],
     edge: f64,
 ) -> Result<(Vec<DVec2>, Vec<[u32; 3]>), ProfileError> {
@@ -450,7 +457,7 @@ fn cap_triangulation(
 
 /// The profile's loops with repeated consecutive points dropped, the outer one
 /// counter-clockwise and the holes clockwise; checks coordinates, counts and areas.
-fn normalized_loops(profile: &Profile) -> Result<Vec<Vec<DVec2>>, ProfileError> {
+pub(super) fn normalized_loops(profile: &Profile) -> Result<Vec<Vec<DVec2>>, ProfileError> {
     let mut loops = Vec::with_capacity(1 + profile.holes.len());
     for (loop_index, points) in std::iter::once(&profile.outer)
         .chain(&profile.holes)
@@ -487,7 +494,7 @@ fn normalized_loops(profile: &Profile) -> Result<Vec<Vec<DVec2>>, ProfileError> 
 
 /// Errors if two edges of the loops cross, overlap or touch, other than consecutive
 /// edges of a loop at their common point (which must not fold back onto each other).
-fn check_simple(loops: &[Vec<DVec2>]) -> Result<(), ProfileError> {
+pub(super) fn check_simple(loops: &[Vec<DVec2>]) -> Result<(), ProfileError> {
     // Every edge with its loop, its index in the loop and its bounding box; sorted by
     // the box's least x so that only overlapping boxes are compared.
     struct Segment {
@@ -557,7 +564,7 @@ fn adjacent(i: usize, j: usize, n: usize) -> bool {
 
 /// Errors unless every hole (loops `1..`) is inside the outer loop and outside every
 /// other hole. The loops are simple and do not touch, so one point of each decides.
-fn check_holes(loops: &[Vec<DVec2>]) -> Result<(), ProfileError> {
+pub(super) fn check_holes(loops: &[Vec<DVec2>]) -> Result<(), ProfileError> {
     for (k, hole) in loops.iter().enumerate().skip(1) {
         let p = hole[0];
         let misplaced = !inside(&loops[0], p)

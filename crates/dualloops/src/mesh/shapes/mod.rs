@@ -1,7 +1,8 @@
-//! Procedural closed surfaces with known answers, for tests and the demo.
+//! Procedural surfaces with known answers, for tests and the demo.
 //!
-//! Every function here returns a closed, connected, orientable [`TriMesh`] with outward
-//! normals and well-shaped triangles, deterministically (no randomness, no hashing order).
+//! Every function here returns a connected, orientable [`TriMesh`] with well-shaped
+//! triangles, deterministically (no randomness, no hashing order): closed with outward
+//! normals, except the surfaces with boundary at the end of the table (module `open`).
 //!
 //! | function | surface | genus | construction |
 //! | --- | --- | --- | --- |
@@ -19,11 +20,22 @@
 //! | [`genus2`] | double torus | 2 | Catmull–Clark limit of a voxel cage |
 //! | [`demo`], [`RoundedRing`] | rounded rectangular ring | 1 | a rounded rectangle swept along a rounded rectangle |
 //!
+//! With boundary (χ instead of the genus):
+//!
+//! | function | surface | χ | construction |
+//! | --- | --- | --- | --- |
+//! | [`plate`] of a [`Profile`], [`square_plate`] | flat polygon with holes | 1 − holes | refined constrained Delaunay |
+//! | [`annulus`] | flat ring | 0 | polar grid |
+//! | [`open_cylinder`] | cylinder without caps | 0 | grid |
+//! | [`hemisphere`] | half sphere | 1 | disc plate, inverse stereographic projection |
+//! | [`holed_torus`] | torus with a square hole | −1 | grid with a block of cells left out |
+//!
 //! # Parameters
 //!
 //! None of these functions fails or panics: out-of-range parameters are **clamped**.
-//! (The one exception is [`extrusion`] of an arbitrary [`Profile`], which returns a
-//! [`ProfileError`] for an invalid profile; its numeric parameters are clamped too.)
+//! (The exceptions are [`extrusion`] and [`plate`] of an arbitrary [`Profile`], which
+//! return a [`ProfileError`] for an invalid profile; their numeric parameters are
+//! clamped too.)
 //! Every length is clamped to `[MIN_LENGTH, MAX_LENGTH]` (NaN counts as
 //! [`MIN_LENGTH`]); counts and resolutions are clamped to the range each function
 //! documents (the upper ends only bound memory). Where a shape needs a relation between
@@ -33,6 +45,7 @@
 mod boxes;
 mod extrusion;
 mod from_bytes;
+mod open;
 mod sphere;
 mod subdivision;
 mod sweep;
@@ -44,6 +57,9 @@ pub use extrusion::{
     holed_box, l_extrusion,
 };
 pub use from_bytes::tiny_from_bytes;
+pub use open::{
+    MAX_OPEN_RESOLUTION, annulus, hemisphere, holed_torus, open_cylinder, plate, square_plate,
+};
 pub use sphere::{
     MAX_GEODESIC_FREQUENCY, MAX_ICOSPHERE_SUBDIVISIONS, ellipsoid, geodesic_sphere, icosphere,
 };
