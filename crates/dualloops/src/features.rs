@@ -12,6 +12,25 @@
 //! ([`Features::on_refined`]): the field constrains the faces along them, the loops may
 //! not cross them on the M2 sheet of their tangent ([`crate::propagate::Obstacles`]),
 //! and the layout traces its arcs along them ([`crate::primal`]).
+//!
+//! # Boundaries
+//!
+//! A surface's boundary is a curve the field must follow too, always (whatever the
+//! feature options): [`Boundary`] holds, per boundary vertex, the boundary's *turning*
+//! κ_v = π − Σ (the corner angles of its faces at v), the discrete geodesic curvature,
+//! positive where the boundary turns towards the surface (a convex corner), and the
+//! *corner index* the field must have there, in quarter turns:
+//! round(κ_v / 90°) ([`corner_quarters`]). A flat square's corners turn by 90° and get
+//! +1, an L-shape's reflex corner −90° and −1, a cusp sharper than 45° +2; a vertex
+//! where the boundary turns by less than [`BOUNDARY_CORNER_DEG`] = 45° is no corner
+//! (index 0: the field turns with the boundary). 45° is the one threshold that works
+//! whatever the triangulation: a face holding both boundary edges of a vertex can only
+//! follow one of them, and the cross it has then meets the other edge at the turning's
+//! nearest multiple of 90° off. Why the sum comes out right: Gauss–Bonnet,
+//! Σ_interior K_v + Σ_boundary κ_v = 2πχ, exactly, for any triangle mesh; see
+//! [`crate::field`] for the index.
+
+use std::f64::consts::{FRAC_PI_2, PI};
 
 use glam::DVec3;
 use thiserror::Error;
@@ -390,4 +409,133 @@ fn thread(mesh: &TriMesh, n_coarse: u32, a: u32, b: u32, path: &mut Vec<u32>) ->
         i += 1;
     }
     false
+}
+
+/// The boundary turning (degrees) from which a boundary vertex is a corner: the field
+/// turns with the boundary where it turns by less, and keeps its direction (turning by
+/// the difference to the nearest multiple of 90°) where it turns by more. Not an
+/// option: see the module docs for why only 45° works on every triangulation. A turn of
+/// exactly 45° rounds away from zero, to a corner.
+pub const BOUNDARY_CORNER_DEG: f64 = 45.0;
+
+/// The field index in quarter turns that a boundary vertex turning by `turning`
+/// radians ([`Boundary::turning`]) must have: its nearest multiple of 90°, in quarter
+/// turns (ties away from zero). 0 (no corner) below [`BOUNDARY_CORNER_DEG`]; a NaN
+/// turning (not from a valid mesh) gives 0.
+pub fn corner_quarters(turning: f64) -> i32 {
+    let q = (turning / FRAC_PI_2).round();
+    if q.is_finite() { q as i32 } else { 0 }
+}
+
+/// The boundary of a surface as curves the field follows: per vertex its turning and
+/// corner index, the corners, and the boundary loops cut at them (see the module docs).
+/// Empty on a closed surface.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Boundary {
+    /// Per vertex, κ_v = π − Σ corner angles on the boundary, 0 inside.
+    turning: Vec<f64>,
+    /// The boundary vertices with a non-zero [`corner_quarters`], in vertex order.
+    corners: Vec<u32>,
+    /// The boundary loops cut at the corners.
+    curves: Vec<FeatureCurve>,
+    /// Number of boundary edges.
+    edges: usize,
+}
+
+impl Boundary {
+    /// The boundary of `mesh`.
+    pub fn of(mesh: &TriMesh) -> Boundary {
+        let nv = mesh.n_vertices();
+        let mut turning = vec![0.0; nv];
+        for v in 0..nv as u32 {
+            if mesh.is_boundary_vertex(v) {
+                turning[v as usize] = boundary_turning(mesh, v);
+            }
+        }
+        let corners: Vec<u32> = (0..nv as u32)
+            .filter(|&v| corner_quarters(turning[v as usize]) != 0)
+            .collect();
+        let is_corner = |v: u32| corner_quarters(turning[v as usize]) != 0;
+        let mut curves = Vec::new();
+        let mut edges = 0;
+        for lp in mesh.boundary_loops() {
+            edges += lp.len();
+            let vertices: Vec<u32> = lp.iter().map(|&h| mesh.tail(h)).collect();
+            // Start at the loop's first corner, so that every curve runs corner to corner.
+            let Some(start) = vertices.iter().position(|&v| is_corner(v)) else {
+                curves.push(FeatureCurve {
+                    vertices,
+                    closed: true,
+                });
+                continue;
+            };
+            let n = vertices.len();
+            let mut current = vec![vertices[start]];
+            for i in 1..=n {
+                let v = vertices[(start + i) % n];
+                current.push(v);
+                if is_corner(v) {
+                    curves.push(FeatureCurve {
+                        vertices: std::mem::replace(&mut current, vec![v]),
+                        closed: false,
+                    });
+                }
+            }
+        }
+        Boundary {
+            turning,
+            corners,
+            curves,
+            edges,
+        }
+    }
+
+    /// Whether the surface has no boundary.
+    pub fn is_empty(&self) -> bool {
+        self.edges == 0
+    }
+
+    /// The boundary's turning at vertex `v` in radians, κ_v = π − Σ its corner angles
+    /// (positive where the boundary turns towards the surface); 0 for an interior vertex.
+    pub fn turning(&self, v: u32) -> f64 {
+        self.turning.get(v as usize).copied().unwrap_or(0.0)
+    }
+
+    /// The field index vertex `v` must have as a boundary corner, in quarter turns
+    /// ([`corner_quarters`] of its turning); 0 off the corners.
+    pub fn corner_quarters(&self, v: u32) -> i32 {
+        corner_quarters(self.turning(v))
+    }
+
+    /// The corners: boundary vertices that turn by at least [`BOUNDARY_CORNER_DEG`], in
+    /// vertex order.
+    pub fn corners(&self) -> &[u32] {
+        &self.corners
+    }
+
+    /// The boundary loops cut at the corners, in the order of
+    /// [`TriMesh::boundary_loops`], each running with the surface on its left: a loop
+    /// without corners is one closed curve, else each piece runs from corner to corner
+    /// (both included).
+    pub fn curves(&self) -> &[FeatureCurve] {
+        &self.curves
+    }
+
+    /// The sum of the turning over the boundary, which is 2πχ minus the surface's
+    /// total Gaussian curvature (Gauss–Bonnet).
+    pub fn total_turning(&self) -> f64 {
+        self.turning.iter().sum()
+    }
+}
+
+/// The turning κ_v = π − Σ corner angles of boundary vertex `v`.
+fn boundary_turning(mesh: &TriMesh, v: u32) -> f64 {
+    let corner_angles: f64 = mesh
+        .outgoing(v)
+        .map(|h| {
+            let (a, b) = (mesh.halfedge_vector(h), -mesh.halfedge_vector(mesh.prev(h)));
+            a.angle_between(b)
+        })
+        .sum();
+    PI - corner_angles
 }

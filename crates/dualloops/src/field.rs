@@ -22,6 +22,48 @@
 //! Singular vertices are where the field turns, relative to the discrete Levi-Civita
 //! transport, by a non-zero multiple of a quarter turn on a loop around the vertex. The
 //! paper assumes no two singular vertices share an edge: such edges are split.
+//!
+//! # Boundaries
+//!
+//! The paper's surfaces are closed; ours may have a boundary, which the field follows
+//! like a feature, always. The faces with a boundary edge are fixed to it as feature
+//! faces are (the longest constrained edge wins), and the other faces around each
+//! boundary vertex are fixed too, turning evenly relative to the transport from one
+//! boundary edge to the other, by the boundary's turning minus the multiple of 90° that
+//! the vertex's corner index asks for ([`crate::features::Boundary`]: round(κ_v / 90°)).
+//! So a vertex where the boundary turns by less than 45° has index 0, and a corner the
+//! index its angle says, whatever the solve does inside: a flat square gets four corners
+//! of +¼ and no singularity inside.
+//!
+//! **The index of a boundary vertex**, in quarter turns, is
+//!
+//! I_v = (T_v + κ_v + C_v + δ_in − δ_out) / 2π,
+//!
+//! T_v the field's turn relative to the transport across the interior edges of v's fan
+//! (as for an interior vertex, but over an open fan), κ_v = π − Σ corner angles the
+//! boundary's turning (geodesic curvature), C_v what the connection's correction adds
+//! there (kept at zero, see below), and δ_out, δ_in the angles (reduced to ±45°) from the
+//! cross to the outgoing boundary edge in the fan's first face and to the incoming one
+//! in its last. The bracket is a multiple of 90° by construction, and the sum over all
+//! vertices telescopes: interior edges cancel between their two ends, each boundary
+//! edge's δ once with each sign, and Σ_interior (2π − Σ angles) + Σ_boundary κ_v = 2πχ
+//! (Gauss–Bonnet, exact on any triangle mesh). So **Poincaré–Hopf holds exactly:
+//! interior indices plus boundary indices sum to χ**; with the field along the
+//! boundary (δ = 0) a straight boundary vertex has index 0 and a square's corner +¼.
+//! On a closed surface nothing changes.
+//!
+//! [`CrossField::singularities`] lists every vertex of non-zero index: the interior
+//! singularities and the **boundary corners** (boundary vertices whose index is not 0,
+//! that of a straight boundary). Both are where layout nodes of irregular valence sit
+//! and what the separation must put in regions of their own; the coverings treat both
+//! as branch points (no path runs through a corner; dual paths cross the boundary
+//! transversally between corners). Tell them apart with
+//! [`TriMesh::is_boundary_vertex`] or [`CrossField::boundary_corners`].
+//!
+//! On a surface with boundary the connection's correction moves no curvature onto or
+//! off the boundary (C_v = 0): the interior curvature that the diffusion carries onto
+//! boundary vertices is spread back over the interior by area, so the corners are those
+//! of the geometry, not of the smoothing.
 
 use std::f64::consts::{FRAC_PI_2, TAU};
 
@@ -32,7 +74,7 @@ use glam::DVec3;
 use thiserror::Error;
 
 use crate::curvature::{CurvatureOptions, PrincipalCurvature, principal_curvature};
-use crate::features::{FeatureOptions, Features};
+use crate::features::{Boundary, FeatureOptions, Features};
 use crate::mesh::TriMesh;
 use crate::scale;
 
@@ -70,7 +112,8 @@ pub struct FieldOptions {
     /// Radius of the curvature estimate's neighbourhood, in scales. Default: `0.75`.
     pub curvature_radius: f64,
     /// Dihedral angle in degrees above which edges are sharp features that the field
-    /// must follow exactly, or `None` for no feature constraints. Default: `None`.
+    /// must follow exactly, or `None` for no feature constraints (the boundary is
+    /// followed either way). Default: `None`.
     /// [`cross_field`] detects them with [`FeatureOptions::at_angle`];
     /// [`cross_field_with_features`] takes the curves instead and ignores this.
     pub feature_angle_deg: Option<f64>,
@@ -139,13 +182,14 @@ pub const MAX_SPLIT_ROUNDS: usize = 256;
 /// a 12-face cube has a singularity at every vertex.
 pub const MIN_SPLIT_BUDGET: usize = 64;
 
-/// A singular vertex of the cross field.
+/// A singular vertex of the cross field: inside, or a boundary corner.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Singularity {
     /// The vertex.
     pub vertex: u32,
-    /// The index in quarter turns: `1` is index ¼ (a valence-3 node), `-1` is −¼
-    /// (valence 5).
+    /// The index in quarter turns: `1` is index ¼ (a valence-3 node inside, a convex
+    /// 90° corner with one patch on the boundary), `-1` is −¼ (valence 5 inside, a
+    /// reflex 270° corner with three patches on the boundary).
     pub index_quarters: i32,
 }
 
@@ -169,6 +213,7 @@ pub struct CrossField {
     singularities: Vec<Singularity>,
     edges_split: usize,
     features: Features,
+    boundary: Boundary,
     /// Per half-edge, what the connection adds to the surface's transport angle
     /// (antisymmetric: a half-edge's twin has the negative).
     correction: Vec<f64>,
@@ -209,16 +254,32 @@ impl CrossField {
     pub fn matching(&self, h: u32) -> u8 {
         self.matching[h as usize]
     }
-    /// The index of every vertex in quarter turns (0 for regular and boundary vertices).
+    /// The index of every vertex in quarter turns: 0 for regular vertices and straight
+    /// boundary vertices, the corner's index at a boundary corner (see the module docs
+    /// for the boundary's definition).
     pub fn vertex_index_quarters(&self) -> &[i32] {
         &self.vertex_index
     }
-    /// The singular vertices, in vertex order.
+    /// The vertices of non-zero index, in vertex order: the interior singularities and
+    /// the boundary corners (see the module docs).
     pub fn singularities(&self) -> &[Singularity] {
         &self.singularities
     }
-    /// The sum of all singularity indices (the Euler characteristic on a closed surface,
-    /// by Poincaré–Hopf).
+    /// The boundary vertices among [`CrossField::singularities`] (the corners the field
+    /// has), in vertex order.
+    pub fn boundary_corners(&self) -> impl Iterator<Item = Singularity> + '_ {
+        self.singularities
+            .iter()
+            .copied()
+            .filter(|s| self.mesh.is_boundary_vertex(s.vertex))
+    }
+    /// The surface's boundary: its turning and the corners it asks for, on
+    /// [`CrossField::mesh`] (empty on a closed surface).
+    pub fn boundary(&self) -> &Boundary {
+        &self.boundary
+    }
+    /// The sum of all indices, interior singularities and boundary corners: the Euler
+    /// characteristic, by Poincaré–Hopf (exactly; see the module docs).
     pub fn index_sum(&self) -> f64 {
         // `+ 0.0` turns the empty sum's −0.0 into 0.0.
         self.singularities
@@ -337,7 +398,8 @@ pub fn cross_field_with_curvature(
 
 /// As [`cross_field_with_curvature`], constrained to the given feature curves of `mesh`
 /// (`options.feature_angle_deg` is not used): the faces along a curve take the
-/// direction of their longest curve edge.
+/// direction of their longest curve edge. The boundary, if any, is a constraint too,
+/// whatever the features (see the module docs).
 pub fn cross_field_with_features(
     mesh: &TriMesh,
     curvature: &PrincipalCurvature,
@@ -358,7 +420,8 @@ pub fn cross_field_with_features(
     };
     let correction = connection_correction(mesh, sigma, &features);
     let transport = transport_angles(mesh, &frame, &correction);
-    let angle = solve_angles(mesh, &frame, &transport, curvature, &features, options)?;
+    let fixed = constraints(mesh, &frame, &transport, &correction, &features);
+    let angle = solve_angles(mesh, &frame, &transport, curvature, &fixed, options)?;
     let input_face = (0..mesh.n_faces() as u32).collect();
     let parts = Parts {
         frame,
@@ -470,8 +533,9 @@ fn angle_defects(mesh: &TriMesh) -> Vec<f64> {
 /// minus adjacency), and Δu = K − K_σ makes the effective defect K_σ. On a closed surface the total curvature, and so the index sum, stays
 /// 2πχ. The defects of feature vertices stay where they are: a machined part's
 /// curvature sits on its creases and corners, and spread onto its flat faces it would
-/// turn the field there away from the creases. All zero when `sigma` is 0 or the
-/// diffusion fails.
+/// turn the field there away from the creases. On a surface with boundary, the
+/// boundary vertices get no correction ([`keep_off_boundary`]). All zero when `sigma`
+/// is 0 or the diffusion fails.
 fn connection_correction(mesh: &TriMesh, sigma: f64, features: &Features) -> Vec<f64> {
     let zero = vec![0.0; mesh.n_halfedges()];
     if sigma <= 0.0 {
@@ -491,9 +555,14 @@ fn connection_correction(mesh: &TriMesh, sigma: f64, features: &Features) -> Vec
             *s += defects[v];
         }
     }
+    if !mesh.is_closed() {
+        keep_off_boundary(mesh, &defects, &mut smooth, pinned);
+    }
     let mut triplets: Vec<Triplet<usize, usize, f64>> = Vec::with_capacity(n + 2 * mesh.n_edges());
     let mut degree = vec![0.0f64; n];
-    for e in 0..mesh.n_edges() as u32 {
+    // Over the edges with a transport: a boundary edge carries no correction, so in
+    // the Laplacian it would make the boundary vertices' sums miss their rows.
+    for e in (0..mesh.n_edges() as u32).filter(|&e| !mesh.is_boundary_edge(e)) {
         let [a, b] = mesh.edge_vertices(e);
         degree[a as usize] += 1.0;
         degree[b as usize] += 1.0;
@@ -533,35 +602,210 @@ fn connection_correction(mesh: &TriMesh, sigma: f64, features: &Features) -> Vec
         .collect()
 }
 
-/// Solves for the field angle of every face.
+/// The power representation e^{4iθ} of angle θ.
+fn power(a: f64) -> c64 {
+    c64::new((4.0 * a).cos(), (4.0 * a).sin())
+}
+
+/// The angle θ ∈ [0, π/2) whose power is `u`.
+fn from_power(u: c64) -> f64 {
+    wrap_quarter(u.im.atan2(u.re) / 4.0)
+}
+
+/// The hard constraints, per face the fixed power e^{4iθ} or `None`: faces on a feature
+/// or boundary edge take the direction of their longest such edge, and the other faces
+/// around boundary vertices are fixed by [`fix_boundary_fans`].
+fn constraints(
+    mesh: &TriMesh,
+    frame: &[DVec3],
+    transport: &[f64],
+    correction: &[f64],
+    features: &Features,
+) -> Vec<Option<c64>> {
+    let nf = mesh.n_faces();
+    let angle_in = |f: u32, d: DVec3| angle_in_frame(mesh, frame, f, d);
+    let mut fixed: Vec<Option<c64>> = vec![None; nf];
+    let mut best = vec![0.0f64; nf];
+    // In edge order, as the feature edges alone were (a closed surface's field is the
+    // same as before boundaries were constraints).
+    let constrained = (0..mesh.n_edges() as u32)
+        .filter(|&e| features.is_feature_edge(e) || mesh.is_boundary_edge(e));
+    for e in constrained {
+        let h = mesh.edge_halfedge(e);
+        let len = mesh.edge_length(e);
+        for h in [Some(h), mesh.twin(h)].into_iter().flatten() {
+            let f = h / 3;
+            if len > best[f as usize] {
+                best[f as usize] = len;
+                fixed[f as usize] = Some(power(angle_in(f, mesh.halfedge_vector(h))));
+            }
+        }
+    }
+    if !mesh.is_closed() {
+        fix_boundary_fans(mesh, frame, transport, correction, &mut fixed);
+    }
+    fixed
+}
+
+/// The largest turn of the field relative to the transport across one edge that
+/// [`fix_boundary_fans`] puts between two faces it fixes: well below the 45° at which
+/// the matching's rounding would go the other way.
+const MAX_FAN_TURN_PER_EDGE: f64 = 40.0 * std::f64::consts::PI / 180.0;
+
+/// Fixes the free faces around every boundary vertex (in vertex order, so that a face
+/// shared by two fans belongs to the first), so that the vertex gets the index its
+/// corner asks for ([`Boundary::corner_quarters`]).
+///
+/// The fan's fixed faces (the two on its boundary edges, those on feature edges, those
+/// of earlier fans) are anchors. Between two anchors the field turns relative to the
+/// transport by the reduced difference of their angles; the turn the index asks for
+/// (see the module docs) differs from the sum of those by whole quarter turns, which go
+/// to the runs of free faces that can take them with at most [`MAX_FAN_TURN_PER_EDGE`]
+/// per edge (the longest first). The free faces then turn evenly from anchor to anchor.
+/// Where no run can take what is asked (every face of the fan already fixed), the index
+/// is what the anchors give, and Poincaré–Hopf still holds.
+fn fix_boundary_fans(
+    mesh: &TriMesh,
+    frame: &[DVec3],
+    transport: &[f64],
+    correction: &[f64],
+    fixed: &mut [Option<c64>],
+) {
+    let angle_in = |f: u32, d: DVec3| angle_in_frame(mesh, frame, f, d);
+    for v in 0..mesh.n_vertices() as u32 {
+        if !mesh.is_boundary_vertex(v) {
+            continue;
+        }
+        let fan: Vec<u32> = mesh.outgoing(v).collect();
+        let (Some(&first), Some(&last)) = (fan.first(), fan.last()) else {
+            continue;
+        };
+        let faces: Vec<u32> = fan.iter().map(|&h| h / 3).collect();
+        if faces.iter().all(|&f| fixed[f as usize].is_some()) {
+            continue;
+        }
+        let corner_angles: f64 = fan
+            .iter()
+            .map(|&h| {
+                let (a, b) = (mesh.halfedge_vector(h), -mesh.halfedge_vector(mesh.prev(h)));
+                a.angle_between(b)
+            })
+            .sum();
+        let turning = std::f64::consts::PI - corner_angles;
+        let target = crate::features::corner_quarters(turning);
+        // The anchors' angles; the fan's two boundary faces are always fixed.
+        let anchor: Vec<Option<f64>> = faces
+            .iter()
+            .map(|&f| fixed[f as usize].map(from_power))
+            .collect();
+        let alpha = |i: usize| anchor[i];
+        let (Some(a_first), Some(a_last)) = (alpha(0), alpha(fan.len() - 1)) else {
+            continue;
+        };
+        let out_dir = mesh.halfedge_vector(first);
+        let in_dir = mesh.halfedge_vector(mesh.prev(last));
+        let delta_out = reduce_quarter(angle_in(faces[0], out_dir) - a_first);
+        let delta_in = reduce_quarter(angle_in(faces[fan.len() - 1], in_dir) - a_last);
+        // Across interior edge i (prev of fan[i]) from face i to face i + 1.
+        let rho = |i: usize| transport[mesh.prev(fan[i]) as usize];
+        let corrected: f64 = (0..fan.len() - 1)
+            .map(|i| correction[mesh.prev(fan[i]) as usize])
+            .sum();
+        let wanted = f64::from(target) * FRAC_PI_2 - turning - corrected - delta_in + delta_out;
+        // Runs between consecutive anchors: (from, to, turn).
+        let anchors: Vec<usize> = (0..fan.len()).filter(|&i| alpha(i).is_some()).collect();
+        let mut runs: Vec<(usize, usize, f64)> = anchors
+            .windows(2)
+            .filter_map(|w| {
+                let (a, b) = (w[0], w[1]);
+                let (x, y) = (alpha(a)?, alpha(b)?);
+                let carried: f64 = (a..b).map(rho).sum();
+                Some((a, b, reduce_quarter(y - x - carried)))
+            })
+            .collect();
+        let base: f64 = runs.iter().map(|r| r.2).sum();
+        let mut excess = ((wanted - base) / FRAC_PI_2).round() as i64;
+        while excess != 0 {
+            let step = FRAC_PI_2 * excess.signum() as f64;
+            // The free run that takes the step with the least turn per edge.
+            let best = runs
+                .iter()
+                .enumerate()
+                .filter(|(_, r)| r.1 - r.0 >= 2)
+                .map(|(i, r)| (i, (r.2 + step).abs() / (r.1 - r.0) as f64))
+                .filter(|&(_, per_edge)| per_edge <= MAX_FAN_TURN_PER_EDGE)
+                .min_by(|x, y| x.1.total_cmp(&y.1).then(x.0.cmp(&y.0)));
+            let Some((i, _)) = best else { break };
+            runs[i].2 += step;
+            excess -= excess.signum();
+        }
+        for (a, b, turn) in runs {
+            let Some(mut angle) = alpha(a) else { continue };
+            let per_edge = turn / (b - a) as f64;
+            for i in a + 1..b {
+                angle += rho(i - 1) + per_edge;
+                fixed[faces[i] as usize] = Some(power(angle));
+            }
+        }
+    }
+}
+
+/// On a surface with boundary: moves the diffused curvature that `smooth` puts on
+/// boundary vertices (where the correction may not put any: a boundary vertex's
+/// holonomy is its turning, which decides its corner index) back onto the interior
+/// vertices that are not `pinned`, in proportion to their area, so that the interior
+/// keeps its total curvature and the correction's system has a solution with no
+/// correction at the boundary. Without such vertices, onto every interior vertex.
+fn keep_off_boundary(
+    mesh: &TriMesh,
+    defects: &[f64],
+    smooth: &mut [f64],
+    pinned: impl Fn(usize) -> bool,
+) {
+    let n = mesh.n_vertices();
+    let interior = |v: usize| !mesh.is_boundary_vertex(v as u32);
+    // Summed directly rather than as the boundary vertices' share, so that the system's
+    // right-hand side sums to zero up to rounding.
+    let lost: f64 = (0..n)
+        .filter(|&v| interior(v))
+        .map(|v| defects[v] - smooth[v])
+        .sum();
+    let mut area = vec![0.0f64; n];
+    for f in 0..mesh.n_faces() as u32 {
+        let third = mesh.face_area(f) / 3.0;
+        for v in mesh.triangle(f) {
+            area[v as usize] += third;
+        }
+    }
+    let weight = |v: usize, with_pinned: bool| {
+        if interior(v) && (with_pinned || !pinned(v)) {
+            area[v]
+        } else {
+            0.0
+        }
+    };
+    for with_pinned in [false, true] {
+        let total: f64 = (0..n).map(|v| weight(v, with_pinned)).sum();
+        if total > 0.0 {
+            for (v, s) in smooth.iter_mut().enumerate() {
+                *s += lost * weight(v, with_pinned) / total;
+            }
+            return;
+        }
+    }
+}
+
+/// Solves for the field angle of every face, the faces of `fixed` held at their power.
 fn solve_angles(
     mesh: &TriMesh,
     frame: &[DVec3],
     transport: &[f64],
     curvature: &PrincipalCurvature,
-    features: &Features,
+    fixed: &[Option<c64>],
     options: &FieldOptions,
 ) -> Result<Vec<f64>, FieldError> {
     let nf = mesh.n_faces();
     let angle_in = |f: u32, d: DVec3| angle_in_frame(mesh, frame, f, d);
-    let power = |a: f64| c64::new((4.0 * a).cos(), (4.0 * a).sin());
-
-    // Hard constraints: faces on a feature take the direction of their longest edge on it.
-    let mut fixed: Vec<Option<c64>> = vec![None; nf];
-    {
-        let mut best = vec![0.0f64; nf];
-        for e in features.edges() {
-            let h = mesh.edge_halfedge(e);
-            let len = mesh.edge_length(e);
-            for h in [Some(h), mesh.twin(h)].into_iter().flatten() {
-                let f = h / 3;
-                if len > best[f as usize] {
-                    best[f as usize] = len;
-                    fixed[f as usize] = Some(power(angle_in(f, mesh.halfedge_vector(h))));
-                }
-            }
-        }
-    }
     // Unknowns: the free faces.
     let mut unknown = vec![u32::MAX; nf];
     let mut n = 0usize;
@@ -571,10 +815,7 @@ fn solve_angles(
             n += 1;
         }
     }
-    let mut angle: Vec<f64> = fixed
-        .iter()
-        .map(|c| c.map_or(0.0, |c| wrap_quarter(c.im.atan2(c.re) / 4.0)))
-        .collect();
+    let mut angle: Vec<f64> = fixed.iter().map(|c| c.map_or(0.0, from_power)).collect();
     if n == 0 {
         return Ok(angle);
     }
@@ -787,8 +1028,19 @@ fn finish(mesh: TriMesh, parts: Parts, edges_split: usize, features: Features) -
     let quarters = consistent_quarters(&mesh, &angle, &transport, &inherited);
     let matching: Vec<u8> = quarters.iter().map(|&q| q.rem_euclid(4) as u8).collect();
     let vertex_index: Vec<i32> = (0..mesh.n_vertices() as u32)
-        .map(|v| vertex_index_quarters(&mesh, &angle, &transport, &correction, &quarters, v))
+        .map(|v| {
+            let field = FieldOnMesh {
+                mesh: &mesh,
+                frame: &frame,
+                angle: &angle,
+                transport: &transport,
+                correction: &correction,
+                quarters: &quarters,
+            };
+            vertex_index_quarters(&field, v)
+        })
         .collect();
+    let boundary = Boundary::of(&mesh);
     let singularities = vertex_index
         .iter()
         .enumerate()
@@ -808,24 +1060,38 @@ fn finish(mesh: TriMesh, parts: Parts, edges_split: usize, features: Features) -
         singularities,
         edges_split,
         features,
+        boundary,
         correction,
         input_face,
     }
 }
 
+/// What [`vertex_index_quarters`] reads: a field's per-face and per-half-edge arrays on
+/// its mesh.
+struct FieldOnMesh<'a> {
+    mesh: &'a TriMesh,
+    frame: &'a [DVec3],
+    angle: &'a [f64],
+    transport: &'a [f64],
+    correction: &'a [f64],
+    quarters: &'a [i32],
+}
+
 /// The index of vertex `v` in quarter turns: the field's rotation relative to parallel
 /// transport on a small loop around `v`, plus the holonomy of the transport (the angle
-/// defect, plus what the connection's correction adds to it), over 2π.
-fn vertex_index_quarters(
-    mesh: &TriMesh,
-    angle: &[f64],
-    transport: &[f64],
-    correction: &[f64],
-    quarters: &[i32],
-    v: u32,
-) -> i32 {
+/// defect, plus what the connection's correction adds to it), over 2π. On the
+/// boundary, [`boundary_index_quarters`].
+fn vertex_index_quarters(field: &FieldOnMesh, v: u32) -> i32 {
+    let FieldOnMesh {
+        mesh,
+        angle,
+        transport,
+        correction,
+        quarters,
+        ..
+    } = *field;
     if mesh.is_boundary_vertex(v) {
-        return 0;
+        return boundary_index_quarters(field, v);
     }
     let mut turn = 0.0;
     let mut corner_angles = 0.0;
@@ -845,6 +1111,48 @@ fn vertex_index_quarters(
     }
     let defect = TAU - corner_angles + corrected;
     let index = (turn + defect) / TAU;
+    (4.0 * index).round() as i32
+}
+
+/// The index of boundary vertex `v` in quarter turns, (T + κ + C + δ_in − δ_out) / 2π
+/// (see the module docs): the field's turn relative to the transport across the fan's
+/// interior edges, the boundary's turning, the correction's part of the holonomy, and
+/// the cross's angles to the two boundary edges.
+fn boundary_index_quarters(field: &FieldOnMesh, v: u32) -> i32 {
+    let FieldOnMesh {
+        mesh,
+        frame,
+        angle,
+        transport,
+        correction,
+        quarters,
+    } = *field;
+    let mut turn = 0.0;
+    let mut corner_angles = 0.0;
+    let mut corrected = 0.0;
+    let mut first = None;
+    let mut last = mesh.vertex_halfedge(v);
+    for h in mesh.outgoing(v) {
+        first.get_or_insert(h);
+        last = h;
+        let p = mesh.prev(h);
+        let (a, b) = (mesh.halfedge_vector(h), -mesh.halfedge_vector(p));
+        corner_angles += a.angle_between(b);
+        // The fan's last face ends on the incoming boundary edge.
+        let Some(t) = mesh.twin(p) else { continue };
+        let (f, g) = ((h / 3) as usize, (t / 3) as usize);
+        turn += angle[g] - angle[f] - transport[p as usize]
+            + FRAC_PI_2 * f64::from(quarters[p as usize]);
+        corrected += correction[p as usize];
+    }
+    let Some(first) = first else { return 0 };
+    let offset = |h: u32| {
+        let f = h / 3;
+        reduce_quarter(angle_in_frame(mesh, frame, f, mesh.halfedge_vector(h)) - angle[f as usize])
+    };
+    let (delta_out, delta_in) = (offset(first), offset(mesh.prev(last)));
+    let turning = std::f64::consts::PI - corner_angles;
+    let index = (turn + turning + corrected + delta_in - delta_out) / TAU;
     (4.0 * index).round() as i32
 }
 
@@ -977,6 +1285,83 @@ mod tests {
         // The defects of a sphere sum to 4π, and so do the diffused ones.
         let total: f64 = target.iter().sum();
         assert!((total - 2.0 * TAU).abs() < 1e-9, "{total}");
+    }
+
+    /// The boundary index makes Poincaré–Hopf exact for any field, not only for one
+    /// along the boundary: random angles per face, with a connection correction that
+    /// carries curvature (so C_v and the δ terms are all at work), sum to 4χ quarters on
+    /// surfaces with one, two and no boundary loops.
+    #[test]
+    fn any_field_sums_to_the_euler_characteristic() {
+        use crate::mesh::shapes;
+        use crate::test_rng::Lcg;
+        let meshes = [
+            shapes::square_plate(1.0, 6),
+            shapes::hemisphere(1.0, 12),
+            shapes::annulus(0.4, 1.0, 16),
+            shapes::open_cylinder(1.0, 1.0, 12),
+            shapes::holed_torus(1.0, 0.4, 16),
+            shapes::icosphere(1.0, 2),
+        ];
+        let mut rng = Lcg(28);
+        for mesh in meshes {
+            let chi = mesh.euler_characteristic();
+            let frame: Vec<DVec3> = (0..mesh.n_faces() as u32)
+                .map(|f| {
+                    let [a, b, _] = mesh.triangle_positions(f);
+                    (b - a).normalize()
+                })
+                .collect();
+            let correction = connection_correction(&mesh, 0.3, &Features::none(&mesh));
+            for round in 0..5 {
+                let angle = (0..mesh.n_faces())
+                    .map(|_| rng.unit() * FRAC_PI_2)
+                    .collect();
+                let parts = Parts {
+                    frame: frame.clone(),
+                    angle,
+                    correction: correction.clone(),
+                    input_face: (0..mesh.n_faces() as u32).collect(),
+                    inherited: Vec::new(),
+                };
+                let field = finish(mesh.clone(), parts, 0, Features::none(&mesh));
+                let sum: i32 = field.vertex_index_quarters().iter().sum();
+                assert_eq!(i64::from(sum), 4 * chi, "round {round}, χ = {chi}");
+                assert_eq!(field.index_sum(), chi as f64);
+            }
+        }
+    }
+
+    /// On a surface with boundary the correction moves no curvature onto or off the
+    /// boundary (its vertices keep their turning, so their corners) and keeps the
+    /// interior's total.
+    #[test]
+    fn correction_keeps_curvature_off_the_boundary() {
+        use crate::mesh::shapes;
+        for mesh in [
+            shapes::hemisphere(1.0, 16),
+            shapes::holed_torus(1.0, 0.4, 16),
+        ] {
+            let correction = connection_correction(&mesh, 0.3, &Features::none(&mesh));
+            assert!(correction.iter().any(|&c| c.abs() > 1e-3));
+            let defects = angle_defects(&mesh);
+            let mut interior_total = 0.0;
+            let mut effective_total = 0.0;
+            for v in 0..mesh.n_vertices() as u32 {
+                let into: f64 = mesh
+                    .outgoing(v)
+                    .filter(|&h| mesh.twin(mesh.prev(h)).is_some())
+                    .map(|h| correction[mesh.prev(h) as usize])
+                    .sum();
+                if mesh.is_boundary_vertex(v) {
+                    assert!(into.abs() < 1e-6, "vertex {v}: {into}");
+                } else {
+                    interior_total += defects[v as usize];
+                    effective_total += defects[v as usize] + into;
+                }
+            }
+            assert!((interior_total - effective_total).abs() < 1e-6);
+        }
     }
 
     #[test]

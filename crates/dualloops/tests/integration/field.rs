@@ -50,10 +50,8 @@ fn poincare_hopf_on_every_shared_mesh() {
     };
     for file in crate::common::obj_files(&dir) {
         let name = file.file_name().unwrap().to_string_lossy().into_owned();
+        // Surfaces with boundary too: Poincaré–Hopf counts their corners.
         let mesh = io::load(&file).unwrap().mesh;
-        if !mesh.is_closed() {
-            continue;
-        }
         let start = std::time::Instant::now();
         let f = field(&mesh);
         let secs = start.elapsed().as_secs_f64();

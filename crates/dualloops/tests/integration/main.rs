@@ -13,6 +13,7 @@ mod extra;
 mod facade;
 mod features;
 mod field;
+mod field_boundary;
 mod fuzz_regressions;
 mod indicators;
 mod io_fuzz;
