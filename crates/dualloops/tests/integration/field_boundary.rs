@@ -351,3 +351,41 @@ fn subdivided_field_keeps_the_corners() {
         assert_eq!(f.boundary().corners(), g.boundary().corners(), "{name}");
     }
 }
+
+/// Features and boundary together: a box without its top (a tray), with the feature
+/// constraints on. Its rim does not turn on the surface where two 90° walls meet, so it
+/// has no corner; the four bottom corners carry the curvature (index ¼ each), which is
+/// χ = 1; and the field follows the rim and the creases.
+#[test]
+fn open_box_follows_rim_and_creases() {
+    let closed = shapes::sharp_box(DVec3::ONE, 6);
+    // Drop the faces of the top (z = +½).
+    let (positions, triangles) = closed.clone().into_parts();
+    let kept: Vec<[u32; 3]> = triangles
+        .into_iter()
+        .filter(|t| t.iter().any(|&v| positions[v as usize].z < 0.5 - 1e-9))
+        .collect();
+    let mesh = TriMesh::new(positions, kept).expect("open box");
+    assert_eq!(mesh.euler_characteristic(), 1);
+    let options = FieldOptions {
+        feature_angle_deg: Some(60.0),
+        ..FieldOptions::default()
+    };
+    let f = cross_field(&mesh, &options).expect("field");
+    check_boundary_field("open box", &f);
+    assert_eq!(
+        f.boundary_corners().count(),
+        0,
+        "the rim is straight on the surface"
+    );
+    let mut inside: Vec<i32> = f.singularities().iter().map(|s| s.index_quarters).collect();
+    inside.sort_unstable();
+    assert_eq!(inside, vec![1; 4], "the bottom's corners");
+    assert!(boundary_deviation_deg(&f) < 1e-6);
+    let mesh = f.mesh();
+    for e in f.features().edges() {
+        let h = mesh.edge_halfedge(e);
+        let d = f.deviation(h / 3, mesh.halfedge_vector(h)).to_degrees();
+        assert!(d < 1e-6, "crease edge {e}: {d}°");
+    }
+}
