@@ -93,8 +93,8 @@ pub struct Report {
     pub timings_s: Timings,
     /// Peak resident memory of the process, if the platform tells.
     pub peak_memory_bytes: Option<u64>,
-    /// Per connected component, its main counts; `None` for one component (several are
-    /// not laid out yet).
+    /// Per connected component, its main counts; `None` for one component (see
+    /// [`crate::components`]).
     pub components: Option<Vec<ComponentReport>>,
 }
 
@@ -187,8 +187,8 @@ pub struct ParamsReport {
     pub scale: f64,
     /// The patch count asked for with `--patches`, `None` without it.
     pub target_patches: Option<usize>,
-    /// Whether the delivered layout is the optimized one (paper 5.4); the layout
-    /// optimization is not built yet, so `false`.
+    /// Whether the delivered layout is the optimized one (paper 5.4); with several
+    /// components, whether every component's is.
     pub optimized: bool,
 }
 
