@@ -5,6 +5,7 @@
 mod build;
 mod error;
 pub mod io;
+pub mod remesh;
 pub mod shapes;
 mod split;
 mod trimesh;
