@@ -1,12 +1,13 @@
 //! Isotropic remeshing to a face count, with the output's quality numbers.
 //!
 //! ```text
-//! cargo run --release -p dualloops --example remesh -- MESH [FACES] [--subdivide K] [--out OUT.obj]
+//! cargo run --release -p dualloops --example remesh -- MESH [FACES] [--subdivide K] [--no-features] [--iterations N] [--out OUT.obj]
 //! ```
 //!
 //! `MESH` is a surface file or `icosphere:N` (20·4^N faces; 8 gives 1.3M). `FACES`
 //! (default 30000) sets the target edge length ([`edge_length_for_faces`]);
-//! `--subdivide K` splits the input in four K times first (botijo twice: 1.3M faces).
+//! `--subdivide K` splits the input in four K times first (botijo twice: 1.3M faces);
+//! `--no-features` keeps only the boundary; `--iterations N` sets the rounds (default 5).
 //! Printed: faces in and out, time, edge lengths over the target L, angles, the
 //! distances between the two surfaces in units of L, the topology and the sharp edges.
 //! Run under `/usr/bin/time -v` for the peak memory.
@@ -27,16 +28,25 @@ fn main() {
 }
 
 fn run() -> Result<(), String> {
-    let usage = "usage: remesh MESH|icosphere:N [FACES] [--subdivide K] [--out OUT.obj]";
+    let usage = "usage: remesh MESH|icosphere:N [FACES] [--subdivide K] [--no-features] [--iterations N] [--out OUT.obj]";
     let mut args = std::env::args().skip(1);
     let mut input = None;
     let mut faces = 30_000usize;
     let mut subdivide = 0;
     let mut out = None;
+    let mut features = true;
+    let mut iterations = RemeshOptions::default().iterations;
     while let Some(a) = args.next() {
         match a.as_str() {
             "--subdivide" => {
                 subdivide = args
+                    .next()
+                    .and_then(|k| k.parse().ok())
+                    .ok_or(usage.to_string())?
+            }
+            "--no-features" => features = false,
+            "--iterations" => {
+                iterations = args
                     .next()
                     .and_then(|k| k.parse().ok())
                     .ok_or(usage.to_string())?
@@ -57,7 +67,12 @@ fn run() -> Result<(), String> {
     }
     let l = edge_length_for_faces(&mesh, faces);
     let start = Instant::now();
-    let result = remesh(&mesh, &RemeshOptions::with_edge_length(l)).map_err(|e| e.to_string())?;
+    let options = RemeshOptions {
+        feature_angle_deg: features.then_some(60.0),
+        iterations,
+        ..RemeshOptions::with_edge_length(l)
+    };
+    let result = remesh(&mesh, &options).map_err(|e| e.to_string())?;
     let seconds = start.elapsed().as_secs_f64();
     let out_mesh = &result.mesh;
     println!("input            {input} (subdivided {subdivide}×)");

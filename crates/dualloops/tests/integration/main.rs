@@ -26,6 +26,7 @@ mod loops;
 mod propagation_graph;
 mod quadmesh;
 mod refined_lookups;
+mod remesh;
 mod separate;
 mod shapes;
 mod time_limit;

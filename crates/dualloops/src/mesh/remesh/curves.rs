@@ -20,11 +20,13 @@ pub(crate) struct Curves {
 impl Curves {
     /// The boundary edges and, with `feature`, the feature edges of `mesh`
     /// ([`Features::detect`]); corners where the network does not simply continue (not
-    /// two curve edges) or turns by more than `corner_angle_deg`.
+    /// two curve edges) or turns by more than `corner_angle_deg`, both at the vertex and
+    /// between the points `reach` away along the curve on either side.
     pub(crate) fn find(
         mesh: &TriMesh,
         feature: Option<FeatureOptions>,
         corner_angle_deg: f64,
+        reach: f64,
     ) -> Curves {
         let ne = mesh.n_edges();
         let nv = mesh.n_vertices();
@@ -63,6 +65,30 @@ impl Curves {
                     let [e0, e1] = first[v as usize];
                     let u = (p - mesh.position(other(e0, v))).normalize_or_zero();
                     let w = (mesh.position(other(e1, v)) - p).normalize_or_zero();
+                    if u.dot(w) >= cos_corner {
+                        return CURVE;
+                    }
+                    // A sharp turn is a corner if the curve also turns seen from `reach`
+                    // away: zigzags smaller than that are noise at the target scale.
+                    let far = |e: u32| {
+                        let (mut v, mut e) = (v, e);
+                        let mut length = 0.0;
+                        loop {
+                            let w = other(e, v);
+                            length += (mesh.position(w) - mesh.position(v)).length();
+                            v = w;
+                            if length >= reach || degree[v as usize] != 2 {
+                                return mesh.position(v);
+                            }
+                            let [a, b] = first[v as usize];
+                            e = if a == e { b } else { a };
+                            if e == e0 || e == e1 {
+                                return mesh.position(v);
+                            }
+                        }
+                    };
+                    let u = (p - far(e0)).normalize_or_zero();
+                    let w = (far(e1) - p).normalize_or_zero();
                     if u.dot(w) < cos_corner { CORNER } else { CURVE }
                 }
                 _ => CORNER,

@@ -50,7 +50,9 @@ pub struct RemeshOptions {
     /// Default: `Some(`[`DEFAULT_FEATURE_ANGLE_DEG`]`)` (60°).
     pub feature_angle_deg: Option<f64>,
     /// A feature or boundary vertex where its curve turns by more than this many degrees
-    /// is a corner and stays where it is. Default: `50.0`.
+    /// is a corner and stays where it is; the turn must also be seen between the curve's
+    /// points L/2 away on either side (smaller zigzags, as on scanned boundaries, are
+    /// noise at the target scale). Default: `40.0` (a 45° chamfer's ends are corners).
     pub corner_angle_deg: f64,
     /// Refuse targets that would give more faces than this (the memory): the estimate is
     /// the area over an equilateral triangle's of side L plus twice the input's total
@@ -64,7 +66,7 @@ impl Default for RemeshOptions {
             target_edge_length: 0.0,
             iterations: 5,
             feature_angle_deg: Some(DEFAULT_FEATURE_ANGLE_DEG),
-            corner_angle_deg: 50.0,
+            corner_angle_deg: 40.0,
             max_faces: 20_000_000,
         }
     }
@@ -140,6 +142,20 @@ pub fn edge_length_for_faces(mesh: &TriMesh, faces: usize) -> f64 {
     (4.0 * mesh.area() / (3f64.sqrt() * faces as f64)).sqrt()
 }
 
+/// The least [`quality`] a collapse may give a face (about 1.5° for its smallest angle),
+/// unless it was worse before.
+const MIN_QUALITY: f64 = 0.05;
+
+/// A triangle's shape quality: 4√3 area over the sum of its squared sides, 1 for an
+/// equilateral triangle, 0 for a degenerate one.
+fn quality(a: DVec3, b: DVec3, c: DVec3) -> f64 {
+    let s = (b - a).length_squared() + (c - b).length_squared() + (a - c).length_squared();
+    if s <= 0.0 {
+        return 0.0;
+    }
+    2.0 * 3f64.sqrt() * (b - a).cross(c - a).length() / s
+}
+
 /// Minimum cosine between a face's normal before and after a collapse or flip.
 const MIN_NORMAL_COS: f64 = 0.5;
 /// A flip may not make the angle between its two faces exceed this cosine's angle,
@@ -185,16 +201,19 @@ pub fn remesh(mesh: &TriMesh, options: &RemeshOptions) -> Result<Remeshed, Remes
         mesh,
         options.feature_angle_deg.map(FeatureOptions::at_angle),
         corner,
+        0.5 * l,
     );
     let reference = Reference::new(mesh, &curves);
     let mut hm = HalfEdgeMesh::from_trimesh(mesh, &curves.edge_curve, curves.kind.clone());
     let (lo, hi) = (0.8 * l, 4.0 / 3.0 * l);
     for _ in 0..options.iterations {
-        split_long_edges(&mut hm, hi);
+        split_long_edges(&mut hm, hi, l);
         collapse_short_edges(&mut hm, lo, hi, l);
         flip_edges(&mut hm, l);
+        let before = hm.pos.clone();
         smooth(&mut hm);
         project(&mut hm, &reference);
+        undo_folds(&mut hm, &before, l);
     }
     let (positions, triangles, _, _) = hm.compact();
     let out = TriMesh::new(positions, triangles)?;
@@ -245,8 +264,15 @@ fn check_topology(input: &TriMesh, output: &TriMesh) -> Result<(), RemeshError> 
     Ok(())
 }
 
-/// Splits every edge longer than `hi` at its midpoint, the halves too until none is.
-fn split_long_edges(hm: &mut HalfEdgeMesh, hi: f64) {
+/// Splits every edge longer than `hi` at its midpoint. Edges over twice that are split
+/// first in rounds: each splits the edges long at its start once, turns the new edges
+/// from old to new vertices into edges between new ones where it can (so that a face with
+/// its three sides split becomes four, as in Loop's subdivision), and flips towards the
+/// valences after the rounds that split much; a coarse input's pieces stay well shaped.
+fn split_long_edges(hm: &mut HalfEdgeMesh, hi: f64, l: f64) {
+    subdivide_long_edges(hm, 2.0 * hi, l);
+    // Then one sweep as Botsch and Kobbelt do it, the new edges included: the crossing
+    // edges of various lengths make a denser mesh than the last halving would.
     let hi2 = hi * hi;
     let mut e = 0;
     while e < hm.n_edges() as u32 {
@@ -255,11 +281,66 @@ fn split_long_edges(hm: &mut HalfEdgeMesh, hi: f64) {
             let (pa, pb) = (hm.pos[a as usize], hm.pos[b as usize]);
             if (pb - pa).length_squared() > hi2 {
                 hm.split(e, 0.5 * (pa + pb));
-                // Stay on e: its first half may still be long.
-                continue;
             }
         }
         e += 1;
+    }
+}
+
+/// The rounds of [`split_long_edges`] for the edges longer than `hi`.
+fn subdivide_long_edges(hm: &mut HalfEdgeMesh, hi: f64, l: f64) {
+    let hi2 = hi * hi;
+    let min_area = 1e-10 * l * l;
+    loop {
+        let first_new = hm.pos.len() as u32;
+        let mut spokes = Vec::new();
+        for e in 0..hm.n_edges() as u32 {
+            if !hm.alive[e as usize] {
+                continue;
+            }
+            let (a, b) = (hm.from(2 * e), hm.to[2 * e as usize]);
+            let (pa, pb) = (hm.pos[a as usize], hm.pos[b as usize]);
+            if (pb - pa).length_squared() > hi2 {
+                let before = hm.n_edges() as u32;
+                hm.split(e, 0.5 * (pa + pb));
+                // The first new edge is the far half, the others cross the faces.
+                spokes.extend(before + 1..hm.n_edges() as u32);
+            }
+        }
+        if spokes.is_empty() {
+            return;
+        }
+        // A pass over every edge only after a round that changed much of the surface.
+        let flip_all = 20 * spokes.len() > hm.n_edges();
+        for e in spokes {
+            if !hm.alive[e as usize] || hm.is_boundary_edge(e) || hm.curve[e as usize] != NONE {
+                continue;
+            }
+            let h = 2 * e;
+            let (a, b) = (hm.from(h), hm.to[h as usize]);
+            if (a < first_new) == (b < first_new) {
+                continue;
+            }
+            let c = hm.to[hm.next[h as usize] as usize];
+            let d = hm.to[hm.next[(h + 1) as usize] as usize];
+            if c < first_new || d < first_new || c == d || hm.find_halfedge(c, d).is_some() {
+                continue;
+            }
+            let [pa, pb, pc, pd] = [a, b, c, d].map(|v| hm.pos[v as usize]);
+            let n = (pb - pa).cross(pc - pa) + (pa - pb).cross(pd - pb);
+            let m1 = (pd - pa).cross(pc - pa);
+            let m2 = (pc - pb).cross(pd - pb);
+            if m1.length() > min_area
+                && m2.length() > min_area
+                && m1.dot(n) > 0.0
+                && m2.dot(n) > 0.0
+            {
+                hm.flip(e);
+            }
+        }
+        if flip_all {
+            flip_edges(hm, l);
+        }
     }
 }
 
@@ -273,40 +354,58 @@ fn removable(hm: &HalfEdgeMesh, v: u32, e: u32) -> bool {
     }
 }
 
-/// Whether moving `a` onto `b`'s position (collapsing `h` = a→b) keeps its faces'
-/// orientation and makes no edge longer than `hi`, and no curve edge doubled.
-fn collapse_is_geometrically_ok(hm: &HalfEdgeMesh, h: u32, hi: f64, l: f64) -> bool {
+/// Where collapsing `h` puts the kept vertex: the midpoint if both ends are free or both
+/// slide on the curve of the edge, else the more constrained end.
+fn collapse_position(hm: &HalfEdgeMesh, h: u32) -> DVec3 {
     let a = hm.from(h);
     let b = hm.to[h as usize];
-    let pb = hm.pos[b as usize];
-    let pa = hm.pos[a as usize];
+    let (ka, kb) = (hm.kind[a as usize], hm.kind[b as usize]);
+    if ka == kb && (ka == FREE || ka == CURVE && hm.curve[(h / 2) as usize] != NONE) {
+        0.5 * (hm.pos[a as usize] + hm.pos[b as usize])
+    } else {
+        hm.pos[b as usize]
+    }
+}
+
+/// Whether moving both ends of `h` to `p` (collapsing it) keeps their faces'
+/// orientation and shape, makes no edge longer than `hi`, and doubles no curve edge.
+fn collapse_is_geometrically_ok(hm: &HalfEdgeMesh, h: u32, p: DVec3, hi: f64, l: f64) -> bool {
     let hi2 = hi * hi;
     let min_area = 1e-10 * l * l;
-    for ha in hm.outgoing(a) {
-        let x = hm.to[ha as usize];
-        if x == b {
-            continue;
-        }
-        let px = hm.pos[x as usize];
-        if (px - pb).length_squared() > hi2 {
-            return false;
-        }
-        if hm.face[ha as usize] == NONE {
-            continue;
-        }
-        let y = hm.to[hm.next[ha as usize] as usize];
-        if y == b {
-            continue;
-        }
-        let py = hm.pos[y as usize];
-        let old = (px - pa).cross(py - pa);
-        let new = (px - pb).cross(py - pb);
-        let new_len = new.length();
-        if new_len <= min_area {
-            return false;
-        }
-        if old.dot(new) < MIN_NORMAL_COS * old.length() * new_len {
-            return false;
+    for (v, w) in [
+        (hm.from(h), hm.to[h as usize]),
+        (hm.to[h as usize], hm.from(h)),
+    ] {
+        let pv = hm.pos[v as usize];
+        for hv in hm.outgoing(v) {
+            let x = hm.to[hv as usize];
+            if x == w {
+                continue;
+            }
+            let px = hm.pos[x as usize];
+            if (px - p).length_squared() > hi2 {
+                return false;
+            }
+            if hm.face[hv as usize] == NONE {
+                continue;
+            }
+            let y = hm.to[hm.next[hv as usize] as usize];
+            if y == w {
+                continue;
+            }
+            let py = hm.pos[y as usize];
+            let old = (px - pv).cross(py - pv);
+            let new = (px - p).cross(py - p);
+            let new_len = new.length();
+            if new_len <= min_area {
+                return false;
+            }
+            if quality(p, px, py) < MIN_QUALITY && quality(pv, px, py) >= MIN_QUALITY {
+                return false;
+            }
+            if old.dot(new) < MIN_NORMAL_COS * old.length() * new_len {
+                return false;
+            }
         }
     }
     // Curve edges of a face that vanishes may not both be on curves (the curve would
@@ -324,7 +423,7 @@ fn collapse_is_geometrically_ok(hm: &HalfEdgeMesh, h: u32, hi: f64, l: f64) -> b
     true
 }
 
-/// Collapses edges shorter than `lo`, in edge order, into the end that is kept, unless
+/// Collapses edges shorter than `lo`, in edge order, at [`collapse_position`], unless
 /// the collapse would make an edge longer than `hi`, fold a face, change the topology or
 /// cross a curve.
 fn collapse_short_edges(hm: &mut HalfEdgeMesh, lo: f64, hi: f64, l: f64) {
@@ -345,10 +444,13 @@ fn collapse_short_edges(hm: &mut HalfEdgeMesh, lo: f64, hi: f64, l: f64) {
             [h, twin(h)]
         };
         for c in order {
-            if removable(hm, hm.from(c), e)
-                && hm.collapse_is_topologically_ok(c)
-                && collapse_is_geometrically_ok(hm, c, hi, l)
-            {
+            if !removable(hm, hm.from(c), e) || !hm.collapse_is_topologically_ok(c) {
+                continue;
+            }
+            let p = collapse_position(hm, c);
+            if collapse_is_geometrically_ok(hm, c, p, hi, l) {
+                let kept = hm.to[c as usize];
+                hm.pos[kept as usize] = p;
                 hm.collapse(c);
                 break;
             }
@@ -365,6 +467,17 @@ fn target_valence(hm: &HalfEdgeMesh, v: u32) -> i64 {
 /// to their targets and keeps the surface's shape.
 fn flip_edges(hm: &mut HalfEdgeMesh, l: f64) {
     let min_area = 1e-10 * l * l;
+    let mesh = &*hm;
+    let mut valence: Vec<i64> = (0..mesh.pos.len() as u32)
+        .into_par_iter()
+        .map(|v| {
+            if mesh.vertex_alive(v) {
+                mesh.valence(v) as i64
+            } else {
+                0
+            }
+        })
+        .collect();
     for e in 0..hm.n_edges() as u32 {
         if !hm.alive[e as usize] || hm.curve[e as usize] != NONE || hm.is_boundary_edge(e) {
             continue;
@@ -378,12 +491,26 @@ fn flip_edges(hm: &mut HalfEdgeMesh, l: f64) {
         if c == d || hm.find_halfedge(c, d).is_some() {
             continue;
         }
-        let val = |v: u32| hm.valence(v) as i64;
+        let val = |v: u32| valence[v as usize];
         let (va, vb, vc, vd) = (val(a), val(b), val(c), val(d));
-        let min = |v: u32| if hm.is_boundary_vertex(v) { 3 } else { 4 };
-        if va < min(a) || vb < min(b) {
+        // a and b keep at least three edges (two faces on the boundary).
+        if va <= 3 || vb <= 3 {
             continue;
         }
+        // Half-edges of the quad's sides: a→d, d→b, b→c, c→a.
+        let on = hm.next[o as usize];
+        let op = hm.prev[o as usize];
+        let hn = hm.next[h as usize];
+        let hp = hm.prev[h as usize];
+        let on_curve = |x: u32| hm.curve[(x / 2) as usize] != NONE;
+        // No new ear: a face whose two sides at a curve vertex are curve edges.
+        let ear_at =
+            |v: u32, x: u32, y: u32| hm.kind[v as usize] == CURVE && on_curve(x) && on_curve(y);
+        if ear_at(a, on, hp) || ear_at(b, hn, op) {
+            continue;
+        }
+        // An ear is always opened (smoothing would flatten it).
+        let ear = ear_at(c, hn, hp) || ear_at(d, on, op);
         let (ta, tb, tc, td) = (
             target_valence(hm, a),
             target_valence(hm, b),
@@ -393,10 +520,17 @@ fn flip_edges(hm: &mut HalfEdgeMesh, l: f64) {
         let before = (va - ta).abs() + (vb - tb).abs() + (vc - tc).abs() + (vd - td).abs();
         let after =
             (va - 1 - ta).abs() + (vb - 1 - tb).abs() + (vc + 1 - tc).abs() + (vd + 1 - td).abs();
-        if after >= before {
+        let [pa, pb, pc, pd] = [a, b, c, d].map(|v| hm.pos[v as usize]);
+        let old_quality = quality(pa, pb, pc).min(quality(pb, pa, pd));
+        let new_quality = quality(pa, pd, pc).min(quality(pb, pc, pd));
+        // Towards the valences without spoiling the shapes, or a much better shape
+        // (a sliver's diagonal) whatever the valences.
+        let better_valence = after < before && new_quality >= 0.5 * old_quality;
+        let better_shape = after == before && new_quality > old_quality
+            || new_quality > 2.0 * old_quality && old_quality < 0.3;
+        if !(better_valence || better_shape || ear) {
             continue;
         }
-        let [pa, pb, pc, pd] = [a, b, c, d].map(|v| hm.pos[v as usize]);
         let n1 = (pb - pa).cross(pc - pa);
         let n2 = (pa - pb).cross(pd - pb);
         let m1 = (pd - pa).cross(pc - pa);
@@ -405,17 +539,22 @@ fn flip_edges(hm: &mut HalfEdgeMesh, l: f64) {
         if l1 <= min_area || l2 <= min_area {
             continue;
         }
-        let n = n1.normalize_or_zero() + n2.normalize_or_zero();
-        let n = n.normalize_or_zero();
+        // Area-weighted: a sliver's normal says little.
+        let n = (n1 + n2).normalize_or_zero();
         let (m1, m2) = (m1 / l1, m2 / l2);
         if m1.dot(n) < MIN_NORMAL_COS || m2.dot(n) < MIN_NORMAL_COS {
             continue;
         }
+        let sliver = old_quality < MIN_QUALITY || ear;
         let old_cos = n1.normalize_or_zero().dot(n2.normalize_or_zero());
-        if m1.dot(m2) < old_cos.min(FLIP_DIHEDRAL_COS) {
+        if !sliver && m1.dot(m2) < old_cos.min(FLIP_DIHEDRAL_COS) {
             continue;
         }
         hm.flip(e);
+        valence[a as usize] -= 1;
+        valence[b as usize] -= 1;
+        valence[c as usize] += 1;
+        valence[d as usize] += 1;
     }
 }
 
@@ -489,6 +628,47 @@ fn smooth(hm: &mut HalfEdgeMesh) {
     hm.pos = new;
 }
 
+/// Puts back to `before` the vertices of every face that the last moves made degenerate
+/// (no area, or a sliver worse than before) or turned over, until there is none.
+fn undo_folds(hm: &mut HalfEdgeMesh, before: &[DVec3], l: f64) {
+    let min_area = 1e-10 * l * l;
+    loop {
+        let mesh = &*hm;
+        let bad: Vec<u32> = (0..mesh.fhe.len() as u32)
+            .into_par_iter()
+            .filter(|&f| {
+                if mesh.fhe[f as usize] == NONE {
+                    return false;
+                }
+                let v = mesh.face_vertices(f);
+                let [a, b, c] = v.map(|v| mesh.pos[v as usize]);
+                let [oa, ob, oc] = v.map(|v| before[v as usize]);
+                let new = (b - a).cross(c - a);
+                let old = (ob - oa).cross(oc - oa);
+                let q = quality(a, b, c);
+                new.length() <= min_area
+                    || new.dot(old) <= 0.0
+                    || q < 0.2 * MIN_QUALITY && q < quality(oa, ob, oc)
+            })
+            .collect();
+        if bad.is_empty() {
+            return;
+        }
+        let mut moved = false;
+        for f in bad {
+            for v in hm.face_vertices(f) {
+                if hm.pos[v as usize] != before[v as usize] {
+                    hm.pos[v as usize] = before[v as usize];
+                    moved = true;
+                }
+            }
+        }
+        if !moved {
+            return;
+        }
+    }
+}
+
 /// Puts every free vertex on the nearest point of the input surface and every curve
 /// vertex on the nearest point of its input curve; corners stay.
 fn project(hm: &mut HalfEdgeMesh, reference: &Reference) {
@@ -520,7 +700,7 @@ mod tests {
     use crate::mesh::shapes;
 
     fn half_edge_mesh(mesh: &TriMesh) -> HalfEdgeMesh {
-        let curves = Curves::find(mesh, Some(FeatureOptions::default()), 50.0);
+        let curves = Curves::find(mesh, Some(FeatureOptions::default()), 50.0, 0.0);
         HalfEdgeMesh::from_trimesh(mesh, &curves.edge_curve, curves.kind)
     }
 
@@ -601,7 +781,7 @@ mod tests {
     #[test]
     fn curves_of_a_box() {
         let mesh = shapes::sharp_box(DVec3::ONE, 4);
-        let curves = Curves::find(&mesh, Some(FeatureOptions::default()), 50.0);
+        let curves = Curves::find(&mesh, Some(FeatureOptions::default()), 50.0, 0.0);
         // 12 edges of the box between 8 corners.
         let count = curves
             .edge_curve
