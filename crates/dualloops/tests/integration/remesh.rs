@@ -258,6 +258,7 @@ fn sharp_features_kept() {
             shapes::holed_box(DVec3::new(2.0, 2.0, 0.6), 0.8, 16),
             60.0,
         ),
+        ("L extrusion", shapes::l_extrusion(2.0, 0.7, 12), 60.0),
     ];
     for (name, mesh, angle) in cases {
         for faces in [800, 4000] {
@@ -581,6 +582,7 @@ fn extreme_inputs_do_not_panic() {
         ("slivers", slivers),
         ("tiny sphere", scaled(&sphere, 1e-12)),
         ("huge sphere", scaled(&sphere, 1e12)),
+        ("enormous sphere", scaled(&sphere, 1e140)),
         ("box", shapes::sharp_box(DVec3::ONE, 3)),
     ];
     for (name, mesh) in cases {

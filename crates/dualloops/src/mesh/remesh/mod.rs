@@ -189,7 +189,7 @@ pub fn remesh(mesh: &TriMesh, options: &RemeshOptions) -> Result<Remeshed, Remes
     let total_length = (0..mesh.n_edges() as u32)
         .map(|e| mesh.edge_length(e))
         .sum::<f64>();
-    let faces = mesh.area() / (0.25 * 3f64.sqrt() * l * l) + 2.0 * total_length / l;
+    let faces = mesh.area() / l / (0.25 * 3f64.sqrt() * l) + 2.0 * total_length / l;
     if faces.is_nan() || faces > options.max_faces as f64 {
         return Err(RemeshError::TooManyFaces {
             length: l,
