@@ -289,24 +289,21 @@ fn combined_report(name: &str, mesh: &TriMesh, parts: &[Part]) -> Report {
         unseparated_singularity_pairs: a.iter().map(|a| a.unseparated_singularity_pairs).sum(),
     });
     report.layout = combined_layout(parts);
-    report.quad_mesh = all(&reports, |r| r.quad_mesh.as_ref()).map(|q| {
-        let corners = |q: &QuadMeshReport| q.faces;
-        QuadMeshReport {
-            vertices: q.iter().map(|q| q.vertices).sum(),
-            faces: q.iter().map(|q| q.faces).sum(),
-            scaled_jacobian_min: q
-                .iter()
-                .map(|q| q.scaled_jacobian_min)
-                .fold(f64::INFINITY, f64::min),
-            scaled_jacobian_mean: weighted(q.iter().map(|q| (q.scaled_jacobian_mean, corners(q)))),
-            arc_field_deviation_deg_mean: weighted(
-                q.iter().map(|q| (q.arc_field_deviation_deg_mean, q.faces)),
-            ),
-            corner_angle_deviation_deg_mean: weighted(
-                q.iter()
-                    .map(|q| (q.corner_angle_deviation_deg_mean, q.faces)),
-            ),
-        }
+    report.quad_mesh = all(&reports, |r| r.quad_mesh.as_ref()).map(|q| QuadMeshReport {
+        vertices: q.iter().map(|q| q.vertices).sum(),
+        faces: q.iter().map(|q| q.faces).sum(),
+        scaled_jacobian_min: q
+            .iter()
+            .map(|q| q.scaled_jacobian_min)
+            .fold(f64::INFINITY, f64::min),
+        scaled_jacobian_mean: weighted(q.iter().map(|q| (q.scaled_jacobian_mean, q.faces))),
+        arc_field_deviation_deg_mean: weighted(
+            q.iter().map(|q| (q.arc_field_deviation_deg_mean, q.faces)),
+        ),
+        corner_angle_deviation_deg_mean: weighted(
+            q.iter()
+                .map(|q| (q.corner_angle_deviation_deg_mean, q.faces)),
+        ),
     });
     report.timings_s = summed_timings(&reports);
     report.peak_memory_bytes = peak_memory_bytes();

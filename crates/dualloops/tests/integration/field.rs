@@ -8,12 +8,12 @@ use dualloops::curvature::{CurvatureOptions, principal_curvature};
 use dualloops::field::{CrossField, FieldOptions, cross_field};
 use dualloops::mesh::{TriMesh, io, shapes};
 
-fn field(mesh: &TriMesh) -> CrossField {
+pub(crate) fn field(mesh: &TriMesh) -> CrossField {
     cross_field(mesh, &FieldOptions::default()).expect("field")
 }
 
 /// The structural guarantees every field must give.
-fn check_field(name: &str, f: &CrossField) {
+pub(crate) fn check_field(name: &str, f: &CrossField) {
     let mesh = f.mesh();
     let chi = mesh.euler_characteristic() as f64;
     assert!(

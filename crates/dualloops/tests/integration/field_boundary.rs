@@ -6,6 +6,7 @@
 use std::f64::consts::{FRAC_PI_2, PI, TAU};
 
 use crate::common::{Rng, meshes_dir};
+use crate::field::{check_field, field};
 
 use dualloops::DVec3;
 use dualloops::features::{BOUNDARY_CORNER_DEG, corner_quarters};
@@ -13,10 +14,6 @@ use dualloops::field::{CrossField, FieldOptions, cross_field};
 use dualloops::mesh::shapes::{self, Profile};
 use dualloops::mesh::{TriMesh, io};
 use glam::DVec2;
-
-fn field(mesh: &TriMesh) -> CrossField {
-    cross_field(mesh, &FieldOptions::default()).expect("field")
-}
 
 /// Poincaré–Hopf with boundary, exactly, on the field's own mesh; no two vertices of
 /// non-zero index on one edge; matchings consistent; every boundary vertex's index the
@@ -36,19 +33,8 @@ fn check_boundary_field(name: &str, f: &CrossField) {
             s.index_quarters
         );
     }
-    let singular: Vec<bool> = f.vertex_index_quarters().iter().map(|&q| q != 0).collect();
-    for e in 0..mesh.n_edges() as u32 {
-        let [a, b] = mesh.edge_vertices(e);
-        assert!(
-            !(singular[a as usize] && singular[b as usize]),
-            "{name}: singular vertices {a} and {b} share an edge"
-        );
-    }
-    for h in 0..mesh.n_halfedges() as u32 {
-        if let Some(t) = mesh.twin(h) {
-            assert_eq!((f.matching(h) + f.matching(t)) % 4, 0, "{name}: matching");
-        }
-    }
+    // The closed surfaces' guarantees: no singular neighbours, consistent matchings.
+    check_field(name, f);
     let boundary = f.boundary();
     assert!(
         (boundary.total_turning()

@@ -157,12 +157,7 @@ fn check_quality_area(
 ) {
     let m = &out.mesh;
     let l = out.target_edge_length;
-    let lengths: Vec<f64> = (0..m.n_edges() as u32).map(|e| m.edge_length(e)).collect();
-    let within = lengths
-        .iter()
-        .filter(|&&x| (0.6 * l..=1.6 * l).contains(&x))
-        .count() as f64
-        / lengths.len() as f64;
+    let (lengths, within) = edge_lengths_within(m, l);
     let mean = lengths.iter().sum::<f64>() / lengths.len() as f64;
     let angles = min_angles(m);
     let mean_angle = angles.iter().sum::<f64>() / angles.len() as f64;
@@ -474,12 +469,7 @@ fn downsamples_a_million_faces() {
     let n = out.mesh.n_faces();
     assert!((25_000..45_000).contains(&n), "{n} faces");
     let m = &out.mesh;
-    let lengths: Vec<f64> = (0..m.n_edges() as u32).map(|e| m.edge_length(e)).collect();
-    let within = lengths
-        .iter()
-        .filter(|&&x| (0.6 * l..=1.6 * l).contains(&x))
-        .count() as f64
-        / lengths.len() as f64;
+    let (_, within) = edge_lengths_within(m, l);
     assert!(within >= 0.95, "{within}");
     let angles = min_angles(m);
     assert!(angles.iter().sum::<f64>() / angles.len() as f64 >= 45.0);
@@ -596,4 +586,15 @@ fn extreme_inputs_do_not_panic() {
             }
         }
     }
+}
+
+/// Every edge length of `m`, and the share of them within [0.6 L, 1.6 L].
+fn edge_lengths_within(m: &TriMesh, l: f64) -> (Vec<f64>, f64) {
+    let lengths: Vec<f64> = (0..m.n_edges() as u32).map(|e| m.edge_length(e)).collect();
+    let within = lengths
+        .iter()
+        .filter(|&&x| (0.6 * l..=1.6 * l).contains(&x))
+        .count() as f64
+        / lengths.len() as f64;
+    (lengths, within)
 }

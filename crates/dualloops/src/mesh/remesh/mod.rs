@@ -580,48 +580,54 @@ fn curve_neighbours(hm: &HalfEdgeMesh, v: u32) -> Option<(u32, u32, u32)> {
 /// plane, and every curve vertex towards the midpoint of its curve neighbours along the
 /// curve; corners stay. All at once (Jacobi), in parallel.
 fn smooth(hm: &mut HalfEdgeMesh) {
-    let nv = hm.pos.len();
+    move_vertices(hm, |mesh, v, p| match mesh.kind[v as usize] {
+        FREE => {
+            let (mut sum, mut area, mut normal) = (DVec3::ZERO, 0.0, DVec3::ZERO);
+            for h in mesh.outgoing(v) {
+                let f = mesh.face[h as usize];
+                if f == NONE {
+                    continue;
+                }
+                let q = mesh.pos[mesh.to[h as usize] as usize];
+                let r = mesh.pos[mesh.to[mesh.next[h as usize] as usize] as usize];
+                let an = (q - p).cross(r - p);
+                let a = an.length();
+                sum += a * (p + q + r) / 3.0;
+                area += a;
+                normal += an;
+            }
+            let n = normal.normalize_or_zero();
+            if area <= 0.0 || n == DVec3::ZERO {
+                return p;
+            }
+            let d = sum / area - p;
+            p + d - n * n.dot(d)
+        }
+        CURVE => match curve_neighbours(mesh, v) {
+            Some((a, b, _)) => {
+                let (pa, pb) = (mesh.pos[a as usize], mesh.pos[b as usize]);
+                let t = (pb - pa).normalize_or_zero();
+                let d = 0.5 * (pa + pb) - p;
+                p + t * t.dot(d)
+            }
+            None => p,
+        },
+        _ => p,
+    });
+}
+
+/// Moves every live vertex to `to(mesh, v, position)`, all at once (Jacobi), in
+/// parallel; dead vertices stay.
+fn move_vertices(hm: &mut HalfEdgeMesh, to: impl Fn(&HalfEdgeMesh, u32, DVec3) -> DVec3 + Sync) {
     let mesh = &*hm;
-    let new: Vec<DVec3> = (0..nv as u32)
+    let new: Vec<DVec3> = (0..mesh.pos.len() as u32)
         .into_par_iter()
         .map(|v| {
             let p = mesh.pos[v as usize];
-            if !mesh.vertex_alive(v) {
-                return p;
-            }
-            match mesh.kind[v as usize] {
-                FREE => {
-                    let (mut sum, mut area, mut normal) = (DVec3::ZERO, 0.0, DVec3::ZERO);
-                    for h in mesh.outgoing(v) {
-                        let f = mesh.face[h as usize];
-                        if f == NONE {
-                            continue;
-                        }
-                        let q = mesh.pos[mesh.to[h as usize] as usize];
-                        let r = mesh.pos[mesh.to[mesh.next[h as usize] as usize] as usize];
-                        let an = (q - p).cross(r - p);
-                        let a = an.length();
-                        sum += a * (p + q + r) / 3.0;
-                        area += a;
-                        normal += an;
-                    }
-                    let n = normal.normalize_or_zero();
-                    if area <= 0.0 || n == DVec3::ZERO {
-                        return p;
-                    }
-                    let d = sum / area - p;
-                    p + d - n * n.dot(d)
-                }
-                CURVE => match curve_neighbours(mesh, v) {
-                    Some((a, b, _)) => {
-                        let (pa, pb) = (mesh.pos[a as usize], mesh.pos[b as usize]);
-                        let t = (pb - pa).normalize_or_zero();
-                        let d = 0.5 * (pa + pb) - p;
-                        p + t * t.dot(d)
-                    }
-                    None => p,
-                },
-                _ => p,
+            if mesh.vertex_alive(v) {
+                to(mesh, v, p)
+            } else {
+                p
             }
         })
         .collect();
@@ -672,25 +678,13 @@ fn undo_folds(hm: &mut HalfEdgeMesh, before: &[DVec3], l: f64) {
 /// Puts every free vertex on the nearest point of the input surface and every curve
 /// vertex on the nearest point of its input curve; corners stay.
 fn project(hm: &mut HalfEdgeMesh, reference: &Reference) {
-    let nv = hm.pos.len();
-    let mesh = &*hm;
-    let new: Vec<DVec3> = (0..nv as u32)
-        .into_par_iter()
-        .map(|v| {
-            let p = mesh.pos[v as usize];
-            if !mesh.vertex_alive(v) {
-                return p;
-            }
-            match mesh.kind[v as usize] {
-                FREE => reference.closest_on_surface(p).map_or(p, |(_, q)| q),
-                CURVE => curve_neighbours(mesh, v)
-                    .and_then(|(_, _, c)| reference.closest_on_curve(p, c))
-                    .unwrap_or(p),
-                _ => p,
-            }
-        })
-        .collect();
-    hm.pos = new;
+    move_vertices(hm, |mesh, v, p| match mesh.kind[v as usize] {
+        FREE => reference.closest_on_surface(p).map_or(p, |(_, q)| q),
+        CURVE => curve_neighbours(mesh, v)
+            .and_then(|(_, _, c)| reference.closest_on_curve(p, c))
+            .unwrap_or(p),
+        _ => p,
+    });
 }
 
 #[cfg(test)]

@@ -274,15 +274,8 @@ fn prism(
     height: f64,
     edge: f64,
 ) -> Result<(Vec<DVec3>, Vec<[u32; 3]>), ProfileError> {
-    let loops = normalized_loops(profile)?;
-    check_simple(&loops)?;
-    check_holes(&loops)?;
+    let (loops, extent) = checked_loops(profile)?;
     // Sizes and clamping.
-    let (lo, hi) = loops[0].iter().fold(
-        (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY)),
-        |(lo, hi), &p| (lo.min(p), hi.max(p)),
-    );
-    let extent = (hi - lo).max_element();
     let height = length(height).max(1e-3 * extent).min(MAX_LENGTH);
     let d = extent.max(height);
     let max_count = MAX_EXTRUSION_RESOLUTION as usize;
@@ -457,7 +450,20 @@ pub(super) fn cap_triangulation(
 
 /// The profile's loops with repeated consecutive points dropped, the outer one
 /// counter-clockwise and the holes clockwise; checks coordinates, counts and areas.
-pub(super) fn normalized_loops(profile: &Profile) -> Result<Vec<Vec<DVec2>>, ProfileError> {
+/// The profile's loops, normalized and checked (simple, holes inside and apart), and
+/// its size: the longer side of the outer loop's bounding box.
+pub(super) fn checked_loops(profile: &Profile) -> Result<(Vec<Vec<DVec2>>, f64), ProfileError> {
+    let loops = normalized_loops(profile)?;
+    check_simple(&loops)?;
+    check_holes(&loops)?;
+    let (lo, hi) = loops[0].iter().fold(
+        (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY)),
+        |(lo, hi), &p| (lo.min(p), hi.max(p)),
+    );
+    Ok((loops, (hi - lo).max_element()))
+}
+
+fn normalized_loops(profile: &Profile) -> Result<Vec<Vec<DVec2>>, ProfileError> {
     let mut loops = Vec::with_capacity(1 + profile.holes.len());
     for (loop_index, points) in std::iter::once(&profile.outer)
         .chain(&profile.holes)
@@ -494,7 +500,7 @@ pub(super) fn normalized_loops(profile: &Profile) -> Result<Vec<Vec<DVec2>>, Pro
 
 /// Errors if two edges of the loops cross, overlap or touch, other than consecutive
 /// edges of a loop at their common point (which must not fold back onto each other).
-pub(super) fn check_simple(loops: &[Vec<DVec2>]) -> Result<(), ProfileError> {
+fn check_simple(loops: &[Vec<DVec2>]) -> Result<(), ProfileError> {
     // Every edge with its loop, its index in the loop and its bounding box; sorted by
     // the box's least x so that only overlapping boxes are compared.
     struct Segment {
@@ -564,7 +570,7 @@ fn adjacent(i: usize, j: usize, n: usize) -> bool {
 
 /// Errors unless every hole (loops `1..`) is inside the outer loop and outside every
 /// other hole. The loops are simple and do not touch, so one point of each decides.
-pub(super) fn check_holes(loops: &[Vec<DVec2>]) -> Result<(), ProfileError> {
+fn check_holes(loops: &[Vec<DVec2>]) -> Result<(), ProfileError> {
     for (k, hole) in loops.iter().enumerate().skip(1) {
         let p = hole[0];
         let misplaced = !inside(&loops[0], p)

@@ -8,9 +8,7 @@ use std::f64::consts::TAU;
 
 use glam::{DVec2, DVec3};
 
-use super::extrusion::{
-    cap_triangulation, check_holes, check_simple, normalized_loops, split_loops,
-};
+use super::extrusion::{cap_triangulation, checked_loops, split_loops};
 use super::{MAX_EXTRUSION_RESOLUTION, Profile, ProfileError, clamp_or_min, finish, length};
 use super::{split_quad, torus::MAX_TORUS_COUNT};
 use crate::mesh::TriMesh;
@@ -32,14 +30,7 @@ pub const MAX_OPEN_RESOLUTION: u32 = 1024;
 /// (the longer side of its bounding box; NaN counts as `d`). An invalid profile (see
 /// [`Profile`]) is an error, never a panic.
 pub fn plate(profile: &Profile, edge: f64) -> Result<TriMesh, ProfileError> {
-    let loops = normalized_loops(profile)?;
-    check_simple(&loops)?;
-    check_holes(&loops)?;
-    let (lo, hi) = loops[0].iter().fold(
-        (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY)),
-        |(lo, hi), &p| (lo.min(p), hi.max(p)),
-    );
-    let extent = (hi - lo).max_element();
+    let (loops, extent) = checked_loops(profile)?;
     let edge = if edge.is_nan() {
         extent
     } else {
