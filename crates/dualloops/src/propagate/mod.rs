@@ -1,9 +1,11 @@
 //! Anisotropic front propagation on M4 (paper section 5.1): the k-ring propagation graph
-//! P with c_α weights, and the search for minimal admissible loops.
+//! P with c_α weights, and the search for minimal admissible loops (and, on surfaces
+//! with boundary, dual paths: [`BoundaryPath`]).
 
 mod expmap;
 mod graph;
 mod obstacles;
+mod path;
 mod search;
 mod uncross;
 
@@ -12,4 +14,5 @@ pub use graph::{
     exponential_map,
 };
 pub use obstacles::{MAX_PASSES, Obstacles, PassFlags};
+pub use path::{BoundaryExits, BoundaryPath};
 pub use search::{Loop, LoopSearch, OddCrossing, ReturnClasses, SearchScratch};

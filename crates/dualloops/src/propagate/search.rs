@@ -75,7 +75,7 @@ pub struct SearchScratch {
     labels: Vec<Label>,
     epoch: u32,
     heap: RadixHeapMap<Reverse<u32>, u32>,
-    support: Vec<u32>,
+    pub(super) support: Vec<u32>,
 }
 
 /// A node's label in a search.
@@ -102,7 +102,7 @@ impl Default for Label {
 }
 
 impl SearchScratch {
-    fn prepare(&mut self, nodes: usize) {
+    pub(super) fn prepare(&mut self, nodes: usize) {
         // Grow only: a plain search after a parity search (twice the nodes) keeps the
         // arrays. Entries are valid only when stamped with the current epoch.
         if self.labels.len() < nodes {
@@ -132,33 +132,47 @@ impl OddCrossing {
     /// The constraint for `edges`, on a propagation graph of radius `k_ring`.
     pub fn new(mesh: &TriMesh, edges: &[u32], k_ring: u32) -> OddCrossing {
         let mut set = vec![false; mesh.n_edges()];
-        let mut near = vec![false; mesh.n_vertices()];
-        let mut frontier = Vec::new();
+        let mut seeds = Vec::new();
         for &e in edges {
             if let Some(x) = set.get_mut(e as usize) {
                 *x = true;
-                for v in mesh.edge_vertices(e) {
-                    if !near[v as usize] {
-                        near[v as usize] = true;
-                        frontier.push(v);
-                    }
-                }
+                seeds.extend(mesh.edge_vertices(e));
             }
         }
-        for _ in 0..k_ring {
-            let mut next = Vec::new();
-            for &v in &frontier {
-                for w in mesh.one_ring(v) {
-                    if !near[w as usize] {
-                        near[w as usize] = true;
-                        next.push(w);
-                    }
-                }
-            }
-            frontier = next;
-        }
+        let near = within_rings(mesh, seeds, k_ring);
         OddCrossing { edges: set, near }
     }
+}
+
+/// Per vertex, whether it lies within `rings` edges of one of `seeds`.
+pub(super) fn within_rings(
+    mesh: &TriMesh,
+    seeds: impl IntoIterator<Item = u32>,
+    rings: u32,
+) -> Vec<bool> {
+    let mut near = vec![false; mesh.n_vertices()];
+    let mut frontier = Vec::new();
+    for v in seeds {
+        if let Some(x) = near.get_mut(v as usize)
+            && !*x
+        {
+            *x = true;
+            frontier.push(v);
+        }
+    }
+    for _ in 0..rings {
+        let mut next = Vec::new();
+        for &v in &frontier {
+            for w in mesh.one_ring(v) {
+                if !near[w as usize] {
+                    near[w as usize] = true;
+                    next.push(w);
+                }
+            }
+        }
+        frontier = next;
+    }
+    near
 }
 
 /// The strongly connected components of the lifted graph with the moves the obstacles
@@ -205,6 +219,31 @@ impl<'a> LoopSearch<'a> {
             odd: None,
             classes: None,
         }
+    }
+
+    /// The graph searched.
+    pub(super) fn graph(&self) -> &'a PropagationGraph {
+        self.graph
+    }
+
+    /// The covering the graph lives on.
+    pub(super) fn covering(&self) -> &'a Covering {
+        self.covering
+    }
+
+    /// The mesh under the graph.
+    pub(super) fn mesh(&self) -> &'a TriMesh {
+        self.mesh
+    }
+
+    /// Whether fronts carry the parity of their crossings ([`LoopSearch::crossing_odd`]).
+    pub(super) fn has_parity(&self) -> bool {
+        self.odd.is_some()
+    }
+
+    /// Whether the obstacles refuse a start at (`v`, `s`) ([`Obstacles::refuses_start`]).
+    pub(super) fn refuses_start(&self, v: u32, s: u8) -> bool {
+        self.obstacles.is_some_and(|o| o.refuses_start(v, s))
     }
 
     /// The same search, constrained never to cross the loops of `obstacles` on M2.
@@ -347,10 +386,7 @@ impl<'a> LoopSearch<'a> {
         }
         // A start on an existing loop of the same M2 sheet could leave it to one side
         // and come back from the other unnoticed: such starts are not searched.
-        if self
-            .obstacles
-            .is_some_and(|o| o.refuses_start(vertex, sheet))
-        {
+        if self.refuses_start(vertex, sheet) {
             return None;
         }
         let start = 4 * vertex + u32::from(sheet);
@@ -370,11 +406,31 @@ impl<'a> LoopSearch<'a> {
         } else {
             start
         };
+        let closing = Return { goal, class };
+        let (best_edge, best_from) = self.front(start, &closing, bound, scratch)?;
+        let mut graph_edges = trace(start, best_from, scratch);
+        graph_edges.push(best_edge);
+        Some(self.embed(vertex, sheet, graph_edges, &mut scratch.support))
+    }
+
+    /// The front from lifted node `start` until nothing cheaper than the best arrival at
+    /// `goal` (or than `bound`) is left: the graph edge of that arrival and the node it
+    /// leaves, whose parents in `scratch` lead back to `start` ([`trace`]). `None` if no
+    /// arrival is cheaper than `bound`.
+    pub(super) fn front<G: Goal>(
+        &self,
+        start: u32,
+        goal: &G,
+        bound: f64,
+        scratch: &mut SearchScratch,
+    ) -> Option<(u32, u32)> {
+        let layer = 4 * self.graph.n_vertices() as u32;
         let epoch = scratch.epoch;
         let first = &mut scratch.labels[start as usize];
         first.dist = 0.0;
         first.flags = 0;
         first.stamp = epoch;
+        first.parent_node = NONE;
         scratch.heap.push(Reverse(0.0f32.to_bits()), start);
         let mut best = if bound.is_finite() {
             bound as f32
@@ -384,7 +440,7 @@ impl<'a> LoopSearch<'a> {
         let (mut best_edge, mut best_from) = (NONE, NONE);
         while let Some((Reverse(bits), n)) = scratch.heap.pop() {
             let d = f32::from_bits(bits);
-            // Early exit: nothing cheaper can close the loop any more.
+            // Early exit: nothing cheaper can arrive any more.
             if d >= best {
                 break;
             }
@@ -401,10 +457,8 @@ impl<'a> LoopSearch<'a> {
             for e in self.graph.edges(v, s) {
                 let t = self.graph.target(e);
                 let ts = (s + self.graph.transition(e)) % 4;
-                if let Some((c, k)) = class
-                    && c.component.get((4 * t + u32::from(ts)) as usize) != Some(&k)
-                {
-                    continue; // cannot lead back to the start
+                if !goal.may_lead(self, v, e, t, ts, &mut scratch.support) {
+                    continue;
                 }
                 let nd = d + self.graph.weight(e);
                 let (new_flags, flip) = if constrained.is_none() && odd.is_none() {
@@ -416,14 +470,17 @@ impl<'a> LoopSearch<'a> {
                     }
                 };
                 let m = 4 * t + u32::from(ts) + (parity ^ flip) * layer;
-                if m == goal {
-                    // Closing on the start, which is on no loop of this M2 sheet.
-                    if nd < best {
-                        best = nd;
-                        best_edge = e;
-                        best_from = n;
+                match goal.arrives(m, t, ts) {
+                    Arrival::Arrives => {
+                        if nd < best {
+                            best = nd;
+                            best_edge = e;
+                            best_from = n;
+                        }
+                        continue;
                     }
-                    continue;
+                    Arrival::Refused => continue,
+                    Arrival::Passes => {}
                 }
                 let mi = m as usize;
                 let l = &mut scratch.labels[mi];
@@ -439,18 +496,7 @@ impl<'a> LoopSearch<'a> {
                 }
             }
         }
-        if best_edge == NONE {
-            return None;
-        }
-        let mut graph_edges = vec![best_edge];
-        let mut n = best_from;
-        while n != start {
-            let l = scratch.labels[n as usize];
-            graph_edges.push(l.parent_edge);
-            n = l.parent_node;
-        }
-        graph_edges.reverse();
-        Some(self.embed(vertex, sheet, graph_edges, &mut scratch.support))
+        (best_edge != NONE).then_some((best_edge, best_from))
     }
 
     /// Minimal loops through many lifted vertices, in parallel; the result is the same
@@ -464,14 +510,22 @@ impl<'a> LoopSearch<'a> {
             .collect()
     }
 
-    /// Expands graph edges into the mesh edge path with the sheet at every vertex.
-    fn embed(&self, vertex: u32, sheet: u8, graph_edges: Vec<u32>, support: &mut Vec<u32>) -> Loop {
-        let mut vertices = Vec::new();
-        let mut sheets = Vec::new();
-        let mut corners = Vec::with_capacity(graph_edges.len());
+    /// Appends the mesh edge path of `graph_edges` from `sheet` to `vertices` and
+    /// `sheets` (the tail of every support half-edge, so the path's last vertex is not
+    /// among them), and where each graph edge starts to `corners`. Returns the sheet
+    /// reached and the edges' cost.
+    pub(super) fn expand(
+        &self,
+        sheet: u8,
+        graph_edges: &[u32],
+        support: &mut Vec<u32>,
+        vertices: &mut Vec<u32>,
+        sheets: &mut Vec<u8>,
+        corners: &mut Vec<u32>,
+    ) -> (u8, f64) {
         let mut s = sheet;
         let mut cost = 0.0;
-        for &e in &graph_edges {
+        for &e in graph_edges {
             cost += f64::from(self.graph.weight(e));
             corners.push(vertices.len() as u32);
             support.clear();
@@ -482,6 +536,22 @@ impl<'a> LoopSearch<'a> {
                 s = self.covering.step(h, s);
             }
         }
+        (s, cost)
+    }
+
+    /// Expands graph edges into the mesh edge path with the sheet at every vertex.
+    fn embed(&self, vertex: u32, sheet: u8, graph_edges: Vec<u32>, support: &mut Vec<u32>) -> Loop {
+        let mut vertices = Vec::new();
+        let mut sheets = Vec::new();
+        let mut corners = Vec::with_capacity(graph_edges.len());
+        let (s, cost) = self.expand(
+            sheet,
+            &graph_edges,
+            support,
+            &mut vertices,
+            &mut sheets,
+            &mut corners,
+        );
         debug_assert_eq!(s, sheet, "a loop must close on M4");
         debug_assert_eq!(vertices.first(), Some(&vertex));
         remove_spikes(&mut vertices, &mut sheets, &mut corners);
@@ -502,6 +572,80 @@ impl<'a> LoopSearch<'a> {
             cost,
         }
     }
+}
+
+/// Where a front arrives, and which moves it may make on the way: a loop's front
+/// returns to its start ([`Return`]), a dual path's leaves the surface
+/// ([`super::path::BoundaryExits`]).
+pub(super) trait Goal {
+    /// Whether graph edge `e` from `v` to lifted vertex (`t`, `ts`) may be taken at all.
+    fn may_lead(
+        &self,
+        search: &LoopSearch<'_>,
+        v: u32,
+        e: u32,
+        t: u32,
+        ts: u8,
+        support: &mut Vec<u32>,
+    ) -> bool;
+    /// What reaching node `m` (lifted vertex (`t`, `ts`), with its parity layer) means.
+    fn arrives(&self, m: u32, t: u32, ts: u8) -> Arrival;
+}
+
+/// What reaching a node means for a front ([`Goal::arrives`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum Arrival {
+    /// The goal: an arrival, not passed through.
+    Arrives,
+    /// A node the front may not enter.
+    Refused,
+    /// A node the front goes on from.
+    Passes,
+}
+
+/// A loop's goal: back at its start node, through nodes of its return class only.
+struct Return<'a> {
+    goal: u32,
+    class: Option<(&'a ReturnClasses, u32)>,
+}
+
+impl Goal for Return<'_> {
+    #[inline]
+    fn may_lead(
+        &self,
+        _: &LoopSearch<'_>,
+        _: u32,
+        _: u32,
+        t: u32,
+        ts: u8,
+        _: &mut Vec<u32>,
+    ) -> bool {
+        // A node outside the start's class cannot lead back to it.
+        self.class
+            .is_none_or(|(c, k)| c.component.get((4 * t + u32::from(ts)) as usize) == Some(&k))
+    }
+    #[inline]
+    fn arrives(&self, m: u32, _: u32, _: u8) -> Arrival {
+        if m == self.goal {
+            // Closing on the start, which is on no loop of this M2 sheet.
+            Arrival::Arrives
+        } else {
+            Arrival::Passes
+        }
+    }
+}
+
+/// The graph edges from `start` to `node` along the parents a front left in `scratch`.
+pub(super) fn trace(start: u32, node: u32, scratch: &SearchScratch) -> Vec<u32> {
+    let mut graph_edges = Vec::new();
+    let mut n = node;
+    while n != start {
+        let l = scratch.labels[n as usize];
+        graph_edges.push(l.parent_edge);
+        n = l.parent_node;
+    }
+    graph_edges.reverse();
+    graph_edges
 }
 
 /// Follows the support of graph edge `e` from sheet `s` with `flags`, returning the flags
@@ -541,14 +685,7 @@ fn remove_spikes(vertices: &mut Vec<u32>, sheets: &mut Vec<u8>, corners: &mut Ve
     // A stack pass removes interior spikes; the wrap-around is handled by repeating
     // while the two ends form one.
     let n = vertices.len();
-    let mut keep: Vec<usize> = Vec::with_capacity(n);
-    for i in 0..n {
-        if keep.len() >= 2 && vertices[keep[keep.len() - 2]] == vertices[i] {
-            keep.pop();
-            continue;
-        }
-        keep.push(i);
-    }
+    let mut keep = without_interior_spikes(vertices);
     while keep.len() > 2 {
         let (first, second) = (keep[0], keep[1]);
         let (last, before_last) = (keep[keep.len() - 1], keep[keep.len() - 2]);
@@ -580,4 +717,19 @@ fn remove_spikes(vertices: &mut Vec<u32>, sheets: &mut Vec<u8>, corners: &mut Ve
     corners.dedup();
     *vertices = keep.iter().map(|&i| vertices[i]).collect();
     *sheets = keep.iter().map(|&i| sheets[i]).collect();
+}
+
+/// The indices of `vertices` left once every interior back-and-forth step
+/// (`… u, v, u …`) is removed, in order (a stack pass: removing one spike may reveal
+/// another).
+pub(super) fn without_interior_spikes(vertices: &[u32]) -> Vec<usize> {
+    let mut keep: Vec<usize> = Vec::with_capacity(vertices.len());
+    for (i, &v) in vertices.iter().enumerate() {
+        if keep.len() >= 2 && vertices[keep[keep.len() - 2]] == v {
+            keep.pop();
+            continue;
+        }
+        keep.push(i);
+    }
+    keep
 }

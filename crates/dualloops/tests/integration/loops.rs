@@ -5,25 +5,7 @@ use dualloops::DVec3;
 use dualloops::mesh::{TriMesh, shapes};
 use dualloops::propagate::{Loop, LoopSearch, PropagationOptions, SearchScratch};
 
-/// The vertex nearest to `p`.
-fn nearest(mesh: &TriMesh, p: DVec3) -> u32 {
-    (0..mesh.n_vertices() as u32)
-        .min_by(|&a, &b| {
-            let da = mesh.position(a).distance_squared(p);
-            let db = mesh.position(b).distance_squared(p);
-            da.total_cmp(&db)
-        })
-        .unwrap()
-}
-
-/// The 3D direction of sheet `s` at vertex `v` (in its reference face).
-fn sheet_direction(setup: &Setup, v: u32, s: u8) -> DVec3 {
-    let mesh = setup.field.mesh();
-    let h = mesh.vertex_halfedge(v);
-    setup
-        .field
-        .direction(h / 3, setup.covering.direction_in_face(h, s))
-}
+use crate::common::{nearest, sheet_direction};
 
 /// Structural checks every loop must pass.
 fn check_loop(setup: &Setup, lp: &Loop) {

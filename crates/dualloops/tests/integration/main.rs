@@ -23,6 +23,7 @@ mod io_shared_meshes;
 mod io_tobj_diff;
 mod layout;
 mod loops;
+mod paths;
 mod propagation_graph;
 mod quadmesh;
 mod refined_lookups;

@@ -4,6 +4,7 @@
 
 use std::path::{Path, PathBuf};
 
+use dualloops::DVec3;
 use dualloops::covering::Covering;
 use dualloops::field::{CrossField, FieldOptions, cross_field};
 use dualloops::mesh::TriMesh;
@@ -189,4 +190,24 @@ pub fn bare_loop(vertices: Vec<u32>) -> Loop {
         cost: 0.0,
         vertices,
     }
+}
+
+/// The vertex nearest to `p`.
+pub fn nearest(mesh: &TriMesh, p: DVec3) -> u32 {
+    (0..mesh.n_vertices() as u32)
+        .min_by(|&a, &b| {
+            let da = mesh.position(a).distance_squared(p);
+            let db = mesh.position(b).distance_squared(p);
+            da.total_cmp(&db)
+        })
+        .unwrap()
+}
+
+/// The 3D direction of sheet `s` at vertex `v` (in its reference face).
+pub fn sheet_direction(setup: &Setup, v: u32, s: u8) -> DVec3 {
+    let mesh = setup.field.mesh();
+    let h = mesh.vertex_halfedge(v);
+    setup
+        .field
+        .direction(h / 3, setup.covering.direction_in_face(h, s))
 }
