@@ -17,7 +17,7 @@ use crate::covering::Covering;
 use crate::field::CrossField;
 use crate::mesh::TriMesh;
 
-use super::Loop;
+use super::{BoundaryPath, Loop};
 
 /// The most passes per vertex the flags can hold; further passes are not tracked (a
 /// count of how often that happened is kept in [`Obstacles::untracked_passes`]).
@@ -230,7 +230,7 @@ impl Obstacles {
                 [i, j] => {
                     let v = lp.vertices[i];
                     let (pj, nj) = (lp.vertices[(j + n - 1) % n], lp.vertices[(j + 1) % n]);
-                    let Some(pass) = self.pass_at(mesh, lp, i, 0) else {
+                    let Some(pass) = self.pass_at(mesh, &lp.vertices, &lp.sheets, i, 0) else {
                         return false;
                     };
                     let shares = [pass.prev, pass.next].iter().any(|&w| w == pj || w == nj);
@@ -245,7 +245,7 @@ impl Obstacles {
             })
     }
 
-    /// Number of loops added.
+    /// Number of loops (and dual paths) added.
     pub fn n_loops(&self) -> usize {
         self.loops as usize
     }
@@ -263,15 +263,28 @@ impl Obstacles {
 
     /// Adds a loop: from now on, fronts may not cross it on M2.
     pub fn add_loop(&mut self, mesh: &TriMesh, lp: &Loop) {
-        self.mark_near(mesh, &lp.vertices);
-        let n = lp.vertices.len();
+        self.add_curve(mesh, &lp.vertices, &lp.sheets, true);
+    }
+
+    /// Adds a dual path: from now on, fronts may not cross it on M2 either. Its two
+    /// ends, on the boundary, hold no pass (no front enters the boundary but at an exit).
+    pub fn add_path(&mut self, mesh: &TriMesh, path: &BoundaryPath) {
+        self.add_curve(mesh, &path.vertices, &path.sheets, false);
+    }
+
+    /// Adds the passes of a closed or open curve through its vertices (an open one's
+    /// ends have none).
+    fn add_curve(&mut self, mesh: &TriMesh, vertices: &[u32], sheets: &[u8], closed: bool) {
+        self.mark_near(mesh, vertices);
+        let n = vertices.len();
         let id = self.loops;
         self.loops += 1;
-        for i in 0..n {
-            let Some(pass) = self.pass_at(mesh, lp, i, id) else {
+        let passes = if closed { 0..n } else { 1..n.saturating_sub(1) };
+        for i in passes {
+            let Some(pass) = self.pass_at(mesh, vertices, sheets, i, id) else {
                 continue;
             };
-            let list = &mut self.passes[lp.vertices[i] as usize];
+            let list = &mut self.passes[vertices[i] as usize];
             if list.len() >= MAX_PASSES {
                 self.untracked += 1;
                 continue;
@@ -280,13 +293,21 @@ impl Obstacles {
         }
     }
 
-    /// The pass of loop `lp` (numbered `loop_id`) through its vertex `i`, or `None` if
-    /// its neighbours there share no edge with it.
-    fn pass_at(&self, mesh: &TriMesh, lp: &Loop, i: usize, loop_id: u32) -> Option<Pass> {
-        let n = lp.vertices.len();
-        let v = lp.vertices[i];
-        let prev = lp.vertices[(i + n - 1) % n];
-        let next = lp.vertices[(i + 1) % n];
+    /// The pass of the curve `vertices` (numbered `loop_id`, closed, or open with `i`
+    /// not an end) through its vertex `i`, or `None` if its neighbours there share no
+    /// edge with it.
+    fn pass_at(
+        &self,
+        mesh: &TriMesh,
+        vertices: &[u32],
+        sheets: &[u8],
+        i: usize,
+        loop_id: u32,
+    ) -> Option<Pass> {
+        let n = vertices.len();
+        let v = vertices[i];
+        let prev = vertices[(i + n - 1) % n];
+        let next = vertices[(i + 1) % n];
         let hp = mesh.halfedge_between(v, prev)?;
         let hn = mesh.halfedge_between(v, next)?;
         Some(Pass {
@@ -297,8 +318,8 @@ impl Obstacles {
             loop_id,
             position: i as u32,
             len: n as u32,
-            m2: lp.sheets[i] % 2,
-            m4: lp.sheets[i] % 4,
+            m2: sheets[i] % 2,
+            m4: sheets[i] % 4,
         })
     }
 

@@ -19,9 +19,35 @@
 //! sheet nor takes a graph edge whose support passes one. Corners are branch points and
 //! no exit.
 //!
-//! Not built yet: paths as obstacles and in the greedy, separation from the boundary,
-//! and the arrangement's half-disc regions (those touching the boundary hold index
-//! 1/2 − k/4, boundary corners counted, for k intersections on their boundary).
+//! Paths are obstacles like loops ([`super::Obstacles::add_path`]): no later loop or
+//! path crosses one on M2, and their ends hold no pass.
+//!
+//! # The rest of the extension (not built yet)
+//!
+//! - **Regions.** Loops and paths cut the surface into regions; the boundary of M is cut
+//!   by the path ends into *intervals* (a boundary loop with no end on it is one
+//!   interval, a circle). A region with χ its Euler characteristic, b the intervals it
+//!   touches and k the intersections on its border is a valid layout node when it is a
+//!   disc (χ = 1) with b ≤ 1 and holds index 4χ − 2b − k quarter turns, the boundary
+//!   corners on its interval counted: Theorem 4.1 for b = 0, and 2 − k for a half-disc
+//!   (a node on the boundary: a 90° corner of index ¼ has one patch, a flat boundary
+//!   node two, a 270° corner three). A plate needs one path per direction; an annulus
+//!   a radial path and a loop around, which leaves two regions, each touching one
+//!   circle (k = 2: the one intersection twice), and one patch.
+//! - **The arrangement.** A path end is a chord from its strand's point on the rim of
+//!   the boundary vertex's half-disc to a point on the disc's boundary side (several
+//!   ends at one vertex nest there); strands part where one of them leaves the surface,
+//!   the outside ranking between the two boundary neighbours. A path with m
+//!   intersections has m + 1 segments; its two end segments are dual to boundary arcs.
+//! - **Separation.** Indicators between two singularities as now, plus between a
+//!   singularity and the boundary and between two boundary corners (dual paths along
+//!   which a cut is needed); the greedy's candidates are the minimal loops and paths
+//!   through the starts along an indicator, the cheaper first.
+//! - **The primal layout.** One node per region (on the boundary for b = 1), one arc
+//!   per segment, the end segments' arcs along the boundary between consecutive nodes,
+//!   one patch per intersection; V − E + F = χ(M).
+//! - **The quad mesh.** Boundary vertices slide along the boundary as feature vertices
+//!   slide along their lines; corners stay fixed.
 
 use super::search::{Arrival, Goal, trace, within_rings, without_interior_spikes};
 use super::{LoopSearch, SearchScratch};

@@ -6,8 +6,9 @@
 use crate::common::{Setup, nearest, setup, sheet_direction};
 
 use dualloops::DVec3;
+use dualloops::crossing::{PathRef, count_crossings};
 use dualloops::mesh::shapes;
-use dualloops::propagate::{BoundaryExits, BoundaryPath, LoopSearch, SearchScratch};
+use dualloops::propagate::{BoundaryExits, BoundaryPath, LoopSearch, Obstacles, SearchScratch};
 
 fn exits_of(setup: &Setup) -> BoundaryExits {
     BoundaryExits::new(&setup.field, &setup.covering, setup.graph.k_ring())
@@ -339,6 +340,76 @@ fn minimal_paths_cost_what_brute_force_says() {
             (0..mesh.n_vertices() as u32)
                 .filter(|&v| mesh.is_boundary_vertex(v))
                 .count()
+        );
+    }
+}
+
+/// A dual path added to the obstacles is never crossed on M2 by the paths found after
+/// it (counted by the independent crossing checker), though paths of the other M2 sheet
+/// still cross it on M; without the obstacle some of the same searches do cross it on
+/// M2, so the constraint is what keeps them off. A start on it, on its M2 sheet, is
+/// refused.
+#[test]
+fn paths_do_not_cross_an_obstacle_path_on_m2() {
+    for (name, mesh) in [
+        ("hemisphere", shapes::hemisphere(1.0, 20)),
+        ("holed torus", shapes::holed_torus(1.0, 0.45, 20)),
+    ] {
+        let setup = setup(&mesh);
+        let mesh = setup.field.mesh();
+        let exits = exits_of(&setup);
+        let free = LoopSearch::new(mesh, &setup.covering, &setup.graph);
+        let mut scratch = SearchScratch::default();
+        let starts: Vec<(u32, u8)> = (0..mesh.n_vertices() as u32)
+            .filter(|&v| !mesh.is_boundary_vertex(v) && !setup.covering.is_branch_point(v))
+            .step_by(2)
+            .flat_map(|v| (0..4).map(move |s| (v, s)))
+            .collect();
+        let first = starts
+            .iter()
+            .find_map(|&(v, s)| free.minimal_path(v, s, &exits, f64::INFINITY, &mut scratch))
+            .expect("a first path");
+        let mut obstacles = Obstacles::new(mesh, setup.graph.k_ring());
+        obstacles.add_path(mesh, &first);
+        let constrained = free.avoiding(&obstacles);
+        let crossings = |p: &BoundaryPath| {
+            count_crossings(
+                mesh,
+                PathRef::open(&first.vertices).with_sheets(&first.sheets),
+                PathRef::open(&p.vertices).with_sheets(&p.sheets),
+            )
+            .expect("countable")
+        };
+        let (mut crossed_before, mut crossed_on_m, mut checked) = (0, 0, 0);
+        for &(v, s) in &starts {
+            if let Some(p) = free.minimal_path(v, s, &exits, f64::INFINITY, &mut scratch)
+                && p.vertices != first.vertices
+            {
+                crossed_before += usize::from(crossings(&p).on_m2 > 0);
+            }
+            let Some(p) = constrained.minimal_path(v, s, &exits, f64::INFINITY, &mut scratch)
+            else {
+                continue;
+            };
+            check_path(name, &setup, &exits, &p);
+            let c = crossings(&p);
+            assert_eq!(c.on_m2, 0, "{name}: the path from ({v}, {s}) crosses on M2");
+            crossed_on_m += usize::from(c.on_m > 0);
+            checked += 1;
+        }
+        assert!(checked > 10, "{name}: {checked} paths");
+        assert!(crossed_on_m > 0, "{name}: no transversal crossing");
+        assert!(
+            crossed_before > 0,
+            "{name}: no path crosses the first on M2 even without the obstacle"
+        );
+        let inner = first.vertices[first.vertices.len() / 2];
+        let sheet = first.sheets[first.vertices.len() / 2];
+        assert!(
+            constrained
+                .minimal_path(inner, sheet, &exits, f64::INFINITY, &mut scratch)
+                .is_none(),
+            "{name}: a start on the obstacle"
         );
     }
 }
