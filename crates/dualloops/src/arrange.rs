@@ -26,6 +26,18 @@
 //! each region's Euler characteristic χ = faces − gaps + cells, and a crossing of two
 //! chords gives each of its four cells a corner: a disc region with k corners bounds k
 //! loop segments (its valence).
+//!
+//! On a surface with boundary the curves may also be dual paths
+//! ([`crate::propagate::BoundaryPath`]), open, from a boundary vertex to another. The
+//! disc of a boundary vertex is a half-disc: its rim runs around its fan of faces, and
+//! its *boundary side* closes it. A path's end is a chord from its strand's point to a
+//! point on that side, which it splits in two; strands ordered along an edge part where
+//! one of them leaves the surface, the outside ranking between the vertex's two
+//! boundary neighbours. Walking a boundary loop, the path ends cut it into *intervals*,
+//! and each region counts those it touches (a loop without ends is a whole circle):
+//! the region rule becomes 4χ − 2b − k = index ([`Region::valence_matches_index`]),
+//! and Σχ(R) = χ(M) + intersections + paths. A path's segments from the boundary to
+//! its first intersection and from its last are [`EndSegment`]s.
 
 use std::collections::HashMap;
 
@@ -33,7 +45,7 @@ use thiserror::Error;
 
 use crate::field::Singularity;
 use crate::mesh::TriMesh;
-use crate::propagate::Loop;
+use crate::propagate::{BoundaryPath, Loop};
 use crate::union_find::UnionFind;
 
 /// Why the loops do not form an arrangement.
@@ -69,6 +81,20 @@ pub enum ArrangeError {
         /// The other (possibly the same loop).
         second: u32,
     },
+    /// A dual path whose first or last vertex is not on the boundary.
+    #[error("path {loop_id}: its end at vertex {vertex} is not on the boundary")]
+    PathEnd {
+        /// The path (numbered after the loops).
+        loop_id: usize,
+        /// The end vertex.
+        vertex: u32,
+    },
+    /// Two path ends at one boundary vertex (the search never builds them).
+    #[error("two path ends at boundary vertex {vertex}")]
+    SharedEnd {
+        /// The vertex.
+        vertex: u32,
+    },
     /// More loop passes through one vertex than the arrangement can resolve.
     #[error("{passes} loop passes through vertex {vertex} (at most {MAX_CHORDS} are supported)")]
     TooManyPasses {
@@ -95,18 +121,28 @@ pub struct Region {
     pub index_quarters: i32,
     /// Number of triangles in it (0 for a thin region between parallel strands).
     pub faces: u32,
+    /// The boundary intervals it touches: the pieces of the surface's boundary between
+    /// consecutive path ends (0 away from the boundary).
+    pub boundary_intervals: u32,
+    /// The boundary loops without a path end that it touches (each a whole circle).
+    pub boundary_circles: u32,
 }
 
 impl Region {
-    /// Whether the region is a topological disc.
+    /// Whether the region is a disc that can be a layout node: a topological disc
+    /// touching the boundary in at most one interval (a half-disc, whose node lies on
+    /// the boundary) and along no whole boundary loop. On a closed surface: χ = 1.
     pub fn is_disc(&self) -> bool {
-        self.euler == 1
+        self.euler == 1 && self.boundary_intervals <= 1 && self.boundary_circles == 0
     }
 
-    /// Whether χ − k/4 equals its index sum (paper Theorem 4.1: a disc of valence k holds
-    /// singularities of total index 1 − k/4).
+    /// Whether 4χ − 2b − k equals its index sum in quarter turns, for k its corners
+    /// and b its boundary intervals: paper Theorem 4.1 (a disc of valence k holds
+    /// singularities of total index 1 − k/4), and for a half-disc 1/2 − k/4, the
+    /// boundary corners on its interval counted.
     pub fn valence_matches_index(&self) -> bool {
-        4 * self.euler - i64::from(self.corners) == i64::from(self.index_quarters)
+        4 * self.euler - 2 * i64::from(self.boundary_intervals) - i64::from(self.corners)
+            == i64::from(self.index_quarters)
     }
 }
 
@@ -130,14 +166,20 @@ pub struct Arrangement {
     /// Every intersection: its vertex and the two loops.
     crossings: Vec<(u32, u32, u32)>,
     free_loops: usize,
+    /// Paths without intersections.
+    free_paths: usize,
+    /// Boundary intervals whose pieces are not all in one region.
+    inconsistent_intervals: usize,
     /// Per edge, its strands left to right of the canonical half-edge.
     strands: Vec<Vec<Strand>>,
     /// Every intersection in full.
     details: Vec<Intersection>,
     /// Per half-edge h, the vertex cell holding the corner of face(h) at tail(h).
     corner_cell: Vec<u32>,
-    /// The loop segments.
+    /// The loop segments, and the paths' segments between two intersections.
     segment_list: Vec<Segment>,
+    /// The paths' segments that end on the boundary.
+    end_segments: Vec<EndSegment>,
     /// Segments whose regions read at their two ends (or along an edge) differ.
     inconsistent_segments: usize,
 }
@@ -150,22 +192,40 @@ impl Arrangement {
         singularities: &[Singularity],
         loops: &[Loop],
     ) -> Result<Arrangement, ArrangeError> {
-        let paths: Vec<&[u32]> = loops.iter().map(|l| l.vertices.as_slice()).collect();
-        let arrangement = Self::from_paths(mesh, singularities, &paths)?;
+        Self::with_paths(mesh, singularities, loops, &[])
+    }
+
+    /// The arrangement of `loops` and the dual `paths` (from boundary to boundary) on a
+    /// surface with boundary. Paths are numbered after the loops wherever the
+    /// arrangement names a loop.
+    pub fn with_paths(
+        mesh: &TriMesh,
+        singularities: &[Singularity],
+        loops: &[Loop],
+        paths: &[BoundaryPath],
+    ) -> Result<Arrangement, ArrangeError> {
+        let closed: Vec<&[u32]> = loops.iter().map(|l| l.vertices.as_slice()).collect();
+        let open: Vec<&[u32]> = paths.iter().map(|p| p.vertices.as_slice()).collect();
+        let arrangement = Self::from_curves(mesh, singularities, &closed, &open)?;
+        let sheets = |c: usize| match c.checked_sub(loops.len()) {
+            None => loops[c].sheets.as_slice(),
+            Some(j) => paths[j].sheets.as_slice(),
+        };
         // Parallel strands must share their M2 sheet (read at the canonical tail, as
         // sheet numbers are relative to each vertex).
         for (e, list) in arrangement.strands.iter().enumerate() {
             let tail = mesh.tail(mesh.edge_halfedge(e as u32));
             let sheet = |s: &Strand| {
-                let lp = &loops[s.loop_id as usize];
-                let n = lp.vertices.len();
-                let i = s.seg as usize;
-                let at = if lp.vertices[i] == tail {
-                    i
+                let c = s.loop_id as usize;
+                let vertices = if c < loops.len() {
+                    &closed[c]
                 } else {
-                    (i + 1) % n
+                    &open[c - loops.len()]
                 };
-                lp.sheets.get(at).map_or(0, |x| x % 2)
+                let n = vertices.len();
+                let i = s.seg as usize;
+                let at = if vertices[i] == tail { i } else { (i + 1) % n };
+                sheets(c).get(at).map_or(0, |x| x % 2)
             };
             let Some(first) = list.first() else { continue };
             if let Some(other) = list.iter().find(|s| sheet(s) != sheet(first)) {
@@ -186,7 +246,18 @@ impl Arrangement {
         singularities: &[Singularity],
         loops: &[&[u32]],
     ) -> Result<Arrangement, ArrangeError> {
-        Builder::new(mesh, loops)?.build(singularities)
+        Self::from_curves(mesh, singularities, loops, &[])
+    }
+
+    /// The same from bare closed vertex paths `loops` and open ones `paths`, each from
+    /// a boundary vertex to another (numbered after the loops).
+    pub fn from_curves(
+        mesh: &TriMesh,
+        singularities: &[Singularity],
+        loops: &[&[u32]],
+        paths: &[&[u32]],
+    ) -> Result<Arrangement, ArrangeError> {
+        Builder::new(mesh, loops, paths)?.build(singularities)
     }
 
     /// The regions.
@@ -206,9 +277,10 @@ impl Arrangement {
     }
 
     /// Loop segments: dual edges between intersections (a loop without intersections is
-    /// one closed segment).
+    /// one closed segment), and the paths' segments, those ending on the boundary
+    /// included.
     pub fn segments(&self) -> usize {
-        2 * self.intersections + self.free_loops
+        self.segment_list.len() + self.end_segments.len()
     }
 
     /// Every intersection in full, in the order of [`Arrangement::crossings`].
@@ -230,6 +302,24 @@ impl Arrangement {
     /// Loops without intersections.
     pub fn free_loops(&self) -> usize {
         self.free_loops
+    }
+
+    /// Dual paths without intersections (each one [`EndSegment`] from boundary to
+    /// boundary).
+    pub fn free_paths(&self) -> usize {
+        self.free_paths
+    }
+
+    /// The paths' segments that end on the boundary, path by path, the first before
+    /// the last.
+    pub fn end_segments(&self) -> &[EndSegment] {
+        &self.end_segments
+    }
+
+    /// Boundary intervals whose pieces lie in more than one region: 0 for a consistent
+    /// arrangement.
+    pub fn inconsistent_intervals(&self) -> usize {
+        self.inconsistent_intervals
     }
 
     /// The vertex cell (a piece id) that holds the corner of face(h) at tail(h): corners
@@ -281,13 +371,27 @@ impl Arrangement {
         Some((self.gap_region(e, l), self.gap_region(e, r)))
     }
 
-    /// Cuts every loop at its intersections into segments, with the regions beside
-    /// each, and counts the segments whose two ends (or first edge) disagree.
+    /// The regions left and right of a segment leaving intersection `x` by pass `i`
+    /// (`leaving`), or arriving at it by pass `i` (not `leaving`), seen in its curve's
+    /// direction.
+    fn sides_at(&self, x: u32, i: u8, leaving: bool) -> (u32, u32) {
+        let it = &self.details[x as usize];
+        let side = it.leaving_side(i as usize) == leaving;
+        (
+            it.corner_regions[Intersection::corner_index(i as usize, false, side)],
+            it.corner_regions[Intersection::corner_index(i as usize, true, side)],
+        )
+    }
+
+    /// Cuts every curve at its intersections into segments, with the regions beside
+    /// each, and counts the segments whose two ends (or first edge) disagree. The first
+    /// `n_closed` curves are loops, the others paths, whose first and last segments end
+    /// on the boundary ([`EndSegment`]).
     fn build_segments(
         &mut self,
         mesh: &TriMesh,
         loops: &[&[u32]],
-        lengths: &[u32],
+        n_closed: usize,
     ) -> Result<(), ArrangeError> {
         // Events along each loop: (position, along, intersection, pass).
         let mut events: Vec<Vec<(u32, f64, u32, u8)>> = vec![Vec::new(); loops.len()];
@@ -297,32 +401,68 @@ impl Arrangement {
             }
         }
         let mut segments = Vec::new();
+        let mut end_segments = Vec::new();
         let mut inconsistent = 0;
         for (l, list) in events.iter_mut().enumerate() {
-            let n = lengths[l];
             let path = loops[l];
+            let n = path.len() as u32;
+            let closed = l < n_closed;
             list.sort_by(|a, b| a.0.cmp(&b.0).then(a.1.total_cmp(&b.1)));
+            // The regions beside the curve's step from vertex `seg`.
+            let strand_sides = |seg: u32| self.strand_sides(mesh, l as u32, path, seg);
             if list.is_empty() {
                 // The builder checked that the loop's first step is an edge with its strand,
                 // so this finds the regions; an error rather than a missing region id.
-                let (left, right) =
-                    self.strand_sides(mesh, l as u32, path, 0)
-                        .ok_or(ArrangeError::NotAnEdge {
-                            loop_id: l,
-                            index: 0,
-                            next: 1,
-                        })?;
-                segments.push(Segment {
+                let (left, right) = strand_sides(0).ok_or(ArrangeError::NotAnEdge {
+                    loop_id: l,
+                    index: 0,
+                    next: 1,
+                })?;
+                if closed {
+                    segments.push(Segment {
+                        loop_id: l as u32,
+                        ends: None,
+                        first: 0,
+                        interior: n,
+                        left,
+                        right,
+                    });
+                } else {
+                    end_segments.push(EndSegment {
+                        loop_id: l as u32,
+                        intersection: None,
+                        at_start: true,
+                        left,
+                        right,
+                    });
+                }
+                continue;
+            }
+            if !closed {
+                // From the boundary to the first intersection, and from the last one on.
+                let (_, _, x1, i1) = list[0];
+                let (left, right) = self.sides_at(x1, i1, false);
+                inconsistent += usize::from(strand_sides(0) != Some((left, right)));
+                end_segments.push(EndSegment {
                     loop_id: l as u32,
-                    ends: None,
-                    first: 0,
-                    interior: n,
+                    intersection: Some((x1, i1)),
+                    at_start: true,
                     left,
                     right,
                 });
-                continue;
+                let (p2, _, x2, i2) = list[list.len() - 1];
+                let (left, right) = self.sides_at(x2, i2, true);
+                inconsistent += usize::from(strand_sides(p2) != Some((left, right)));
+                end_segments.push(EndSegment {
+                    loop_id: l as u32,
+                    intersection: Some((x2, i2)),
+                    at_start: false,
+                    left,
+                    right,
+                });
             }
-            for k in 0..list.len() {
+            let between = if closed { list.len() } else { list.len() - 1 };
+            for k in 0..between {
                 let (p1, _, x1, i1) = list[k];
                 let wrap = k + 1 == list.len();
                 let (p2, _, x2, i2) = list[(k + 1) % list.len()];
@@ -333,21 +473,10 @@ impl Arrangement {
                 } else {
                     0
                 };
-                let start = &self.details[x1 as usize];
-                let side = start.leaving_side(i1 as usize);
-                let left =
-                    start.corner_regions[Intersection::corner_index(i1 as usize, false, side)];
-                let right =
-                    start.corner_regions[Intersection::corner_index(i1 as usize, true, side)];
-                let end = &self.details[x2 as usize];
-                let side = !end.leaving_side(i2 as usize);
-                let end_left =
-                    end.corner_regions[Intersection::corner_index(i2 as usize, false, side)];
-                let end_right =
-                    end.corner_regions[Intersection::corner_index(i2 as usize, true, side)];
-                let mut ok = (left, right) == (end_left, end_right);
+                let (left, right) = self.sides_at(x1, i1, true);
+                let mut ok = (left, right) == self.sides_at(x2, i2, false);
                 if interior > 0 || p2 != p1 {
-                    ok &= self.strand_sides(mesh, l as u32, path, p1) == Some((left, right));
+                    ok &= strand_sides(p1) == Some((left, right));
                 }
                 inconsistent += usize::from(!ok);
                 segments.push(Segment {
@@ -361,6 +490,7 @@ impl Arrangement {
             }
         }
         self.segment_list = segments;
+        self.end_segments = end_segments;
         self.inconsistent_segments = inconsistent;
         Ok(())
     }
@@ -538,6 +668,25 @@ pub struct Segment {
     pub right: u32,
 }
 
+/// A dual path's segment that ends on the boundary: from the path's start to its first
+/// intersection, or from its last intersection to its end (the whole path if it has
+/// none). Its primal arc runs along the boundary.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct EndSegment {
+    /// The path (numbered after the loops).
+    pub loop_id: u32,
+    /// The intersection at its inner end (an index into
+    /// [`Arrangement::intersection_list`]) and which pass of it is this path's; `None`
+    /// for a path without intersections.
+    pub intersection: Option<(u32, u8)>,
+    /// Whether it starts at the path's start (else it ends at the path's end).
+    pub at_start: bool,
+    /// The region on its left, in the path's direction.
+    pub left: u32,
+    /// The region on its right.
+    pub right: u32,
+}
+
 /// The angle of rim point `i` of `n`: evenly spaced, with a fixed jitter so that no three
 /// chords meet in a point.
 fn rim_angle(i: usize, n: usize) -> f64 {
@@ -564,12 +713,16 @@ fn resolve_disc(
         let n = cells.len() as u32;
         base + *cells.entry(sides).or_insert(n)
     };
-    let n_points = rim.iter().filter(|r| matches!(r, Rim::Point(_))).count();
+    let n_points = rim.iter().filter(|r| r.is_point()).count();
     if n_points == 0 {
         for (i, r) in rim.iter().enumerate() {
-            if let Rim::Piece(p) = r {
-                unions.push((*p, base));
-                rim_cells[i] = base;
+            match r {
+                Rim::Piece(p) => {
+                    unions.push((*p, base));
+                    rim_cells[i] = base;
+                }
+                Rim::Outside(_) => rim_cells[i] = base,
+                Rim::Point(_) | Rim::Exit(_) => {}
             }
         }
         return DiscCells {
@@ -584,16 +737,13 @@ fn resolve_disc(
         })
     };
     // Start just after point 0 so that the wrap-around arc comes last.
-    let first = rim
-        .iter()
-        .position(|r| matches!(r, Rim::Point(_)))
-        .unwrap_or(0);
+    let first = rim.iter().position(Rim::is_point).unwrap_or(0);
     let mut arc = 0usize;
     let mut cell = cell_of(sides_of_arc(0), &mut cells);
     for k in 1..=rim.len() {
         let i = (first + k) % rim.len();
         match rim[i] {
-            Rim::Point(_) => {
+            Rim::Point(_) | Rim::Exit(_) => {
                 arc += 1;
                 if arc < n_points {
                     cell = cell_of(sides_of_arc(arc), &mut cells);
@@ -603,6 +753,7 @@ fn resolve_disc(
                 unions.push((p, cell));
                 rim_cells[i] = cell;
             }
+            Rim::Outside(_) => rim_cells[i] = cell,
         }
     }
     // Crossings: chords whose ends interleave.
@@ -675,21 +826,52 @@ fn inside(p: (f64, f64), q: (f64, f64), x: (f64, f64)) -> bool {
 /// One item of the rim of a vertex disc, counter-clockwise.
 #[derive(Debug, Clone, Copy)]
 enum Rim {
+    /// Where a strand meets the disc.
     Point(Strand),
+    /// A piece (face or gap) the rim runs along.
     Piece(u32),
+    /// Where a path's end strand leaves the surface, on the boundary side of a boundary
+    /// vertex's disc.
+    Exit(Strand),
+    /// The boundary side of a boundary vertex's disc (0: towards the previous boundary
+    /// vertex, 1: after a path end, towards the next).
+    Outside(u8),
+}
+
+impl Rim {
+    /// Whether a chord may end here.
+    fn is_point(&self) -> bool {
+        matches!(self, Rim::Point(_) | Rim::Exit(_))
+    }
 }
 
 struct Builder<'a> {
     mesh: &'a TriMesh,
-    loops: &'a [&'a [u32]],
+    /// The closed loops, then the open paths.
+    loops: Vec<&'a [u32]>,
+    /// How many of `loops` are closed.
+    n_closed: usize,
     strands: Vec<Vec<Strand>>,
     ring_rank: Vec<u32>,
+    /// Per vertex, the path end there (at most one): the path's strand at it, and
+    /// whether it is the path's start.
+    ends: HashMap<u32, (Strand, bool)>,
 }
 
+/// What a backward walk along a path finds beyond its end: the outside of the surface.
+const OUTSIDE: u32 = u32::MAX;
+
 impl<'a> Builder<'a> {
-    fn new(mesh: &'a TriMesh, loops: &'a [&'a [u32]]) -> Result<Self, ArrangeError> {
+    fn new(
+        mesh: &'a TriMesh,
+        loops: &[&'a [u32]],
+        paths: &[&'a [u32]],
+    ) -> Result<Self, ArrangeError> {
         let mut strands: Vec<Vec<Strand>> = vec![Vec::new(); mesh.n_edges()];
-        for (l, path) in loops.iter().enumerate() {
+        let mut ends = HashMap::new();
+        let all: Vec<&[u32]> = loops.iter().chain(paths).copied().collect();
+        for (l, path) in all.iter().enumerate() {
+            let closed = l < loops.len();
             let n = path.len();
             if n < 3 {
                 return Err(ArrangeError::Degenerate {
@@ -697,9 +879,29 @@ impl<'a> Builder<'a> {
                     index: 0,
                 });
             }
-            for i in 0..n {
+            if !closed {
+                for (i, at_start) in [(0, true), (n - 1, false)] {
+                    let v = path[i];
+                    if (v as usize) >= mesh.n_vertices() || !mesh.is_boundary_vertex(v) {
+                        return Err(ArrangeError::PathEnd {
+                            loop_id: l,
+                            vertex: v,
+                        });
+                    }
+                    let seg = if at_start { 0 } else { n as u32 - 2 };
+                    let strand = Strand {
+                        loop_id: l as u32,
+                        seg,
+                    };
+                    if ends.insert(v, (strand, at_start)).is_some() {
+                        return Err(ArrangeError::SharedEnd { vertex: v });
+                    }
+                }
+            }
+            let steps = if closed { n } else { n - 1 };
+            for i in 0..steps {
                 let (a, b) = (path[i], path[(i + 1) % n]);
-                if path[(i + 2) % n] == a {
+                if (closed || i + 2 < n) && path[(i + 2) % n] == a {
                     return Err(ArrangeError::Degenerate {
                         loop_id: l,
                         index: (i + 1) % n,
@@ -724,12 +926,19 @@ impl<'a> Builder<'a> {
         }
         let mut builder = Builder {
             mesh,
-            loops,
+            loops: all,
+            n_closed: loops.len(),
             strands,
             ring_rank,
+            ends,
         };
         builder.order_strands();
         Ok(builder)
+    }
+
+    /// Whether curve `l` is a closed loop (else a path).
+    fn is_closed(&self, l: u32) -> bool {
+        (l as usize) < self.n_closed
     }
 
     /// Sorts every edge's strands left to right of its canonical half-edge.
@@ -745,12 +954,20 @@ impl<'a> Builder<'a> {
     }
 
     /// The backward walk of strand `s` from the tail of `h`: the vertex after `k` steps
-    /// beyond it (k = 0 is the tail itself).
+    /// beyond it (k = 0 is the tail itself), [`OUTSIDE`] beyond a path's end.
     fn walk(&self, h: u32, s: Strand, k: usize) -> u32 {
         let path = self.loops[s.loop_id as usize];
         let n = path.len();
         let seg = s.seg as usize;
         let forward = self.mesh.tail(h) == path[seg];
+        if !self.is_closed(s.loop_id) {
+            let at = if forward {
+                seg.checked_sub(k)
+            } else {
+                Some(seg + 1 + k).filter(|&i| i < n)
+            };
+            return at.map_or(OUTSIDE, |i| path[i]);
+        }
         if forward {
             // Tail is vertex seg: walk backwards along the loop.
             path[(seg + n - k % n) % n]
@@ -773,6 +990,9 @@ impl<'a> Builder<'a> {
                     .rank_from(cur, prev, xa)
                     .cmp(&self.rank_from(cur, prev, xb));
             }
+            if xa == OUTSIDE {
+                break; // two ends at one vertex, refused by the builder
+            }
             prev = cur;
             cur = xa;
         }
@@ -785,15 +1005,22 @@ impl<'a> Builder<'a> {
         if along { ka.cmp(&kb) } else { kb.cmp(&ka) }
     }
 
-    /// The counter-clockwise rank of neighbour `x` of `c`, counted from neighbour `p`.
+    /// The counter-clockwise rank of neighbour `x` of `c`, counted from neighbour `p`;
+    /// [`OUTSIDE`] ranks between the two boundary neighbours of a boundary vertex (the
+    /// last and the first in its ring). Ranks are doubled to make room for it.
     fn rank_from(&self, c: u32, p: u32, x: u32) -> u32 {
         let valence = self.mesh.valence(c) as u32;
-        let rank = |w: u32| match self.mesh.halfedge_between(c, w) {
-            Some(h) => self.ring_rank[h as usize],
-            // The other boundary neighbour, last in the ring.
-            None => valence.saturating_sub(1),
+        let rank = |w: u32| {
+            if w == OUTSIDE {
+                return 2 * valence.max(1) - 1;
+            }
+            2 * match self.mesh.halfedge_between(c, w) {
+                Some(h) => self.ring_rank[h as usize],
+                // The other boundary neighbour, last in the ring.
+                None => valence.saturating_sub(1),
+            }
         };
-        (rank(x) + valence - rank(p)) % valence.max(1)
+        (rank(x) + 2 * valence - rank(p)) % (2 * valence).max(1)
     }
 
     /// The rim of the disc of `v`, counter-clockwise: per edge its gaps and strand
@@ -828,41 +1055,61 @@ impl<'a> Builder<'a> {
             last = Some(h);
         }
         if let Some(h) = last.filter(|_| mesh.is_boundary_vertex(v)) {
-            // The incoming boundary edge closes the fan.
+            // The incoming boundary edge closes the fan; the boundary side of the disc
+            // follows, split by a path end into the side towards the previous boundary
+            // vertex and the side towards the next.
             push_edge(rim, mesh.prev(h));
+            rim.push(Rim::Outside(0));
+            if let Some(&(strand, _)) = self.ends.get(&v) {
+                rim.push(Rim::Exit(strand));
+                rim.push(Rim::Outside(1));
+            }
         }
     }
 
     /// The chords of the loop passes through `v`: pairs of rim point positions, with the
-    /// pass's loop.
+    /// pass's loop. A path end's chord joins its strand's point to its exit point.
     fn chords(&self, v: u32, rim: &[Rim], chords: &mut Vec<Chord>) {
         chords.clear();
-        let points: Vec<Strand> = rim
-            .iter()
-            .filter_map(|r| match r {
-                Rim::Point(s) => Some(*s),
-                Rim::Piece(_) => None,
+        let points: Vec<Rim> = rim.iter().copied().filter(Rim::is_point).collect();
+        let position = |r: Rim| {
+            points.iter().position(|t| match (t, r) {
+                (Rim::Point(a), Rim::Point(b)) | (Rim::Exit(a), Rim::Exit(b)) => *a == b,
+                _ => false,
             })
-            .collect();
-        for (p, s) in points.iter().enumerate() {
+        };
+        for (p, r) in points.iter().enumerate() {
+            let Rim::Point(s) = *r else { continue };
             let path = self.loops[s.loop_id as usize];
             let n = path.len() as u32;
-            if path[s.seg as usize] != v {
+            let closed = self.is_closed(s.loop_id);
+            // The pass at v: entered by `entry` (at q), left by the strand at p; or, at a
+            // path's last vertex, entered by the strand at p and left by its exit.
+            let (q, enters_at_q, position_at_v) = if path[s.seg as usize] == v {
+                let entry = if closed || s.seg > 0 {
+                    Rim::Point(Strand {
+                        loop_id: s.loop_id,
+                        seg: (s.seg + n - 1) % n,
+                    })
+                } else {
+                    Rim::Exit(s)
+                };
+                (position(entry), true, s.seg)
+            } else if !closed && s.seg + 2 == n {
+                (position(Rim::Exit(s)), false, n - 1)
+            } else {
                 continue; // the pass is recorded at the other strand
-            }
-            let before = Strand {
-                loop_id: s.loop_id,
-                seg: (s.seg + n - 1) % n,
             };
-            // The loop leaves by strand `s` (at p) and enters by `before` (at q).
-            if let Some(q) = points.iter().position(|t| *t == before) {
+            if let Some(q) = q {
+                // With the entry at q and the exit at p, or the other way round.
+                let (entry, exit) = if enters_at_q { (q, p) } else { (p, q) };
                 chords.push(Chord {
-                    lo: p.min(q),
-                    hi: p.max(q),
-                    enters_lo: q < p,
+                    lo: entry.min(exit),
+                    hi: entry.max(exit),
+                    enters_lo: entry < exit,
                     pass: Pass {
                         loop_id: s.loop_id,
-                        position: s.seg,
+                        position: position_at_v,
                     },
                 });
             }
@@ -892,6 +1139,8 @@ impl<'a> Builder<'a> {
         let mut crossing_list = Vec::new();
         let mut details: Vec<Intersection> = Vec::new();
         let mut corner_cell = vec![u32::MAX; mesh.n_halfedges()];
+        // Per boundary vertex, the cells of its disc's boundary side (see Rim::Outside).
+        let mut outside: HashMap<u32, [u32; 2]> = HashMap::new();
         for v in 0..mesh.n_vertices() as u32 {
             cell_base.push(next);
             self.rim(v, &gap_base, &mut rim);
@@ -911,6 +1160,11 @@ impl<'a> Builder<'a> {
                 .map(|(_, &c)| c);
             for (h, c) in mesh.outgoing(v).zip(face_cells) {
                 corner_cell[h as usize] = c;
+            }
+            for (r, &c) in rim.iter().zip(&rim_cells) {
+                if let Rim::Outside(j) = r {
+                    outside.entry(v).or_insert([u32::MAX; 2])[usize::from(*j)] = c;
+                }
             }
             for x in &disc.crossings {
                 let (a, b) = (chords[x.a].pass, chords[x.b].pass);
@@ -966,7 +1220,15 @@ impl<'a> Builder<'a> {
             region.singularities.push(i as u32);
             region.index_quarters += s.index_quarters;
         }
-        let free_loops = loop_crossed.iter().filter(|&&c| !c).count();
+        let inconsistent_intervals = self.boundary_intervals(&outside, &piece_region, &mut regions);
+        let free_loops = loop_crossed[..self.n_closed]
+            .iter()
+            .filter(|&&c| !c)
+            .count();
+        let free_paths = loop_crossed[self.n_closed..]
+            .iter()
+            .filter(|&&c| !c)
+            .count();
         for x in &mut details {
             x.corner_regions = x.corner_cells.map(|c| piece_region[c as usize]);
         }
@@ -979,14 +1241,64 @@ impl<'a> Builder<'a> {
             intersections: details.len(),
             crossings: crossing_list,
             free_loops,
+            free_paths,
+            inconsistent_intervals,
             strands: self.strands,
             details,
             corner_cell,
             segment_list: Vec::new(),
+            end_segments: Vec::new(),
             inconsistent_segments: 0,
         };
-        let loop_lengths: Vec<u32> = self.loops.iter().map(|l| l.len() as u32).collect();
-        arrangement.build_segments(mesh, self.loops, &loop_lengths)?;
+        arrangement.build_segments(mesh, &self.loops, self.n_closed)?;
         Ok(arrangement)
+    }
+
+    /// Counts every region's boundary intervals and circles (see [`Region`]) from the
+    /// cells of the boundary vertices' discs: walking each boundary loop, a path end
+    /// closes an interval, and the vertices between two ends are on the same one.
+    /// Returns the intervals whose cells lie in more than one region (0 for a
+    /// consistent arrangement).
+    fn boundary_intervals(
+        &self,
+        outside: &HashMap<u32, [u32; 2]>,
+        piece_region: &[u32],
+        regions: &mut [Region],
+    ) -> usize {
+        let mesh = self.mesh;
+        let region = |v: u32, j: usize| {
+            outside
+                .get(&v)
+                .map(|c| c[j])
+                .filter(|&c| c != u32::MAX)
+                .map(|c| piece_region[c as usize])
+        };
+        let mut inconsistent = 0;
+        for boundary in mesh.boundary_loops() {
+            let vertices: Vec<u32> = boundary.iter().map(|&h| mesh.tail(h)).collect();
+            let exits: Vec<usize> = (0..vertices.len())
+                .filter(|&i| self.ends.contains_key(&vertices[i]))
+                .collect();
+            if exits.is_empty() {
+                if let Some(r) = region(vertices[0], 0) {
+                    regions[r as usize].boundary_circles += 1;
+                }
+                continue;
+            }
+            for (k, &i) in exits.iter().enumerate() {
+                let j = exits[(k + 1) % exits.len()];
+                let Some(r) = region(vertices[i], 1) else {
+                    inconsistent += 1;
+                    continue;
+                };
+                // The vertices after i up to and including j, on side 0.
+                let span = (j + vertices.len() - i - 1) % vertices.len() + 1;
+                let agree =
+                    (1..=span).all(|d| region(vertices[(i + d) % vertices.len()], 0) == Some(r));
+                inconsistent += usize::from(!agree);
+                regions[r as usize].boundary_intervals += 1;
+            }
+        }
+        inconsistent
     }
 }

@@ -22,23 +22,23 @@
 //! Paths are obstacles like loops ([`super::Obstacles::add_path`]): no later loop or
 //! path crosses one on M2, and their ends hold no pass.
 //!
+//! The arrangement of loops and paths ([`crate::arrange::Arrangement::with_paths`])
+//! counts the regions' boundary intervals: the pieces of the surface's boundary between
+//! consecutive path ends (a boundary loop with no end on it is one interval, a
+//! circle). A region with χ its Euler characteristic, b the intervals it touches and k
+//! the intersections on its border is a valid layout node when it is a disc (χ = 1)
+//! with b ≤ 1 and holds index 4χ − 2b − k quarter turns, the boundary corners on its
+//! interval counted: Theorem 4.1 for b = 0, and 2 − k for a half-disc (a node on the
+//! boundary: a 90° corner of index ¼ has one patch, a flat boundary node two, a 270°
+//! corner three). A plate needs one path per direction; an annulus a radial path and a
+//! loop around, which leaves two regions, each touching one circle (k = 2: the one
+//! intersection twice), and one patch.
+//!
 //! # The rest of the extension (not built yet)
 //!
-//! - **Regions.** Loops and paths cut the surface into regions; the boundary of M is cut
-//!   by the path ends into *intervals* (a boundary loop with no end on it is one
-//!   interval, a circle). A region with χ its Euler characteristic, b the intervals it
-//!   touches and k the intersections on its border is a valid layout node when it is a
-//!   disc (χ = 1) with b ≤ 1 and holds index 4χ − 2b − k quarter turns, the boundary
-//!   corners on its interval counted: Theorem 4.1 for b = 0, and 2 − k for a half-disc
-//!   (a node on the boundary: a 90° corner of index ¼ has one patch, a flat boundary
-//!   node two, a 270° corner three). A plate needs one path per direction; an annulus
-//!   a radial path and a loop around, which leaves two regions, each touching one
-//!   circle (k = 2: the one intersection twice), and one patch.
-//! - **The arrangement.** A path end is a chord from its strand's point on the rim of
-//!   the boundary vertex's half-disc to a point on the disc's boundary side (several
-//!   ends at one vertex nest there); strands part where one of them leaves the surface,
-//!   the outside ranking between the two boundary neighbours. A path with m
-//!   intersections has m + 1 segments; its two end segments are dual to boundary arcs.
+//! - **Searches.** Loops do not yet keep off the boundary (the arrangement takes them
+//!   there, but the layout needs them inside), and a path may still end where another
+//!   ends, which the arrangement refuses ([`crate::arrange::ArrangeError::SharedEnd`]).
 //! - **Separation.** Indicators between two singularities as now, plus between a
 //!   singularity and the boundary and between two boundary corners (dual paths along
 //!   which a cut is needed); the greedy's candidates are the minimal loops and paths

@@ -5,6 +5,7 @@
 mod common;
 
 mod arrange;
+mod arrange_boundary;
 mod broken_inputs;
 mod components;
 mod covering;
