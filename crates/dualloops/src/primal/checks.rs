@@ -40,13 +40,26 @@ pub enum LayoutProblem {
         /// How many.
         loops: usize,
     },
+    /// Dual paths that cross nothing: they cut the surface without making patches.
+    #[error("{paths} dual paths cross no loop or path (no patch between them)")]
+    FreePaths {
+        /// How many.
+        paths: usize,
+    },
+    /// Boundary intervals (between consecutive path ends) that lie in several regions.
+    #[error("{intervals} boundary intervals lie in more than one region")]
+    InconsistentIntervals {
+        /// How many.
+        intervals: usize,
+    },
     /// Loop segments whose two ends see different regions on one side.
     #[error("{segments} loop segments see different regions at their two ends")]
     InconsistentSegments {
         /// How many.
         segments: usize,
     },
-    /// Nodes whose arc count differs from their region's corner count.
+    /// Nodes whose arc count differs from their region's corner count (plus its
+    /// boundary interval, for a node on the boundary).
     #[error("{nodes} nodes have a valence other than their region's corners")]
     WrongValence {
         /// How many.

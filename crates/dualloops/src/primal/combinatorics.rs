@@ -51,6 +51,18 @@ impl Combinatorics {
                 loops: arr.free_loops(),
             });
         }
+        if arr.free_paths() > 0 {
+            consistent = false;
+            problems.push(LayoutProblem::FreePaths {
+                paths: arr.free_paths(),
+            });
+        }
+        if arr.inconsistent_intervals() > 0 {
+            consistent = false;
+            problems.push(LayoutProblem::InconsistentIntervals {
+                intervals: arr.inconsistent_intervals(),
+            });
+        }
         if arr.inconsistent_segments() > 0 {
             consistent = false;
             problems.push(LayoutProblem::InconsistentSegments {
@@ -58,15 +70,23 @@ impl Combinatorics {
             });
         }
         let segments = arr.segment_list();
+        // One arc per segment, then one along the boundary per path end segment.
         let arcs: Vec<Arc> = segments
             .iter()
-            .map(|s| Arc {
-                loop_id: s.loop_id,
-                nodes: [s.left, s.right],
+            .map(|s| (s.loop_id, s.left, s.right))
+            .chain(
+                arr.end_segments()
+                    .iter()
+                    .map(|s| (s.loop_id, s.left, s.right)),
+            )
+            .map(|(loop_id, left, right)| Arc {
+                loop_id,
+                nodes: [left, right],
                 path: Vec::new(),
             })
             .collect();
-        // Node valence: the segment sides around its region.
+        // Node valence: the segment sides around its region; a node on the boundary has
+        // one more arc than patches (two along the boundary).
         let mut sides = vec![0u32; nodes.len()];
         for a in &arcs {
             for &n in &a.nodes {
@@ -77,8 +97,9 @@ impl Combinatorics {
         }
         let wrong_valence = nodes
             .iter()
+            .zip(arr.regions())
             .zip(&sides)
-            .filter(|(n, s)| n.valence != **s)
+            .filter(|((n, r), s)| n.valence + r.boundary_intervals != **s)
             .count();
         if wrong_valence > 0 {
             consistent = false;
@@ -96,6 +117,15 @@ impl Combinatorics {
                 arrive[x2 as usize][i2 as usize] = id as u32;
             }
         }
+        // A path's first segment arrives at its first intersection, its last leaves its
+        // last one.
+        for (j, s) in arr.end_segments().iter().enumerate() {
+            if let Some((x, i)) = s.intersection {
+                let ends = if s.at_start { &mut arrive } else { &mut leave };
+                ends[x as usize][i as usize] = (segments.len() + j) as u32;
+            }
+        }
+        let layout_arcs = &arcs;
         let mut quads = true;
         let mut corner_mismatch = 0;
         let mut repeated = 0;
@@ -115,10 +145,10 @@ impl Combinatorics {
                 }
                 // Arc i joins corners i − 1 and i: the regions beside its segment.
                 for i in 0..4 {
-                    let Some(arc) = segments.get(arcs[i] as usize) else {
+                    let Some(arc) = layout_arcs.get(arcs[i] as usize) else {
                         continue;
                     };
-                    let mut beside = [arc.left, arc.right];
+                    let mut beside = arc.nodes;
                     let mut ends = [corners[(i + 3) % 4], corners[i]];
                     beside.sort_unstable();
                     ends.sort_unstable();
@@ -263,4 +293,80 @@ pub(super) fn region_cycle(
     sorted_cycle.sort_by_key(|&(s, side)| (s, side as u8));
     sorted_sides.sort_by_key(|&(s, side)| (s, side as u8));
     (sorted_cycle == sorted_sides).then_some(cycle)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::field::Singularity;
+    use crate::mesh::shapes;
+
+    /// The combinatorics of curves on `mesh`: (nodes, arcs, patches, quads, consistent),
+    /// with the problems found.
+    fn layout_of(
+        mesh: &crate::mesh::TriMesh,
+        singularities: &[Singularity],
+        loops: &[&[u32]],
+        paths: &[&[u32]],
+    ) -> (Combinatorics, Vec<LayoutProblem>) {
+        let arr = Arrangement::from_curves(mesh, singularities, loops, paths).expect("curves");
+        let (mut problems, mut warnings) = (Vec::new(), Vec::new());
+        let c = Combinatorics::new(&arr, &mut problems, &mut warnings);
+        (c, problems)
+    }
+
+    /// A square plate crossed by one path per direction is one patch with its four
+    /// nodes at the corners and its four arcs along the boundary: V − E + F = 1.
+    #[test]
+    fn a_plate_is_one_patch_with_four_boundary_arcs() {
+        let n = 8;
+        let mesh = shapes::grid_plate(n);
+        let id = |i: u32, j: u32| j * (n + 1) + i;
+        let corners: Vec<Singularity> = [id(0, 0), id(n, 0), id(0, n), id(n, n)]
+            .into_iter()
+            .map(|vertex| Singularity {
+                vertex,
+                index_quarters: 1,
+            })
+            .collect();
+        let across: Vec<u32> = (0..=n).map(|i| id(i, n / 2)).collect();
+        let up: Vec<u32> = (0..=n).map(|j| id(n / 2, j)).collect();
+        let (c, problems) = layout_of(&mesh, &corners, &[], &[&across, &up]);
+        assert!(problems.is_empty(), "{problems:?}");
+        assert!(c.dual_consistent && c.all_patches_quads);
+        assert_eq!((c.nodes.len(), c.arcs.len(), c.patches.len()), (4, 4, 1));
+        let mut arcs = c.patches[0].arcs;
+        arcs.sort_unstable();
+        assert_eq!(arcs, [0, 1, 2, 3], "four distinct arcs");
+        let mut nodes = c.patches[0].corners;
+        nodes.sort_unstable();
+        assert_eq!(nodes, [0, 1, 2, 3], "four distinct corners");
+        // Each corner node holds one boundary corner.
+        assert!(
+            c.nodes
+                .iter()
+                .all(|n| n.singularity.is_some() && n.valence == 1)
+        );
+        // One path alone makes no patch.
+        let (_, problems) = layout_of(&mesh, &corners, &[], &[&across]);
+        assert!(problems.contains(&LayoutProblem::FreePaths { paths: 1 }));
+    }
+
+    /// An annulus with a radial path and a loop around is one patch whose two arcs
+    /// along the circles are loops from a node back to itself: 2 − 3 + 1 = 0.
+    #[test]
+    fn an_annulus_is_one_patch_between_its_circles() {
+        let segments = 16;
+        let mesh = shapes::annulus(1.0, 2.0, segments);
+        let rings = mesh.n_vertices() as u32 / segments - 1;
+        assert!(rings >= 2);
+        let around: Vec<u32> = (0..segments).map(|k| segments + k).collect();
+        let radial: Vec<u32> = (0..=rings).map(|j| j * segments).collect();
+        let (c, problems) = layout_of(&mesh, &[], &[&around], &[&radial]);
+        assert!(problems.is_empty(), "{problems:?}");
+        assert!(c.dual_consistent && c.all_patches_quads);
+        assert_eq!((c.nodes.len(), c.arcs.len(), c.patches.len()), (2, 3, 1));
+        let boundary_arcs = c.arcs.iter().filter(|a| a.nodes[0] == a.nodes[1]).count();
+        assert_eq!(boundary_arcs, 2);
+    }
 }

@@ -12,24 +12,9 @@ use dualloops::field::Singularity;
 use dualloops::mesh::{TriMesh, shapes};
 use dualloops::propagate::{BoundaryExits, BoundaryPath, LoopSearch, SearchScratch};
 
-/// A unit square grid of n × n cells in z = 0 (normal +z), each split along the same
-/// diagonal; vertex (i, j) is `j (n + 1) + i`.
+/// The unit grid plate of n × n cells; vertex (i, j) is `j (n + 1) + i`.
 fn grid(n: u32) -> TriMesh {
-    let id = |i: u32, j: u32| j * (n + 1) + i;
-    let mut positions = Vec::new();
-    for j in 0..=n {
-        for i in 0..=n {
-            positions.push(DVec3::new(f64::from(i), f64::from(j), 0.0) / f64::from(n));
-        }
-    }
-    let mut triangles = Vec::new();
-    for j in 0..n {
-        for i in 0..n {
-            triangles.push([id(i, j), id(i + 1, j), id(i + 1, j + 1)]);
-            triangles.push([id(i, j), id(i + 1, j + 1), id(i, j + 1)]);
-        }
-    }
-    TriMesh::new(positions, triangles).expect("a grid")
+    shapes::grid_plate(n)
 }
 
 /// The four corners of the `grid(n)`, each of index ¼.

@@ -58,7 +58,8 @@ pub use extrusion::{
 };
 pub use from_bytes::tiny_from_bytes;
 pub use open::{
-    MAX_OPEN_RESOLUTION, annulus, hemisphere, holed_torus, open_cylinder, plate, square_plate,
+    MAX_OPEN_RESOLUTION, annulus, grid_plate, hemisphere, holed_torus, open_cylinder, plate,
+    square_plate,
 };
 pub use sphere::{
     MAX_GEODESIC_FREQUENCY, MAX_ICOSPHERE_SUBDIVISIONS, ellipsoid, geodesic_sphere, icosphere,

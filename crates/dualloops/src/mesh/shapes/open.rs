@@ -76,6 +76,30 @@ pub fn square_plate(size: f64, resolution: u32) -> TriMesh {
     }
 }
 
+/// The unit square `[0, 1]²` in z = 0, normal +z, as a regular grid of `cells` × `cells`
+/// squares, each split along the diagonal from its lower left to its upper right
+/// corner: vertex (i, j), at (i, j) / `cells`, is number j (`cells` + 1) + i, so that
+/// rows, columns and diagonals of vertices are edge paths. `cells` is clamped to
+/// `1..=MAX_OPEN_RESOLUTION`.
+pub fn grid_plate(cells: u32) -> TriMesh {
+    let n = cells.clamp(1, MAX_OPEN_RESOLUTION);
+    let id = |i: u32, j: u32| j * (n + 1) + i;
+    let mut positions = Vec::new();
+    for j in 0..=n {
+        for i in 0..=n {
+            positions.push(DVec3::new(f64::from(i), f64::from(j), 0.0) / f64::from(n));
+        }
+    }
+    let mut triangles = Vec::new();
+    for j in 0..n {
+        for i in 0..n {
+            triangles.push([id(i, j), id(i + 1, j), id(i + 1, j + 1)]);
+            triangles.push([id(i, j), id(i + 1, j + 1), id(i, j + 1)]);
+        }
+    }
+    finish(positions, triangles)
+}
+
 /// The flat annulus between the circles of radius `inner` and `outer` around the origin
 /// in z = 0, normal +z: a polar grid of `segments` vertices around (a vertex on the +x
 /// axis) and rings about a segment apart, each cell split along its shorter diagonal.
