@@ -33,12 +33,14 @@ use crate::components::{Layouts, Part, in_component};
 use crate::extra::{ExtraLoopOptions, ExtraLoops, add_extra_loops};
 use crate::features::{FeatureOptions, Features};
 use crate::field::{CrossField, FieldError, FieldOptions, cross_field_of_shape};
+use crate::mesh::remesh::SurfaceIndex;
 use crate::mesh::{SurfaceError, TriMesh};
 use crate::optimize::{OptimizeOptions, OptimizedLayout, initial_fidelity, optimized_of};
 use crate::pipeline::quad_mesh_of_run;
 use crate::pipeline::{LayoutRun, PipelineError, PipelineOptions, Stage, loops_and_layout};
 use crate::primal::{Layout, LayoutOptions, LayoutProblem, NO_PATCH};
 use crate::propagate::{Loop, PropagationOptions};
+use crate::proxy::{MIN_PROXY_FACES, Proxy, ProxyChoice, onto_surface, quads_onto_surface};
 use crate::quadmesh::{QuadMesh, QuadMeshError, QuadMeshOptions, default_edge_length, quad_mesh};
 use crate::report::{
     ArrangementReport, FieldReport, INFO_SHARP_ANGLE_DEG, InputReport, LayoutReport, LoopsReport,
@@ -164,12 +166,17 @@ pub struct Options {
     /// Also refine the layout into a quad mesh. Default: `false`.
     pub quad_mesh: bool,
     /// The quad mesh's target edge length. Default: `None`, the one that gives about
-    /// half as many quads as the input has triangles ([`default_edge_length`]).
+    /// half as many quads as the surface the stages run on has triangles (the input, or
+    /// its working proxy, [`Options::proxy`]; [`default_edge_length`]).
     pub edge_length: Option<f64>,
     /// Stop with [`Error::Stopped`] once the run has taken this long (counted from the
     /// start of [`Pipeline::run`], polled between units of work of every stage).
     /// Default: `None`, no limit.
     pub time_limit: Option<Duration>,
+    /// Whether the stages run on a remeshed proxy of the input ([`crate::proxy`]), the
+    /// result carried back onto the input. Default: [`ProxyChoice::Auto`], a proxy for
+    /// large inputs only.
+    pub proxy: ProxyChoice,
 }
 
 impl Default for Options {
@@ -185,6 +192,7 @@ impl Default for Options {
             quad_mesh: false,
             edge_length: None,
             time_limit: None,
+            proxy: ProxyChoice::Auto,
         }
     }
 }
@@ -236,6 +244,12 @@ impl Options {
         self
     }
 
+    /// With this choice of working proxy ([`Options::proxy`]).
+    pub fn with_proxy(mut self, proxy: ProxyChoice) -> Self {
+        self.proxy = proxy;
+        self
+    }
+
     /// With a quad mesh of this target edge length (and [`Options::quad_mesh`] on).
     pub fn with_edge_length(mut self, length: f64) -> Self {
         self.edge_length = Some(length);
@@ -275,6 +289,13 @@ impl Options {
         if let Some(e) = self.edge_length.filter(|&e| !positive(e)) {
             return bad(format!("the edge length must be positive, got {e}"));
         }
+        if let ProxyChoice::Faces(n) = self.proxy
+            && n < MIN_PROXY_FACES
+        {
+            return bad(format!(
+                "a proxy needs at least {MIN_PROXY_FACES} triangles, got {n}"
+            ));
+        }
         Ok(())
     }
 }
@@ -282,6 +303,8 @@ impl Options {
 /// A step of the pipeline, as it starts: for progress displays.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Step {
+    /// Remeshing the input to its working proxy ([`Options::proxy`]).
+    Proxy,
     /// Curvature and the cross field.
     Field,
     /// The coverings, the propagation graph and the greedy.
@@ -299,10 +322,11 @@ pub enum Step {
 }
 
 impl Step {
-    /// A short lower-case name: `"field"`, `"loops"`, `"layout"`, `"subdivide"`,
+    /// A short lower-case name: `"proxy"`, `"field"`, `"loops"`, `"layout"`, `"subdivide"`,
     /// `"extra loops"`, `"optimize"` or `"quad mesh"`.
     pub fn name(self) -> &'static str {
         match self {
+            Step::Proxy => "proxy",
             Step::Field => "field",
             Step::Loops => "loops",
             Step::Layout => "layout",
@@ -419,6 +443,22 @@ pub enum Warning {
         /// Why.
         reason: String,
     },
+    /// No working proxy could be made ([`Options::proxy`]): every stage ran on the input.
+    #[error("no working proxy could be made ({reason}); the input itself is laid out")]
+    NoProxy {
+        /// Why.
+        reason: String,
+    },
+    /// Some vertices of the quad mesh made on the working proxy stay on it, off the
+    /// input, because moving them onto the input would fold their quads.
+    #[error(
+        "{vertices} quad mesh vertices stay on the working proxy: moving them onto the input \
+         would fold their quads"
+    )]
+    QuadsOffInput {
+        /// How many.
+        vertices: usize,
+    },
 }
 
 /// What [`layout`] made.
@@ -436,6 +476,11 @@ pub struct Output {
     pub report: Report,
     /// What was worked around.
     pub warnings: Vec<Warning>,
+    /// The working proxy every stage ran on, when there was one ([`Options::proxy`]):
+    /// the field, the loops and the layout live on it (and on its refinements), the quad
+    /// mesh's vertices and the optimized layout's nodes and arcs were moved onto the
+    /// input, and [`Output::patch_of_input_face`] reads the input's triangles off it.
+    pub proxy: Option<Proxy>,
 }
 
 impl From<&Output> for Report {
@@ -497,15 +542,34 @@ impl Output {
             .collect()
     }
     /// The delivered patch of every triangle of the input mesh, or [`NO_PATCH`]. The
-    /// layout lives on a refined copy of the input (every triangle in four at least),
-    /// whose triangles may lie in different patches: each input triangle gets the patch
-    /// of most of its area (the smaller patch on a tie).
+    /// layout lives on a refined copy of the surface it was computed on (every triangle
+    /// in four at least), whose triangles may lie in different patches: each of that
+    /// surface's triangles gets the patch of most of its area (the smaller patch on a
+    /// tie). With a working proxy ([`Output::proxy`]), an input triangle gets the patch
+    /// of the proxy triangle nearest to its centroid.
     pub fn patch_of_input_face(&self) -> Vec<u32> {
+        let own = self.patch_of_surface_face();
+        match &self.proxy {
+            None => own,
+            Some(proxy) => proxy
+                .face_of_input
+                .iter()
+                .map(|&f| own.get(f as usize).copied().unwrap_or(NO_PATCH))
+                .collect(),
+        }
+    }
+
+    /// The delivered patch of every triangle of the surface the stages ran on (the
+    /// input, or its proxy), or [`NO_PATCH`]: that of most of its refined area.
+    fn patch_of_surface_face(&self) -> Vec<u32> {
         let layout = &self.run.layout;
         let field = &self.run.field;
         let delivered = self.delivered();
         let face_patch = delivered.face_patch();
-        let n_input = self.report.input.as_ref().map_or(0, |i| i.faces);
+        let n_input = match &self.proxy {
+            Some(proxy) => proxy.mesh.n_faces(),
+            None => self.report.input.as_ref().map_or(0, |i| i.faces),
+        };
         // (area, patch) per input face, from the refined faces in order.
         let mut parts: Vec<Vec<(f64, u32)>> = vec![Vec::new(); n_input];
         for (f, &p) in face_patch.iter().enumerate() {
@@ -846,18 +910,22 @@ impl<'a> Pipeline<'a> {
 
     fn run_steps(&mut self, mesh: &TriMesh) -> Result<Output, Error> {
         let start = Instant::now();
+        let mut warnings = Vec::new();
+        let proxy = self.proxy(mesh, &mut warnings);
+        self.unless_stopped(Ok(()))?;
+        // The surface every stage runs on.
+        let surface = proxy.as_ref().map_or(mesh, |p| &p.mesh);
         let mut stages = match self.options.target_patches {
-            None => self.stages(mesh, self.options.scale, 0, start)?,
+            None => self.stages(surface, self.options.scale, 0, start)?,
             Some(target) => {
-                let mut stages = self.search_patches(mesh, target, start)?;
+                let mut stages = self.search_patches(surface, target, start)?;
                 if let Some(p) = stages.report.params.as_mut() {
                     p.target_patches = Some(target);
                 }
                 stages
             }
         };
-        let input_faces = mesh.n_faces();
-        let mut warnings = Vec::new();
+        let input_faces = surface.n_faces();
         let optimization_quads = if self.options.optimize {
             self.enter(Step::Optimize);
             let quads = optimize_stage(&mut stages, input_faces, start, &self.watch, &mut warnings);
@@ -881,13 +949,43 @@ impl<'a> Pipeline<'a> {
                 _ => quad_stage(&mut stages, edge, start, &self.watch),
             }
         });
-        Ok(Output {
+        let mut output = Output {
             run: stages.run,
             optimized: stages.optimized,
             quad_mesh: quads,
             report: stages.report,
             warnings,
-        })
+            proxy: None,
+        };
+        if let Some(proxy) = proxy {
+            let input = input_report(&self.name, mesh, &self.features(mesh));
+            carry_back(&mut output, proxy, mesh, input);
+            output.report.timings_s.total = Some(start.elapsed().as_secs_f64());
+            output.report.peak_memory_bytes = peak_memory_bytes();
+        }
+        Ok(output)
+    }
+
+    /// The working proxy of `mesh`, if [`Options::proxy`] asks for one; `None`, with a
+    /// warning, when it cannot be made. Its features are kept at the feature angle asked
+    /// for, else at the default one (also with features off, so that the proxy keeps
+    /// the input's creases).
+    fn proxy(&mut self, mesh: &TriMesh, warnings: &mut Vec<Warning>) -> Option<Proxy> {
+        let faces = self.options.proxy.faces_for(mesh)?;
+        self.enter(Step::Proxy);
+        let angle = match self.options.features {
+            FeatureChoice::Angle(deg) => Some(deg),
+            FeatureChoice::Auto | FeatureChoice::Off => None,
+        };
+        match Proxy::new(mesh, faces, angle) {
+            Ok(proxy) => Some(proxy),
+            Err(e) => {
+                warnings.push(Warning::NoProxy {
+                    reason: e.to_string(),
+                });
+                None
+            }
+        }
     }
 
     fn features(&self, mesh: &TriMesh) -> Features {
@@ -1124,8 +1222,7 @@ fn field_of(
     Ok((field, t.elapsed().as_secs_f64()))
 }
 
-/// The report's `input` and `field` sections and timings. Sharp edges are counted at
-/// the feature angle, or at the `info` angle with features off.
+/// The report's `input` ([`input_report`]) and `field` sections and timings.
 fn field_report(
     name: &str,
     mesh: &TriMesh,
@@ -1134,19 +1231,59 @@ fn field_report(
     start: Instant,
 ) -> Report {
     let mut report = Report::new();
-    let features = field.features();
+    report.input = Some(input_report(name, mesh, field.features()));
+    report.field = Some(FieldReport::from_field(field));
+    report.timings_s.field = Some(seconds);
+    report.timings_s.total = Some(start.elapsed().as_secs_f64());
+    report.peak_memory_bytes = peak_memory_bytes();
+    report
+}
+
+/// The report's `input` section of `mesh` with `features`. Sharp edges are counted at
+/// the feature angle, or at the `info` angle with features off.
+fn input_report(name: &str, mesh: &TriMesh, features: &Features) -> InputReport {
     let mut input = InputReport::from_mesh(
         name,
         mesh,
         features.angle_deg().unwrap_or(INFO_SHARP_ANGLE_DEG),
     );
     input.feature_curves = features.angle_deg().map(|_| features.curves().len());
-    report.input = Some(input);
-    report.field = Some(FieldReport::from_field(field));
-    report.timings_s.field = Some(seconds);
-    report.timings_s.total = Some(start.elapsed().as_secs_f64());
-    report.peak_memory_bytes = peak_memory_bytes();
-    report
+    input
+}
+
+/// Carries `output`, computed on `proxy`, back onto `input`: the optimized layout's
+/// nodes and arcs move to the nearest points of the input (the proxy keeps the input's
+/// features and boundary, so that the nearest point is the corresponding one), the quad
+/// mesh's vertices too ([`quads_onto_surface`]) and its quality is measured again there,
+/// and the report's `input` section becomes `input_report`, of the input, with the
+/// proxy's size.
+fn carry_back(output: &mut Output, proxy: Proxy, input: &TriMesh, input_report: InputReport) {
+    let index = SurfaceIndex::new(input);
+    if let Some(optimized) = output.optimized.as_mut() {
+        onto_surface(&index, &mut optimized.nodes);
+        for arc in &mut optimized.arcs {
+            onto_surface(&index, arc);
+        }
+    }
+    if let Some(Ok(quads)) = output.quad_mesh.as_mut() {
+        let layout_mesh = &output.run.layout.mesh;
+        let kept = quads_onto_surface(&index, quads, layout_mesh);
+        if kept > 0 {
+            output
+                .warnings
+                .push(Warning::QuadsOffInput { vertices: kept });
+        }
+        if let Some(section) = output.report.quad_mesh.as_mut() {
+            let quality = quads.quality(layout_mesh);
+            section.scaled_jacobian_min = quality.scaled_jacobian_min;
+            section.scaled_jacobian_mean = quality.scaled_jacobian_mean;
+        }
+    }
+    output.report.input = Some(InputReport {
+        proxy_faces: Some(proxy.mesh.n_faces()),
+        ..input_report
+    });
+    output.proxy = Some(proxy);
 }
 
 /// Optimizes the layout of `stages` (paper 5.4): refines it into the optimization's quad

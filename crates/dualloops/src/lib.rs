@@ -26,6 +26,8 @@
 //! * [`extra`]: additional loops that improve the layout's alignment (paper section 6).
 //! * [`pipeline`]: the loop and layout stages together, with the surface subdivided
 //!   when its loops give no valid layout.
+//! * [`proxy`]: the working proxy of a large input: remeshed to a bounded size for the
+//!   stages, the result carried back onto the input.
 //! * [`facade`]: all of the above in one call, [`layout`], with its [`Options`],
 //!   [`Output`] and one [`Error`](enum@Error).
 //! * [`preview`]: a software-rendered picture of a surface with lines and points.
@@ -51,6 +53,7 @@ mod polygon;
 pub mod preview;
 pub mod primal;
 pub mod propagate;
+pub mod proxy;
 pub mod quadmesh;
 pub mod report;
 pub mod scale;

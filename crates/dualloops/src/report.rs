@@ -150,8 +150,8 @@ pub struct InputReport {
     pub feature_curves: Option<usize>,
     /// Connected components.
     pub components: usize,
-    /// Triangles of the working proxy the layout was computed on; `None` when it was
-    /// computed on the input itself (always, so far).
+    /// Triangles of the working proxy the layout was computed on
+    /// ([`crate::proxy`]); `None` when it was computed on the input itself.
     pub proxy_faces: Option<usize>,
 }
 
