@@ -40,7 +40,9 @@ use crate::pipeline::quad_mesh_of_run;
 use crate::pipeline::{LayoutRun, PipelineError, PipelineOptions, Stage, loops_and_layout};
 use crate::primal::{Layout, LayoutOptions, LayoutProblem, NO_PATCH};
 use crate::propagate::{Loop, PropagationOptions};
-use crate::proxy::{MIN_PROXY_FACES, Proxy, ProxyChoice, onto_surface, quads_onto_surface};
+use crate::proxy::{
+    MIN_PROXY_FACES, Proxy, ProxyChoice, onto_surface, patch_of_input_face, quads_onto_surface,
+};
 use crate::quadmesh::{QuadMesh, QuadMeshError, QuadMeshOptions, default_edge_length, quad_mesh};
 use crate::report::{
     ArrangementReport, FieldReport, INFO_SHARP_ANGLE_DEG, InputReport, LayoutReport, LoopsReport,
@@ -546,30 +548,17 @@ impl Output {
     /// in four at least), whose triangles may lie in different patches: each of that
     /// surface's triangles gets the patch of most of its area (the smaller patch on a
     /// tie). With a working proxy ([`Output::proxy`]), an input triangle gets the patch
-    /// of the proxy triangle nearest to its centroid.
+    /// of the layout's triangle nearest to its centroid, each patch made one piece
+    /// ([`crate::proxy::patch_of_input_face`]).
     pub fn patch_of_input_face(&self) -> Vec<u32> {
-        let own = self.patch_of_surface_face();
-        match &self.proxy {
-            None => own,
-            Some(proxy) => proxy
-                .face_of_input
-                .iter()
-                .map(|&f| own.get(f as usize).copied().unwrap_or(NO_PATCH))
-                .collect(),
+        if let Some(proxy) = &self.proxy {
+            return proxy.patch_of_input_face.clone();
         }
-    }
-
-    /// The delivered patch of every triangle of the surface the stages ran on (the
-    /// input, or its proxy), or [`NO_PATCH`]: that of most of its refined area.
-    fn patch_of_surface_face(&self) -> Vec<u32> {
         let layout = &self.run.layout;
         let field = &self.run.field;
         let delivered = self.delivered();
         let face_patch = delivered.face_patch();
-        let n_input = match &self.proxy {
-            Some(proxy) => proxy.mesh.n_faces(),
-            None => self.report.input.as_ref().map_or(0, |i| i.faces),
-        };
+        let n_input = self.report.input.as_ref().map_or(0, |i| i.faces);
         // (area, patch) per input face, from the refined faces in order.
         let mut parts: Vec<Vec<(f64, u32)>> = vec![Vec::new(); n_input];
         for (f, &p) in face_patch.iter().enumerate() {
@@ -1255,9 +1244,12 @@ fn input_report(name: &str, mesh: &TriMesh, features: &Features) -> InputReport 
 /// nodes and arcs move to the nearest points of the input (the proxy keeps the input's
 /// features and boundary, so that the nearest point is the corresponding one), the quad
 /// mesh's vertices too ([`quads_onto_surface`]) and its quality is measured again there,
-/// and the report's `input` section becomes `input_report`, of the input, with the
-/// proxy's size.
-fn carry_back(output: &mut Output, proxy: Proxy, input: &TriMesh, input_report: InputReport) {
+/// every input triangle gets its patch ([`patch_of_input_face`]), and the report's
+/// `input` section becomes `input_report`, of the input, with the proxy's size.
+fn carry_back(output: &mut Output, mut proxy: Proxy, input: &TriMesh, input_report: InputReport) {
+    let layout_surface = SurfaceIndex::new(&output.run.layout.mesh);
+    proxy.patch_of_input_face =
+        patch_of_input_face(input, &layout_surface, output.delivered().face_patch());
     let index = SurfaceIndex::new(input);
     if let Some(optimized) = output.optimized.as_mut() {
         onto_surface(&index, &mut optimized.nodes);

@@ -2,10 +2,10 @@
 //! bounded size ([`crate::mesh::remesh`], which keeps its sharp features and boundary),
 //! every stage runs on that surface, and the result is carried back onto the input.
 //!
-//! A [`Proxy`] is the remeshed surface with, for every input triangle, the proxy
-//! triangle nearest to its centroid: the facade reads an input triangle's patch off it
-//! ([`crate::Output::patch_of_input_face`]), and moves the delivered points (quad mesh
-//! vertices, optimized nodes and arcs) onto the input with [`onto_surface`] and
+//! A [`Proxy`] is the remeshed surface. Once the layout is made on it, the facade labels
+//! every input triangle with a patch ([`patch_of_input_face`], read off the layout's
+//! surface, each patch one piece), and moves the delivered points (quad mesh vertices,
+//! optimized nodes and arcs) onto the input with [`onto_surface`] and
 //! [`quads_onto_surface`].
 //! [`ProxyChoice`] says when there is one.
 //!
@@ -16,9 +16,11 @@
 //! let sphere = icosphere(1.0, 5); // 20 480 faces
 //! let proxy = Proxy::new(&sphere, 2000, None)?;
 //! assert!(proxy.mesh.n_faces() < 3000);
-//! assert_eq!(proxy.face_of_input.len(), sphere.n_faces());
+//! assert_eq!(proxy.mesh.genus(), 0);
 //! # Ok::<(), dualloops::proxy::ProxyError>(())
 //! ```
+
+use std::collections::{BTreeMap, VecDeque};
 
 use rayon::prelude::*;
 use thiserror::Error;
@@ -29,6 +31,7 @@ use crate::mesh::TriMesh;
 use crate::mesh::remesh::{
     RemeshError, RemeshOptions, SurfaceIndex, edge_length_for_faces, remesh,
 };
+use crate::primal::NO_PATCH;
 use crate::quadmesh::QuadMesh;
 
 /// [`ProxyChoice::Auto`] remeshes inputs of more triangles than this.
@@ -78,7 +81,7 @@ pub enum ProxyError {
     Remesh(#[from] RemeshError),
 }
 
-/// A remeshed copy of an input surface, and where the input's triangles lie on it.
+/// A remeshed copy of an input surface, and the patches of the input's triangles.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Proxy {
     /// The remeshed surface: the input's topology, features and boundary, with edges of
@@ -86,8 +89,9 @@ pub struct Proxy {
     pub mesh: TriMesh,
     /// The remesher's target edge length, in model units.
     pub edge_length: f64,
-    /// For every input triangle, the proxy triangle nearest to its centroid.
-    pub face_of_input: Vec<u32>,
+    /// The delivered patch of every input triangle ([`patch_of_input_face`]), or
+    /// [`NO_PATCH`]; filled by the facade once the layout is made, empty until then.
+    pub patch_of_input_face: Vec<u32>,
 }
 
 impl Proxy {
@@ -107,16 +111,119 @@ impl Proxy {
             ..RemeshOptions::with_edge_length(edge_length_for_faces(input, faces))
         };
         let remeshed = remesh(input, &options)?;
-        let index = SurfaceIndex::new(&remeshed.mesh);
-        let face_of_input = (0..input.n_faces() as u32)
-            .into_par_iter()
-            .map(|f| index.closest(input.face_centroid(f)).map_or(0, |(g, _)| g))
-            .collect();
         Ok(Proxy {
             mesh: remeshed.mesh,
             edge_length: remeshed.target_edge_length,
-            face_of_input,
+            patch_of_input_face: Vec::new(),
         })
+    }
+}
+
+/// The patch of every triangle of `input`: that of the triangle of `layout_surface` (the
+/// surface the layout lives on, whose triangles' patches are `face_patch`) nearest to its
+/// centroid, with each patch's smaller pieces (of edge-connected input triangles) given to
+/// the patches around them, so that every patch is one piece. [`NO_PATCH`] where the
+/// layout's triangle is in none. Deterministic.
+pub fn patch_of_input_face(
+    input: &TriMesh,
+    layout_surface: &SurfaceIndex<'_>,
+    face_patch: &[u32],
+) -> Vec<u32> {
+    let mut patch: Vec<u32> = (0..input.n_faces() as u32)
+        .into_par_iter()
+        .map(|f| {
+            layout_surface
+                .closest(input.face_centroid(f))
+                .and_then(|(g, _)| face_patch.get(g as usize).copied())
+                .unwrap_or(NO_PATCH)
+        })
+        .collect();
+    keep_largest_pieces(input, &mut patch);
+    patch
+}
+
+/// Relabels the triangles of every patch's pieces but its largest (the first on a tie),
+/// from their neighbours outwards: each takes the label most of its labelled neighbours
+/// have (the smallest on a tie). Triangles in no patch stay so.
+fn keep_largest_pieces(mesh: &TriMesh, patch: &mut [u32]) {
+    let n = mesh.n_faces();
+    // The edge-connected pieces of equal labels, their sizes and labels.
+    let mut piece = vec![u32::MAX; n];
+    let (mut sizes, mut labels) = (Vec::new(), Vec::new());
+    for start in 0..n {
+        if piece[start] != u32::MAX {
+            continue;
+        }
+        let id = sizes.len() as u32;
+        piece[start] = id;
+        let mut stack = vec![start as u32];
+        let mut size = 0usize;
+        while let Some(f) = stack.pop() {
+            size += 1;
+            for g in mesh.face_neighbours(f) {
+                if piece[g as usize] == u32::MAX && patch[g as usize] == patch[start] {
+                    piece[g as usize] = id;
+                    stack.push(g);
+                }
+            }
+        }
+        sizes.push(size);
+        labels.push(patch[start]);
+    }
+    let mut largest: BTreeMap<u32, u32> = BTreeMap::new();
+    for (id, (&size, &label)) in sizes.iter().zip(&labels).enumerate() {
+        let best = largest.entry(label).or_insert(id as u32);
+        if size > sizes[*best as usize] {
+            *best = id as u32;
+        }
+    }
+    let mut set: Vec<bool> = (0..n)
+        .map(|f| patch[f] == NO_PATCH || largest.get(&patch[f]) == Some(&piece[f]))
+        .collect();
+    if set.iter().all(|&s| s) {
+        return;
+    }
+    let labelled =
+        |set: &[bool], patch: &[u32], g: u32| set[g as usize] && patch[g as usize] != NO_PATCH;
+    let mut queued = vec![false; n];
+    let mut queue: VecDeque<u32> = (0..n as u32)
+        .filter(|&f| !set[f as usize] && mesh.face_neighbours(f).any(|g| labelled(&set, patch, g)))
+        .collect();
+    for &f in &queue {
+        queued[f as usize] = true;
+    }
+    while let Some(f) = queue.pop_front() {
+        let mut around: Vec<u32> = mesh
+            .face_neighbours(f)
+            .filter(|&g| labelled(&set, patch, g))
+            .map(|g| patch[g as usize])
+            .collect();
+        around.sort_unstable();
+        // The most frequent label, the smallest on a tie (the sort puts it first).
+        let label = around
+            .chunk_by(|a, b| a == b)
+            .fold((0, NO_PATCH), |best, run| {
+                if run.len() > best.0 {
+                    (run.len(), run[0])
+                } else {
+                    best
+                }
+            })
+            .1;
+        patch[f as usize] = label;
+        set[f as usize] = true;
+        for g in mesh.face_neighbours(f) {
+            if !set[g as usize] && !queued[g as usize] {
+                queued[g as usize] = true;
+                queue.push_back(g);
+            }
+        }
+    }
+    // Pieces with no labelled neighbour at all (cannot happen on a connected surface).
+    for f in 0..n {
+        if !set[f] {
+            patch[f] = NO_PATCH;
+        }
     }
 }
 
@@ -220,4 +327,36 @@ fn vertex_neighbours(quads: &QuadMesh) -> Vec<Vec<u32>> {
         list.dedup();
     }
     neighbours
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::shapes::icosphere;
+
+    #[test]
+    fn stray_pieces_join_the_patches_around_them() {
+        let mesh = icosphere(1.0, 3);
+        let n = mesh.n_faces();
+        let half = |f: u32| u32::from(mesh.face_centroid(f).z > 0.0);
+        let clean: Vec<u32> = (0..n as u32).map(half).collect();
+        // A stray face of each patch deep in the other, and a face in no patch, each far
+        // from the equator.
+        let deep: Vec<u32> = (0..n as u32)
+            .filter(|&f| mesh.face_centroid(f).z.abs() > 0.8)
+            .collect();
+        let (south, north) = (
+            deep.iter().copied().find(|&f| half(f) == 0).unwrap(),
+            deep.iter().copied().find(|&f| half(f) == 1).unwrap(),
+        );
+        let outside = *deep.last().unwrap();
+        let mut patch = clean.clone();
+        patch[south as usize] = 1;
+        patch[north as usize] = 0;
+        patch[outside as usize] = NO_PATCH;
+        keep_largest_pieces(&mesh, &mut patch);
+        let mut expected = clean;
+        expected[outside as usize] = NO_PATCH;
+        assert_eq!(patch, expected);
+    }
 }

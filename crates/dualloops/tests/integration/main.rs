@@ -26,6 +26,7 @@ mod layout;
 mod loops;
 mod paths;
 mod propagation_graph;
+mod proxy;
 mod quadmesh;
 mod refined_lookups;
 mod remesh;
