@@ -329,7 +329,8 @@ fn combined_report(name: &str, mesh: &TriMesh, parts: &[Part]) -> Report {
 }
 
 /// The `input` section of the whole surface: its own counts, with the feature curves
-/// summed over the components (each traced its own).
+/// summed over the components (each traced its own), and the proxy's size summed as
+/// [`InputReport::proxy_faces`] says for several components.
 fn combined_input(name: &str, mesh: &TriMesh, reports: &[&Report]) -> Option<InputReport> {
     let inputs = all(reports, |r| r.input.as_ref())?;
     Some(InputReport {
@@ -346,7 +347,14 @@ fn combined_input(name: &str, mesh: &TriMesh, reports: &[&Report]) -> Option<Inp
             .map(|i| i.feature_curves)
             .sum::<Option<usize>>(),
         components: reports.len(),
-        proxy_faces: inputs.iter().map(|i| i.proxy_faces).sum::<Option<usize>>(),
+        // When some component ran on a proxy: the triangles the layouts were computed on,
+        // the proxies' and those of the components laid out as they are.
+        proxy_faces: inputs.iter().any(|i| i.proxy_faces.is_some()).then(|| {
+            inputs
+                .iter()
+                .map(|i| i.proxy_faces.unwrap_or(i.faces))
+                .sum()
+        }),
     })
 }
 

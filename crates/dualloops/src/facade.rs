@@ -900,8 +900,7 @@ impl<'a> Pipeline<'a> {
     fn run_steps(&mut self, mesh: &TriMesh) -> Result<Output, Error> {
         let start = Instant::now();
         let mut warnings = Vec::new();
-        let proxy = self.proxy(mesh, &mut warnings);
-        self.unless_stopped(Ok(()))?;
+        let proxy = self.proxy(mesh, &mut warnings)?;
         // The surface every stage runs on.
         let surface = proxy.as_ref().map_or(mesh, |p| &p.mesh);
         let mut stages = match self.options.target_patches {
@@ -958,15 +957,21 @@ impl<'a> Pipeline<'a> {
     /// The working proxy of `mesh`, if [`Options::proxy`] asks for one; `None`, with a
     /// warning, when it cannot be made. Its features are kept at the feature angle asked
     /// for, else at the default one (also with features off, so that the proxy keeps
-    /// the input's creases).
-    fn proxy(&mut self, mesh: &TriMesh, warnings: &mut Vec<Warning>) -> Option<Proxy> {
-        let faces = self.options.proxy.faces_for(mesh)?;
+    /// the input's creases). [`Error::Stopped`] if the watch stopped the run meanwhile.
+    fn proxy(
+        &mut self,
+        mesh: &TriMesh,
+        warnings: &mut Vec<Warning>,
+    ) -> Result<Option<Proxy>, Error> {
+        let Some(faces) = self.options.proxy.faces_for(mesh) else {
+            return Ok(None);
+        };
         self.enter(Step::Proxy);
         let angle = match self.options.features {
             FeatureChoice::Angle(deg) => Some(deg),
             FeatureChoice::Auto | FeatureChoice::Off => None,
         };
-        match Proxy::new(mesh, faces, angle) {
+        let proxy = match Proxy::new(mesh, faces, angle) {
             Ok(proxy) => Some(proxy),
             Err(e) => {
                 warnings.push(Warning::NoProxy {
@@ -974,7 +979,8 @@ impl<'a> Pipeline<'a> {
                 });
                 None
             }
-        }
+        };
+        self.unless_stopped(Ok(proxy))
     }
 
     fn features(&self, mesh: &TriMesh) -> Features {

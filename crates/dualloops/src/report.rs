@@ -151,7 +151,9 @@ pub struct InputReport {
     /// Connected components.
     pub components: usize,
     /// Triangles of the working proxy the layout was computed on
-    /// ([`crate::proxy`]); `None` when it was computed on the input itself.
+    /// ([`crate::proxy`]); `None` when it was computed on the input itself. With several
+    /// components, the sum over them of the triangles each was laid out on (its proxy's,
+    /// or its own when it had none), when at least one had a proxy.
     pub proxy_faces: Option<usize>,
 }
 

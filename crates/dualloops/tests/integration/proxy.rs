@@ -4,11 +4,12 @@
 //! same on any thread count, off below the threshold, and a failed remesh falls back to
 //! the input.
 
-use dualloops::facade::{Error, Options, Output, Warning};
+use dualloops::facade::{Error, Options, Output, Pipeline, Step, Warning};
 use dualloops::mesh::shapes;
 use dualloops::primal::NO_PATCH;
 use dualloops::proxy::{PROXY_ABOVE_FACES, PROXY_FACES, ProxyChoice};
-use dualloops::{DVec3, TriMesh, layout};
+use dualloops::watch::Watch;
+use dualloops::{DVec3, TriMesh, layout, layout_components};
 
 use crate::common::quads::point_triangle_distance;
 use crate::common::with_threads;
@@ -217,6 +218,26 @@ fn a_failed_remesh_falls_back_to_the_input() {
 }
 
 #[test]
+fn a_run_cancelled_before_it_starts_stops_after_the_proxy() {
+    let watch = Watch::new();
+    watch.cancel();
+    let e = Pipeline::new(&with_proxy(PROXY))
+        .watch(watch)
+        .run(&fine_box())
+        .expect_err("stopped");
+    assert!(
+        matches!(
+            e,
+            Error::Stopped {
+                step: Step::Proxy,
+                ..
+            }
+        ),
+        "{e}"
+    );
+}
+
+#[test]
 fn a_proxy_too_small_is_refused() {
     let mesh = shapes::rounded_box(DVec3::new(1.0, 0.8, 0.6), 0.2, 8);
     let e = layout(&mesh, &with_proxy(10)).expect_err("too few faces");
@@ -234,6 +255,30 @@ fn a_proxy_layout_is_the_same_on_one_thread_and_on_three() {
     let one = run(1);
     assert!(one.0["input"]["proxy_faces"].is_u64());
     assert_eq!(one, run(3));
+}
+
+#[test]
+fn each_component_gets_its_own_proxy() {
+    let a = fine_box();
+    let b = shapes::rounded_box(DVec3::new(0.6, 0.6, 0.6), 0.2, 8);
+    let moved: Vec<DVec3> = b.positions().iter().map(|&p| p + 3.0 * DVec3::X).collect();
+    let b = TriMesh::new(moved, b.triangles().to_vec()).expect("a box");
+    let both = TriMesh::disjoint_union([&a, &b]);
+    let layouts = layout_components(&both, &with_proxy(PROXY)).expect("layouts");
+    layouts.check().expect("valid layouts");
+    let proxies: Vec<usize> = layouts
+        .parts
+        .iter()
+        .map(|p| p.output.proxy.as_ref().map_or(0, |x| x.mesh.n_faces()))
+        .collect();
+    assert!(proxies.iter().all(|&n| n > 0), "{proxies:?}");
+    let input = layouts.report.input.as_ref().expect("an input section");
+    assert_eq!(input.proxy_faces, Some(proxies.iter().sum()));
+    assert_eq!(input.faces, both.n_faces());
+    let patch = layouts.patch_of_input_face();
+    assert_eq!(patch.len(), both.n_faces());
+    assert!(patch.iter().all(|&p| (p as usize) < layouts.patches()));
+    assert_eq!(layouts.patches(), 12);
 }
 
 /// The default choice on an input above the threshold, end to end.
