@@ -143,6 +143,22 @@ fn a_layout_on_a_proxy_is_valid_on_the_original_surface() {
 }
 
 #[test]
+fn without_the_optimization_the_initial_embedding_is_carried_back() {
+    let mesh = fine_box();
+    let output = layout(&mesh, &with_proxy(PROXY).with_optimize(false)).expect("a layout");
+    output.check().expect("a valid layout and its quads");
+    assert!(output.optimized.is_none());
+    let proxy = output.proxy.as_ref().expect("a proxy");
+    let patch = output.patch_of_input_face();
+    let pieces = patch_pieces(&mesh, &patch, output.layout().patches.len());
+    assert!(pieces.iter().all(|p| p.len() == 1), "{pieces:?}");
+    let quads = output.quads().expect("a quad mesh");
+    for p in sample(&quads.positions, 53) {
+        assert!(brute_distance(&mesh, p) <= 1e-6 * proxy.edge_length, "{p}");
+    }
+}
+
+#[test]
 fn a_proxy_keeps_sharp_features_for_the_layout() {
     let mesh = shapes::sharp_box(DVec3::new(1.0, 0.8, 0.6), 40);
     let output = layout(&mesh, &with_proxy(PROXY)).expect("a layout");
