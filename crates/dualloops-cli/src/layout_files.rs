@@ -44,6 +44,23 @@ pub fn layout_obj(layouts: &Layouts) -> Vec<u8> {
             parts.len()
         ));
     }
+    let proxy_faces: usize = layouts
+        .parts
+        .iter()
+        .filter_map(|p| p.output.proxy.as_ref())
+        .map(|p| p.mesh.n_faces())
+        .sum();
+    if proxy_faces > 0 {
+        let points = if parts.iter().any(|d| d.optimized.is_some()) {
+            "the arcs and nodes lie on the input"
+        } else {
+            "so do the arcs and nodes"
+        };
+        obj.comment(&format!(
+            "laid out on a working proxy of the input ({proxy_faces} triangles, remeshed): the \
+             triangles here are the proxy's, split; {points}"
+        ));
+    }
     if parts.iter().any(|d| d.optimized.is_some()) {
         obj.comment(
             "optimized (paper 5.4): the nodes and arcs where the relaxation of the quad mesh \
