@@ -6,6 +6,7 @@ mod expmap;
 mod graph;
 mod obstacles;
 mod path;
+mod reuse;
 mod search;
 mod uncross;
 
@@ -15,4 +16,5 @@ pub use graph::{
 };
 pub use obstacles::{MAX_PASSES, Obstacles, PassFlags};
 pub use path::{BoundaryExits, BoundaryPath};
-pub use search::{Loop, LoopSearch, OddCrossing, ReturnClasses, SearchScratch};
+pub use reuse::{Known, SearchCache};
+pub use search::{Loop, LoopSearch, OddCrossing, ReturnClasses, SearchScratch, Traced};

@@ -51,7 +51,7 @@
 //! - **The quad mesh.** Boundary vertices slide along the boundary as feature vertices
 //!   slide along their lines; corners stay fixed.
 
-use super::search::{Arrival, Goal, trace, within_rings, without_interior_spikes};
+use super::search::{Arrival, Goal, path_to, within_rings, without_interior_spikes};
 use super::{LoopSearch, SearchScratch};
 use crate::covering::Covering;
 use crate::field::CrossField;
@@ -247,8 +247,8 @@ impl LoopSearch<'_> {
         let half = |s: u8, bound: f64, scratch: &mut SearchScratch| {
             scratch.prepare(4 * n);
             let start = 4 * vertex + u32::from(s);
-            let (edge, from) = self.front(start, &goal, bound, scratch)?;
-            let mut edges = trace(start, from, scratch);
+            let (edge, from, _) = self.front(start, &goal, bound, false, scratch)?;
+            let mut edges = path_to(start, from, scratch);
             edges.push(edge);
             Some(edges)
         };

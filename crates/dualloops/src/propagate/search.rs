@@ -76,6 +76,26 @@ pub struct SearchScratch {
     epoch: u32,
     heap: RadixHeapMap<Reverse<u32>, u32>,
     pub(super) support: Vec<u32>,
+    /// The mesh vertices the last traced search scanned the edges of, sorted.
+    settled: Vec<u32>,
+}
+
+impl SearchScratch {
+    /// The mesh vertices whose edges the last [`LoopSearch::minimal_loop_traced`]
+    /// scanned, sorted and distinct.
+    pub fn settled(&self) -> &[u32] {
+        &self.settled
+    }
+}
+
+/// How a traced search ([`LoopSearch::minimal_loop_traced`]) ended.
+#[derive(Debug, Clone)]
+pub enum Traced {
+    /// Refused before searching: the start is on a loop or on no cycle.
+    Early,
+    /// Searched: the minimal loop cheaper than the bound, with the cost the search
+    /// summed, if there is one.
+    Searched(Option<(Loop, f32)>),
 }
 
 /// A node's label in a search.
@@ -377,17 +397,48 @@ impl<'a> LoopSearch<'a> {
         bound: f64,
         scratch: &mut SearchScratch,
     ) -> Option<Loop> {
+        match self.search(vertex, sheet, bound, scratch, false) {
+            Traced::Searched(Some((lp, _))) => Some(lp),
+            _ => None,
+        }
+    }
+
+    /// [`LoopSearch::minimal_loop`], also keeping in `scratch` the mesh vertices whose
+    /// edges the search scanned ([`SearchScratch::settled`]): its result depends on the
+    /// obstacles near those only. The loop comes with the cost the search summed (in
+    /// `f32`): with any bound above it, the search finds the same loop.
+    pub fn minimal_loop_traced(
+        &self,
+        vertex: u32,
+        sheet: u8,
+        bound: f64,
+        scratch: &mut SearchScratch,
+    ) -> Traced {
+        self.search(vertex, sheet, bound, scratch, true)
+    }
+
+    /// The search of [`LoopSearch::minimal_loop`], recording the settled vertices if
+    /// `trace`.
+    fn search(
+        &self,
+        vertex: u32,
+        sheet: u8,
+        bound: f64,
+        scratch: &mut SearchScratch,
+        trace: bool,
+    ) -> Traced {
         // Nodes are 4 v + s, plus `layer` for parity 1 of the crossings with `odd`: the
         // plain search keeps its compact 4 V nodes.
         let layer = 4 * self.graph.n_vertices() as u32;
         let nodes = layer as usize * (1 + usize::from(self.odd.is_some()));
+        scratch.settled.clear();
         if vertex as usize >= self.graph.n_vertices() || sheet > 3 {
-            return None;
+            return Traced::Early;
         }
         // A start on an existing loop of the same M2 sheet could leave it to one side
         // and come back from the other unnoticed: such starts are not searched.
         if self.refuses_start(vertex, sheet) {
-            return None;
+            return Traced::Early;
         }
         let start = 4 * vertex + u32::from(sheet);
         // Only nodes of the start's return class can lead back to it (parity searches
@@ -395,7 +446,7 @@ impl<'a> LoopSearch<'a> {
         let class = match self.classes.filter(|_| self.odd.is_none()) {
             Some(c) => match c.component(start) {
                 Some(k) => Some((c, k)),
-                None => return None, // the start is on no cycle
+                None => return Traced::Early, // the start is on no cycle
             },
             None => None,
         };
@@ -407,23 +458,29 @@ impl<'a> LoopSearch<'a> {
             start
         };
         let closing = Return { goal, class };
-        let (best_edge, best_from) = self.front(start, &closing, bound, scratch)?;
-        let mut graph_edges = trace(start, best_from, scratch);
+        let Some((best_edge, best_from, best)) = self.front(start, &closing, bound, trace, scratch)
+        else {
+            return Traced::Searched(None);
+        };
+        let mut graph_edges = path_to(start, best_from, scratch);
         graph_edges.push(best_edge);
-        Some(self.embed(vertex, sheet, graph_edges, &mut scratch.support))
+        let lp = self.embed(vertex, sheet, graph_edges, &mut scratch.support);
+        Traced::Searched(Some((lp, best)))
     }
 
     /// The front from lifted node `start` until nothing cheaper than the best arrival at
-    /// `goal` (or than `bound`) is left: the graph edge of that arrival and the node it
-    /// leaves, whose parents in `scratch` lead back to `start` ([`trace`]). `None` if no
-    /// arrival is cheaper than `bound`.
+    /// `goal` (or than `bound`) is left: the graph edge of that arrival, the node it
+    /// leaves, whose parents in `scratch` lead back to `start` ([`path_to`]), and its
+    /// cost as summed. `None` if no arrival is cheaper than `bound`. With `trace`, the
+    /// mesh vertices whose edges were scanned are kept ([`SearchScratch::settled`]).
     pub(super) fn front<G: Goal>(
         &self,
         start: u32,
         goal: &G,
         bound: f64,
+        trace: bool,
         scratch: &mut SearchScratch,
-    ) -> Option<(u32, u32)> {
+    ) -> Option<(u32, u32, f32)> {
         let layer = 4 * self.graph.n_vertices() as u32;
         let epoch = scratch.epoch;
         let first = &mut scratch.labels[start as usize];
@@ -451,16 +508,33 @@ impl<'a> LoopSearch<'a> {
             let parity = u32::from(n >= layer);
             let lifted = n - parity * layer;
             let (v, s) = (lifted / 4, (lifted % 4) as u8);
+            if trace {
+                scratch.settled.push(v);
+            }
             let constrained = self.obstacles.filter(|o| o.near(v));
             let odd = self.odd.filter(|o| o.near[v as usize]);
             let flags = label.flags;
             for e in self.graph.edges(v, s) {
+                let nd = d + self.graph.weight(e);
+                if nd >= best {
+                    // Neither closes a cheaper loop nor is popped before the search ends
+                    // (and a label left unset takes the same later, cheaper relaxation):
+                    // skipping it changes nothing but the work.
+                    continue;
+                }
                 let t = self.graph.target(e);
                 let ts = (s + self.graph.transition(e)) % 4;
                 if !goal.may_lead(self, v, e, t, ts, &mut scratch.support) {
                     continue;
                 }
-                let nd = d + self.graph.weight(e);
+                let plain = 4 * t + u32::from(ts);
+                if self.odd.is_none() && goal.arrives(plain, t, ts) == Arrival::Passes {
+                    // No better label whatever the support's walk gives: skip the walk.
+                    let l = &scratch.labels[plain as usize];
+                    if l.stamp == epoch && nd >= l.dist {
+                        continue;
+                    }
+                }
                 let (new_flags, flip) = if constrained.is_none() && odd.is_none() {
                     (0, 0)
                 } else {
@@ -469,7 +543,7 @@ impl<'a> LoopSearch<'a> {
                         None => continue, // would cross a loop on M2
                     }
                 };
-                let m = 4 * t + u32::from(ts) + (parity ^ flip) * layer;
+                let m = plain + (parity ^ flip) * layer;
                 match goal.arrives(m, t, ts) {
                     Arrival::Arrives => {
                         if nd < best {
@@ -496,7 +570,11 @@ impl<'a> LoopSearch<'a> {
                 }
             }
         }
-        (best_edge != NONE).then_some((best_edge, best_from))
+        if trace {
+            scratch.settled.sort_unstable();
+            scratch.settled.dedup();
+        }
+        (best_edge != NONE).then_some((best_edge, best_from, best))
     }
 
     /// Minimal loops through many lifted vertices, in parallel; the result is the same
@@ -636,7 +714,7 @@ impl Goal for Return<'_> {
 }
 
 /// The graph edges from `start` to `node` along the parents a front left in `scratch`.
-pub(super) fn trace(start: u32, node: u32, scratch: &SearchScratch) -> Vec<u32> {
+pub(super) fn path_to(start: u32, node: u32, scratch: &SearchScratch) -> Vec<u32> {
     let mut graph_edges = Vec::new();
     let mut n = node;
     while n != start {

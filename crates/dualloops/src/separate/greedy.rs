@@ -17,6 +17,7 @@
 //! makes the layout simple: the greedy alone leaves regular regions (valence 4, no
 //! singularity) that a better choice of loops does not need.
 
+use std::cell::RefCell;
 use std::sync::atomic::{AtomicU64, Ordering};
 
 use rayon::prelude::*;
@@ -29,7 +30,8 @@ use crate::crossing::{PathRef, count_crossings, count_self_crossings};
 use crate::field::CrossField;
 use crate::mesh::{NONE, TriMesh};
 use crate::propagate::{
-    Loop, LoopSearch, Obstacles, OddCrossing, PropagationGraph, ReturnClasses, SearchScratch,
+    Known, Loop, LoopSearch, Obstacles, OddCrossing, PropagationGraph, ReturnClasses, SearchCache,
+    SearchScratch, Traced,
 };
 use crate::shortest_path::{ShortestPaths, Ties};
 use crate::union_find::UnionFind;
@@ -65,6 +67,10 @@ pub struct SeparationOptions {
     /// Polled between loop searches; the greedy reports its loops and the SIs left
     /// uncut to it. Default: [`Watch::default`], which never stops.
     pub watch: Watch,
+    /// Answer repeated loop searches from earlier ones whose settled vertices no loop
+    /// added or removed since comes near ([`SearchCache`]). The loops are the same
+    /// either way; `false` searches every time (for the tests). Default: `true`.
+    pub reuse_searches: bool,
 }
 
 impl Default for SeparationOptions {
@@ -78,6 +84,7 @@ impl Default for SeparationOptions {
             swap_trials: 12,
             min_intersections: 0,
             watch: Watch::default(),
+            reuse_searches: true,
         }
     }
 }
@@ -140,6 +147,15 @@ struct Candidate {
     cuts: Vec<u32>,
 }
 
+/// What swap trials resume the greedy on: its inputs and the searches kept so far.
+#[derive(Clone, Copy)]
+struct Ground<'a> {
+    field: &'a CrossField,
+    covering: &'a Covering,
+    graph: &'a PropagationGraph,
+    cache: Option<&'a RefCell<SearchCache>>,
+}
+
 struct Greedy<'a> {
     field: &'a CrossField,
     covering: &'a Covering,
@@ -149,6 +165,10 @@ struct Greedy<'a> {
     /// SIs for which no candidate exists (given the loops when last tried).
     hopeless: Vec<bool>,
     obstacles: Obstacles,
+    /// The numbers of the obstacles' loops in `cache`, sorted.
+    obstacle_ids: Vec<u32>,
+    /// Searches kept for reuse, shared by the greedy and its swap trials.
+    cache: Option<&'a RefCell<SearchCache>>,
     loops: Vec<Loop>,
     candidates: Vec<Candidate>,
     stats: SeparationStats,
@@ -176,7 +196,9 @@ pub fn separate(
     options: &SeparationOptions,
 ) -> Result<Separation, SeparateError> {
     let mesh = field.mesh();
-    let mut greedy = Greedy::new(field, covering, graph, options);
+    let cache = RefCell::new(SearchCache::new(mesh, graph.k_ring()));
+    let cache = options.reuse_searches.then_some(&cache);
+    let mut greedy = Greedy::new(field, covering, graph, options, cache);
     greedy.run(options)?;
     let mut arrangement = Arrangement::new(mesh, field.singularities(), &greedy.loops)?;
     for _ in 0..options.max_rounds {
@@ -208,15 +230,13 @@ pub fn separate(
     let mut loops = std::mem::take(&mut greedy.loops);
     if options.swap_trials > 0 {
         let sis = greedy.sis.clone();
-        greedy.stats.swapped = swap(
+        let ground = Ground {
             field,
             covering,
             graph,
-            options,
-            &sis,
-            &mut loops,
-            &mut arrangement,
-        )?;
+            cache,
+        };
+        greedy.stats.swapped = swap(ground, options, &sis, &mut loops, &mut arrangement)?;
     }
     if arrangement.intersections() < options.min_intersections {
         greedy.stats.refined = refine(
@@ -275,7 +295,7 @@ pub fn extra_candidates(
     max_indicators: usize,
 ) -> Vec<ExtraCandidate> {
     let mesh = field.mesh();
-    let mut greedy = Greedy::new(field, covering, graph, options);
+    let mut greedy = Greedy::new(field, covering, graph, options, None);
     let sis = &greedy.sis;
     let cuts: Vec<LoopCut> = loops
         .iter()
@@ -314,7 +334,13 @@ pub fn extra_candidates(
             m2_lifts_cut(LoopCut::new(mesh, covering, lp).crossings(&path))[lift]
                 && loops.iter().all(|l| compatible(mesh, lp, l))
         };
-        let (lp, _) = greedy.cheapest_cut(greedy.search(), &accept, &starts, options.start_stride);
+        let (lp, _) = greedy.cheapest_cut(
+            greedy.search(),
+            false,
+            &accept,
+            &starts,
+            options.start_stride,
+        );
         let Some(lp) = lp else { continue };
         // The same loop found from another SI (its vertex set, whatever its start).
         let mut key = lp.vertices.clone();
@@ -372,6 +398,7 @@ impl<'a> Greedy<'a> {
         covering: &'a Covering,
         graph: &'a PropagationGraph,
         options: &SeparationOptions,
+        cache: Option<&'a RefCell<SearchCache>>,
     ) -> Greedy<'a> {
         let sis = SeparationIndicators::new(field);
         let n = sis.len();
@@ -387,6 +414,8 @@ impl<'a> Greedy<'a> {
             uncut: vec![true; n],
             hopeless: vec![false; n],
             obstacles: obstacles_of(field, covering, graph.k_ring(), options, &[]),
+            obstacle_ids: Vec::new(),
+            cache,
             loops: Vec::new(),
             candidates: Vec::new(),
             start_stride: options.start_stride,
@@ -399,16 +428,23 @@ impl<'a> Greedy<'a> {
     /// A greedy resumed on `loops`, with every SI of `sis` taken as cut (new ones come
     /// from the post-validation), whose candidates cost at most `max_cost`.
     fn resumed(
-        field: &'a CrossField,
-        covering: &'a Covering,
-        graph: &'a PropagationGraph,
+        ground: Ground<'a>,
         options: &SeparationOptions,
         sis: SeparationIndicators,
         loops: Vec<Loop>,
         max_cost: f64,
     ) -> Greedy<'a> {
+        let Ground {
+            field,
+            covering,
+            graph,
+            cache,
+        } = ground;
         let n = sis.len();
         let obstacles = obstacles_of(field, covering, graph.k_ring(), options, &loops);
+        let obstacle_ids = cache.map_or_else(Vec::new, |c| {
+            c.borrow_mut().obstacle_ids(field.mesh(), &loops)
+        });
         Greedy {
             field,
             covering,
@@ -418,6 +454,8 @@ impl<'a> Greedy<'a> {
             uncut: vec![false; n],
             hopeless: vec![false; n],
             obstacles,
+            obstacle_ids,
+            cache,
             loops,
             candidates: Vec::new(),
             start_stride: options.start_stride,
@@ -455,6 +493,11 @@ impl<'a> Greedy<'a> {
             }
             let mesh = self.field.mesh();
             self.obstacles.add_loop(mesh, &c.lp);
+            if let Some(cache) = self.cache {
+                let id = cache.borrow_mut().loop_id(mesh, &c.lp);
+                let at = self.obstacle_ids.partition_point(|&x| x < id);
+                self.obstacle_ids.insert(at, id);
+            }
             // Candidates that would cross the new loop on M2 (or run along it on the
             // other sheet) are no longer admissible; the others keep only uncut SIs.
             let uncut = &self.uncut;
@@ -565,14 +608,14 @@ impl<'a> Greedy<'a> {
         let search = self.search();
         let (mesh, covering) = (self.field.mesh(), self.covering);
         let cuts = |lp: &Loop| LoopCut::new(mesh, covering, lp).cuts(path);
-        let (found, searches) = self.cheapest_cut(search, &cuts, starts, self.start_stride);
+        let (found, searches) = self.cheapest_cut(search, true, &cuts, starts, self.start_stride);
         if found.is_some() || i < self.stats.indicators || !self.odd_fallback {
             return (found, searches, false);
         }
         let crossed: Vec<u32> = path.crossed.iter().map(|&h| mesh.edge(h)).collect();
         let odd = OddCrossing::new(mesh, &crossed, self.graph.k_ring());
         // Every start: this is the last resort for the SI.
-        let (found, more) = self.cheapest_cut(search.crossing_odd(&odd), &cuts, starts, 1);
+        let (found, more) = self.cheapest_cut(search.crossing_odd(&odd), false, &cuts, starts, 1);
         (found, searches + more, true)
     }
 
@@ -621,7 +664,8 @@ impl<'a> Greedy<'a> {
 
     /// The cheapest admissible loop that `accept`s (cuts the SI) among the minimal loops
     /// of `search` through `starts` (which follow the SI in order), and how many
-    /// searches it took.
+    /// searches it took. `reuse`: `search` is [`Greedy::search`], whose searches the
+    /// cache may answer.
     ///
     /// With a stride above 1, every stride-th start is searched first, then the starts
     /// around the best one: neighbouring starts have similar minimal loops, and this
@@ -629,6 +673,7 @@ impl<'a> Greedy<'a> {
     fn cheapest_cut(
         &self,
         search: LoopSearch<'_>,
+        reuse: bool,
         accept: &(dyn Fn(&Loop) -> bool + Sync),
         starts: &[(u32, u8)],
         stride: usize,
@@ -638,7 +683,7 @@ impl<'a> Greedy<'a> {
         let stride = stride.max(1);
         if stride == 1 || vertices <= 4 * stride {
             let all: Vec<usize> = (0..starts.len()).collect();
-            let best = self.search_starts(search, accept, starts, &all, self.max_cost);
+            let best = self.search_starts(search, reuse, accept, starts, &all, self.max_cost);
             return (best.map(|b| b.2), all.len());
         }
         let coarse: Vec<usize> = (0..vertices)
@@ -646,13 +691,14 @@ impl<'a> Greedy<'a> {
             .flat_map(|v| [2 * v, 2 * v + 1])
             .collect();
         let mut searches = coarse.len();
-        let Some(first) = self.search_starts(search, accept, starts, &coarse, self.max_cost) else {
+        let Some(first) = self.search_starts(search, reuse, accept, starts, &coarse, self.max_cost)
+        else {
             // Nothing cuts from the coarse starts: try the others before giving up.
             let rest: Vec<usize> = (0..starts.len())
                 .filter(|k| (k / 2) % stride != 0)
                 .collect();
             searches += rest.len();
-            let best = self.search_starts(search, accept, starts, &rest, self.max_cost);
+            let best = self.search_starts(search, reuse, accept, starts, &rest, self.max_cost);
             return (best.map(|b| b.2), searches);
         };
         let centre = first.1 / 2;
@@ -662,7 +708,7 @@ impl<'a> Greedy<'a> {
             .collect();
         searches += near.len();
         let bound = first.0 * (1.0 + 1e-4) + 1e-9;
-        let best = match self.search_starts(search, accept, starts, &near, bound) {
+        let best = match self.search_starts(search, reuse, accept, starts, &near, bound) {
             Some(b) if (b.0, b.1) < (first.0, first.1) => b,
             _ => first,
         };
@@ -671,37 +717,103 @@ impl<'a> Greedy<'a> {
 
     /// The cheapest admissible loop that `accept`s among the minimal loops through
     /// `starts[k]` for `k` in `which`, cheaper than `bound`: its cost, start and loop.
+    /// With `reuse`, the searches the cache can answer are not run again.
     fn search_starts(
         &self,
         search: LoopSearch<'_>,
+        reuse: bool,
         accept: &(dyn Fn(&Loop) -> bool + Sync),
         starts: &[(u32, u8)],
         which: &[usize],
         bound: f64,
     ) -> Option<(f64, usize, Loop)> {
         let mesh = self.field.mesh();
+        let obstacles = &self.obstacles;
+        let cache = self.cache.filter(|_| reuse);
+        let fits =
+            |lp: &Loop| accept(lp) && admissible(mesh, lp) && obstacles.admits_itself(mesh, lp);
+        // Positive f64s order like their bit patterns.
+        let limit = |lp: &Loop| (lp.cost * (1.0 + 1e-4) + 1e-9).to_bits();
+        // Answers kept from earlier searches, for the bound as given: a search with a
+        // lower shared bound (below) would find the same or nothing, which changes no
+        // minimum.
+        let known: Vec<Known> = match cache {
+            Some(c) => {
+                let mut c = c.borrow_mut();
+                which
+                    .iter()
+                    .map(|&k| {
+                        let (v, s) = starts[k];
+                        c.lookup(obstacles, &self.obstacle_ids, v, s, bound)
+                    })
+                    .collect()
+            }
+            None => vec![Known::Floor(f32::NEG_INFINITY); which.len()],
+        };
+        let mut found: Vec<(f64, usize, Loop)> = Vec::new();
+        let mut best = bound.to_bits();
+        for (&k, known) in which.iter().zip(&known) {
+            if let Known::Answer(Some(lp)) = known
+                && fits(lp)
+            {
+                best = best.min(limit(lp));
+                found.push((lp.cost, k, lp.clone()));
+            }
+        }
         // A shared bound prunes the searches; it is kept a little above the best cost so
         // that ties are found by every thread alike and the choice is deterministic.
-        let bound = AtomicU64::new(bound.to_bits());
-        let obstacles = &self.obstacles;
-        let found: Vec<Option<(f64, usize, Loop)>> = which
+        let bound = AtomicU64::new(best);
+        let missing: Vec<(usize, &Known)> = which
+            .iter()
+            .zip(&known)
+            .filter(|(_, known)| !matches!(known, Known::Answer(_)))
+            .map(|(&k, known)| (k, known))
+            .collect();
+        let trace = cache.is_some() && obstacles.untracked_passes() == 0;
+        let searched: Vec<(usize, f64, Traced, Vec<u32>)> = missing
             .par_iter()
-            .map_init(SearchScratch::default, |scratch, &k| {
+            .map_init(SearchScratch::default, |scratch, &(k, known)| {
                 let (v, s) = starts[k];
                 let b = f64::from_bits(bound.load(Ordering::Relaxed));
-                let lp = search.minimal_loop(v, s, b, scratch)?;
-                if !accept(&lp) || !admissible(mesh, &lp) || !obstacles.admits_itself(mesh, &lp) {
-                    return None;
+                if known.rules_out(b) {
+                    return (k, b, Traced::Early, Vec::new());
                 }
-                // Positive f64s order like their bit patterns.
-                let limit = lp.cost * (1.0 + 1e-4) + 1e-9;
-                bound.fetch_min(limit.to_bits(), Ordering::Relaxed);
-                Some((lp.cost, k, lp))
+                let result = if trace {
+                    search.minimal_loop_traced(v, s, b, scratch)
+                } else {
+                    Traced::Searched(search.minimal_loop(v, s, b, scratch).map(|lp| (lp, 0.0)))
+                };
+                if let Traced::Searched(Some((lp, _))) = &result
+                    && fits(lp)
+                {
+                    bound.fetch_min(limit(lp), Ordering::Relaxed);
+                }
+                let settled = if trace {
+                    scratch.settled().to_vec()
+                } else {
+                    Vec::new()
+                };
+                (k, b, result, settled)
             })
             .collect();
+        for (k, b, result, settled) in searched {
+            let Traced::Searched(result) = result else {
+                continue;
+            };
+            if let Some(c) = cache.filter(|_| trace) {
+                let (v, s) = starts[k];
+                let kept = result.as_ref().map(|(lp, cost)| (lp, *cost));
+                c.borrow_mut()
+                    .store(&self.obstacle_ids, v, s, b, kept, &settled);
+            }
+            if let Some((lp, _)) = result
+                && fits(&lp)
+            {
+                found.push((lp.cost, k, lp));
+            }
+        }
         found
             .into_iter()
-            .flatten()
             .min_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)))
     }
 
@@ -822,14 +934,13 @@ const SWAP_MAX_COST: f64 = 1.5;
 /// lacks nothing more ([`shortfall`]) and has fewer intersections, and the next trial
 /// starts from it. At most [`SeparationOptions::swap_trials`] trials are made.
 fn swap(
-    field: &CrossField,
-    covering: &Covering,
-    graph: &PropagationGraph,
+    ground: Ground<'_>,
     options: &SeparationOptions,
     sis: &SeparationIndicators,
     loops: &mut Vec<Loop>,
     arrangement: &mut Arrangement,
 ) -> Result<usize, SeparateError> {
+    let field = ground.field;
     let mesh = field.mesh();
     let mut swapped = 0;
     let mut tried: Vec<Vec<u32>> = Vec::new();
@@ -847,8 +958,7 @@ fn swap(
             tried.push(key);
             let rest = all_but(loops, i);
             let max_cost = SWAP_MAX_COST * loops[i].cost;
-            let mut greedy =
-                Greedy::resumed(field, covering, graph, options, sis.clone(), rest, max_cost);
+            let mut greedy = Greedy::resumed(ground, options, sis.clone(), rest, max_cost);
             let mut trial = Arrangement::new(mesh, field.singularities(), &greedy.loops)?;
             for _ in 0..options.max_rounds {
                 if greedy.post_validation_indicators(&trial) == 0 {

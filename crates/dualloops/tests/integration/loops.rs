@@ -308,47 +308,52 @@ fn found_loops_have_no_self_crossings_on_m2() {
 #[test]
 fn return_classes_leave_searches_unchanged() {
     use dualloops::propagate::ReturnClasses;
-    let meshes = [("demo", shapes::demo()), ("genus 2", shapes::genus2(2))];
-    for (name, mesh) in &meshes {
-        let setup = setup(mesh);
+    on_search_cases(|name, setup, apart| {
         let mesh = setup.field.mesh();
-        for apart in [true, false] {
-            let mut obstacles = Obstacles::new(mesh, setup.graph.k_ring()).keep_apart(apart);
-            let mut scratch = SearchScratch::default();
-            let mut pruned = 0;
-            // Loops added greedily from a fixed sweep of starts, checking the starts at
-            // every fifth vertex against each new set of obstacles.
-            for round in 0..3 {
-                let search =
-                    LoopSearch::new(mesh, &setup.covering, &setup.graph).avoiding(&obstacles);
-                let classes: ReturnClasses = search.return_classes();
-                let within = search.within(&classes);
-                let mut next = None;
-                for v in (round..mesh.n_vertices() as u32).step_by(5) {
-                    for s in 0..4 {
-                        let full = search.minimal_loop(v, s, f64::INFINITY, &mut scratch);
-                        let fast = within.minimal_loop(v, s, f64::INFINITY, &mut scratch);
-                        assert_eq!(full, fast, "{name} apart={apart} round {round} ({v}, {s})");
-                        if classes.component(4 * v + u32::from(s)).is_none() {
-                            pruned += 1;
-                            assert!(full.is_none());
-                        }
-                        if let Some(lp) = &full {
-                            let bound = lp.cost * 1.01;
-                            assert_eq!(
-                                search.minimal_loop(v, s, bound, &mut scratch),
-                                within.minimal_loop(v, s, bound, &mut scratch),
-                            );
-                            if next.is_none() && obstacles.admits(mesh, lp) {
-                                next = Some(lp.clone());
-                            }
+        let mut obstacles = Obstacles::new(mesh, setup.graph.k_ring()).keep_apart(apart);
+        let mut scratch = SearchScratch::default();
+        let mut pruned = 0;
+        // Loops added greedily from a fixed sweep of starts, checking the starts at
+        // every fifth vertex against each new set of obstacles.
+        for round in 0..3 {
+            let search = LoopSearch::new(mesh, &setup.covering, &setup.graph).avoiding(&obstacles);
+            let classes: ReturnClasses = search.return_classes();
+            let within = search.within(&classes);
+            let mut next = None;
+            for v in (round..mesh.n_vertices() as u32).step_by(5) {
+                for s in 0..4 {
+                    let full = search.minimal_loop(v, s, f64::INFINITY, &mut scratch);
+                    let fast = within.minimal_loop(v, s, f64::INFINITY, &mut scratch);
+                    assert_eq!(full, fast, "{name} apart={apart} round {round} ({v}, {s})");
+                    if classes.component(4 * v + u32::from(s)).is_none() {
+                        pruned += 1;
+                        assert!(full.is_none());
+                    }
+                    if let Some(lp) = &full {
+                        let bound = lp.cost * 1.01;
+                        assert_eq!(
+                            search.minimal_loop(v, s, bound, &mut scratch),
+                            within.minimal_loop(v, s, bound, &mut scratch),
+                        );
+                        if next.is_none() && obstacles.admits(mesh, lp) {
+                            next = Some(lp.clone());
                         }
                     }
                 }
-                let Some(lp) = next else { break };
-                obstacles.add_loop(mesh, &lp);
             }
-            eprintln!("{name} apart={apart}: {pruned} starts on no cycle");
+            let Some(lp) = next else { break };
+            obstacles.add_loop(mesh, &lp);
+        }
+        eprintln!("{name} apart={apart}: {pruned} starts on no cycle");
+    });
+}
+
+/// Runs `f` on the demo and a genus-2 surface, each with loops kept apart and not.
+fn on_search_cases(mut f: impl FnMut(&str, &Setup, bool)) {
+    for (name, mesh) in [("demo", shapes::demo()), ("genus 2", shapes::genus2(2))] {
+        let setup = setup(&mesh);
+        for apart in [true, false] {
+            f(name, &setup, apart);
         }
     }
 }
@@ -441,4 +446,105 @@ fn a_loop_kept_apart_may_cross_itself_but_not_touch_or_overlap() {
     ] {
         assert!(along.admits_itself(&mesh, &loop_of(v, s)));
     }
+}
+
+/// Kept searches ([`SearchCache`]) answer as new searches do: on seeded random
+/// sequences of obstacle sets (loops added and removed, kept apart or not), starts and
+/// bounds, every answer the cache gives (a loop, nothing, or nothing from the start's
+/// floor) is the fresh search's, and the traced search finds what the plain one does.
+#[test]
+fn kept_searches_answer_as_new_ones() {
+    use crate::common::Rng;
+    use dualloops::propagate::{Known, SearchCache, Traced};
+    on_search_cases(|name, setup, apart| {
+        let mesh = setup.field.mesh();
+        let k = setup.graph.k_ring();
+        let starts: Vec<(u32, u8)> = (0..mesh.n_vertices() as u32)
+            .step_by(7)
+            .flat_map(|v| [(v, 0), (v, 1)])
+            .collect();
+        // A pool of loops that may be obstacles together, added greedily.
+        let mut pool: Vec<Loop> = Vec::new();
+        let mut scratch = SearchScratch::default();
+        for &(v, s) in &starts {
+            let mut obstacles = Obstacles::new(mesh, k).keep_apart(apart);
+            for l in &pool {
+                obstacles.add_loop(mesh, l);
+            }
+            let search = LoopSearch::new(mesh, &setup.covering, &setup.graph).avoiding(&obstacles);
+            if let Some(lp) = search.minimal_loop(v, s, f64::INFINITY, &mut scratch)
+                && obstacles.admits(mesh, &lp)
+            {
+                pool.push(lp);
+            }
+            if pool.len() == 5 {
+                break;
+            }
+        }
+        assert!(pool.len() >= 2, "{name}: {} loops", pool.len());
+        let mut cache = SearchCache::new(mesh, k);
+        let mut rng = Rng(17 + u64::from(apart));
+        let (mut answered, mut floored, mut searched) = (0, 0, 0);
+        let mut costs: Vec<f64> = vec![1.0];
+        let mut with = vec![false; pool.len()];
+        for step in 0..300 {
+            // Now and then a loop added or removed.
+            if rng.below(4) == 0 {
+                let i = rng.below(pool.len());
+                with[i] = !with[i];
+            }
+            let chosen: Vec<Loop> = (0..pool.len())
+                .filter(|&i| with[i])
+                .map(|i| pool[i].clone())
+                .collect();
+            let mut obstacles = Obstacles::new(mesh, k).keep_apart(apart);
+            for l in &chosen {
+                obstacles.add_loop(mesh, l);
+            }
+            let ids = cache.obstacle_ids(mesh, &chosen);
+            let search = LoopSearch::new(mesh, &setup.covering, &setup.graph).avoiding(&obstacles);
+            // Few starts, so that they repeat.
+            let (v, s) = starts[rng.below(12)];
+            let bound = match rng.below(3) {
+                0 => f64::INFINITY,
+                _ => costs[rng.below(costs.len())] * (0.6 + 0.8 * rng.unit()),
+            };
+            let fresh = search.minimal_loop(v, s, bound, &mut scratch);
+            let at = format!("{name} apart={apart} step {step} ({v}, {s}) bound {bound}");
+            match cache.lookup(&obstacles, &ids, v, s, bound) {
+                Known::Answer(answer) => {
+                    answered += 1;
+                    assert_eq!(answer, fresh, "{at}");
+                }
+                known if known.rules_out(bound) => {
+                    floored += 1;
+                    assert_eq!(fresh, None, "{at}: ruled out by the floor");
+                }
+                _ => {
+                    searched += 1;
+                    let traced = search.minimal_loop_traced(v, s, bound, &mut scratch);
+                    let Traced::Searched(found) = traced else {
+                        assert_eq!(fresh, None, "{at}: refused early");
+                        continue;
+                    };
+                    assert_eq!(found.as_ref().map(|f| &f.0), fresh.as_ref(), "{at}");
+                    let settled = scratch.settled().to_vec();
+                    assert!(settled.contains(&v), "{at}: the start is settled");
+                    let kept = found.as_ref().map(|(lp, c)| (lp, *c));
+                    cache.store(&ids, v, s, bound, kept, &settled);
+                }
+            }
+            if let Some(lp) = &fresh {
+                costs.push(lp.cost);
+            }
+        }
+        eprintln!(
+            "{name} apart={apart}: {answered} answered, {floored} ruled out, {searched} \
+             searched"
+        );
+        assert!(
+            answered > 0,
+            "{name} apart={apart}: the cache answered nothing"
+        );
+    });
 }

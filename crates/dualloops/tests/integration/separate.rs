@@ -411,6 +411,51 @@ fn shared_meshes_separate_into_discs() {
 
 /// The same loops whatever the number of threads (the parallel candidate searches share
 /// a bound, which must not change the choice).
+/// Searches answered from earlier ones (`reuse_searches`, the default) leave the
+/// separation exactly as searching every time: the loops, the counts and the
+/// arrangement, on shapes with loops kept apart and not, and on small shared meshes
+/// (block has feature curves).
+#[test]
+fn reused_searches_change_no_loop() {
+    let mut meshes = vec![
+        ("demo".to_string(), shapes::demo(), true),
+        ("genus2".to_string(), shapes::genus2(2), true),
+        (
+            "box".to_string(),
+            shapes::rounded_box(DVec3::new(1.4, 1.0, 0.7), 0.2, 8),
+            false,
+        ),
+    ];
+    if let Some(dir) = crate::common::meshes_dir() {
+        for name in ["3holes", "block", "rockerarm_5k"] {
+            let mesh = io::load(&dir.join(format!("{name}.obj"))).unwrap().mesh;
+            meshes.push((name.to_string(), mesh, false));
+        }
+    }
+    for (name, mesh, both) in &meshes {
+        let s = setup(mesh);
+        for apart in [true, false].into_iter().take(if *both { 2 } else { 1 }) {
+            let options = SeparationOptions {
+                keep_loops_apart: apart,
+                ..SeparationOptions::default()
+            };
+            let fresh = SeparationOptions {
+                reuse_searches: false,
+                ..options.clone()
+            };
+            let (a, b) = (separate_with(&s, &options), separate_with(&s, &fresh));
+            assert!(!a.loops.is_empty(), "{name}");
+            assert_eq!(a.loops, b.loops, "{name} apart={apart}");
+            assert_eq!(a.stats, b.stats, "{name} apart={apart}");
+            assert_eq!(
+                a.arrangement.intersections(),
+                b.arrangement.intersections(),
+                "{name} apart={apart}"
+            );
+        }
+    }
+}
+
 #[test]
 fn separation_does_not_depend_on_threads() {
     let mesh = shapes::demo();
