@@ -67,6 +67,8 @@ pub struct Obstacles {
     /// Per edge: on a feature curve, so no loop runs along it.
     feature_edge: Vec<bool>,
     has_features: bool,
+    /// Per vertex, whether a dual path ends there (empty until a path is added).
+    path_ends: Vec<bool>,
 }
 
 impl Obstacles {
@@ -90,6 +92,7 @@ impl Obstacles {
             feature_sheets: vec![0; mesh.n_vertices()],
             feature_edge: vec![false; mesh.n_edges()],
             has_features: false,
+            path_ends: Vec::new(),
         }
     }
 
@@ -270,6 +273,20 @@ impl Obstacles {
     /// ends, on the boundary, hold no pass (no front enters the boundary but at an exit).
     pub fn add_path(&mut self, mesh: &TriMesh, path: &BoundaryPath) {
         self.add_curve(mesh, &path.vertices, &path.sheets, false);
+        if self.path_ends.is_empty() {
+            self.path_ends = vec![false; mesh.n_vertices()];
+        }
+        for v in path.ends() {
+            if let Some(x) = self.path_ends.get_mut(v as usize) {
+                *x = true;
+            }
+        }
+    }
+
+    /// Whether a dual path added so far ends at `v` (no other path may end there).
+    #[inline]
+    pub fn is_path_end(&self, v: u32) -> bool {
+        self.path_ends.get(v as usize).copied().unwrap_or(false)
     }
 
     /// Adds the passes of a closed or open curve through its vertices (an open one's

@@ -20,7 +20,9 @@
 //! no exit.
 //!
 //! Paths are obstacles like loops ([`super::Obstacles::add_path`]): no later loop or
-//! path crosses one on M2, and their ends hold no pass.
+//! path crosses one on M2, their ends hold no pass, and no later path ends where one
+//! does (the arrangement could not order two ends at one vertex). Loops on a surface
+//! with boundary keep off it ([`LoopSearch::inside`]).
 //!
 //! The arrangement of loops and paths ([`crate::arrange::Arrangement::with_paths`])
 //! counts the regions' boundary intervals: the pieces of the surface's boundary between
@@ -36,9 +38,6 @@
 //!
 //! # The rest of the extension (not built yet)
 //!
-//! - **Searches.** Loops do not yet keep off the boundary (the arrangement takes them
-//!   there, but the layout needs them inside), and a path may still end where another
-//!   ends, which the arrangement refuses ([`crate::arrange::ArrangeError::SharedEnd`]).
 //! - **Separation.** Indicators between two singularities as now, plus between a
 //!   singularity and the boundary and between two boundary corners (dual paths along
 //!   which a cut is needed); the greedy's candidates are the minimal loops and paths
@@ -55,7 +54,7 @@ use super::search::{Arrival, Goal, path_to, within_rings, without_interior_spike
 use super::{LoopSearch, SearchScratch};
 use crate::covering::Covering;
 use crate::field::CrossField;
-use crate::mesh::TriMesh;
+use crate::mesh::{NONE, TriMesh};
 
 /// Where dual paths may leave the surface: per boundary vertex, its exit sheet.
 #[derive(Debug, Clone)]
@@ -128,6 +127,27 @@ impl BoundaryExits {
         self.boundary.get(v as usize).copied().unwrap_or(false)
     }
 
+    /// Whether the support of graph edge `e` from `v` passes no boundary vertex between
+    /// its ends (supports of edges out of vertices far from the boundary are not walked).
+    pub(super) fn support_inside(
+        &self,
+        search: &LoopSearch<'_>,
+        v: u32,
+        e: u32,
+        support: &mut Vec<u32>,
+    ) -> bool {
+        if !self.near[v as usize] {
+            return true;
+        }
+        support.clear();
+        search.graph().support(e, support);
+        let mesh = search.mesh();
+        support
+            .iter()
+            .skip(1)
+            .all(|&h| !self.boundary[mesh.tail(h) as usize])
+    }
+
     /// The number of boundary vertices with an exit (0 on a closed surface).
     pub fn count(&self) -> usize {
         self.count
@@ -177,7 +197,8 @@ impl BoundaryPath {
 /// A path's goal: an exit of the surface, touching the boundary nowhere else.
 struct Exit<'a> {
     exits: &'a BoundaryExits,
-    mesh: &'a TriMesh,
+    /// A boundary vertex not to end at: where the path's other half ends.
+    avoid: u32,
 }
 
 impl Goal for Exit<'_> {
@@ -187,20 +208,18 @@ impl Goal for Exit<'_> {
         search: &LoopSearch<'_>,
         v: u32,
         e: u32,
-        _: u32,
+        t: u32,
         _: u8,
         support: &mut Vec<u32>,
     ) -> bool {
-        if !self.exits.near[v as usize] {
-            return true;
+        // No path ends where another one does, or where its own other half does (the
+        // arrangement could not order two ends at one vertex).
+        if self.exits.is_boundary(t)
+            && (t == self.avoid || search.obstacles().is_some_and(|o| o.is_path_end(t)))
+        {
+            return false;
         }
-        // Every support vertex but the target must be inside.
-        support.clear();
-        search.graph().support(e, support);
-        support
-            .iter()
-            .skip(1)
-            .all(|&h| !self.exits.boundary[self.mesh.tail(h) as usize])
+        self.exits.support_inside(search, v, e, support)
     }
 
     #[inline]
@@ -218,7 +237,8 @@ impl Goal for Exit<'_> {
 impl LoopSearch<'_> {
     /// The c_α-minimal dual path through lifted vertex (`vertex`, `sheet`) that leaves
     /// the surface at two of `exits`, if there is one cheaper than `bound` (no bound:
-    /// `f64::INFINITY`). The obstacles apply as to loops; the parity constraint
+    /// `f64::INFINITY`). The backward half does not end where the forward one does, nor
+    /// either where a path among the obstacles ends. The obstacles apply as to loops; the parity constraint
     /// ([`LoopSearch::crossing_odd`]) and the return classes do not: with the former
     /// there is no path. `None` for a start on the boundary or at a branch point.
     pub fn minimal_path(
@@ -240,24 +260,22 @@ impl LoopSearch<'_> {
         {
             return None;
         }
-        let goal = Exit {
-            exits,
-            mesh: self.mesh(),
-        };
-        let half = |s: u8, bound: f64, scratch: &mut SearchScratch| {
+        let half = |s: u8, avoid: u32, bound: f64, scratch: &mut SearchScratch| {
             scratch.prepare(4 * n);
             let start = 4 * vertex + u32::from(s);
+            let goal = Exit { exits, avoid };
             let (edge, from, _) = self.front(start, &goal, bound, false, scratch)?;
             let mut edges = path_to(start, from, scratch);
             edges.push(edge);
             Some(edges)
         };
-        let forward = half(sheet, bound, scratch)?;
+        let forward = half(sheet, NONE, bound, scratch)?;
+        let end = forward.last().map_or(NONE, |&e| self.graph().target(e));
         let forward_cost: f64 = forward
             .iter()
             .map(|&e| f64::from(self.graph().weight(e)))
             .sum();
-        let backward = half((sheet + 2) % 4, bound - forward_cost, scratch)?;
+        let backward = half((sheet + 2) % 4, end, bound - forward_cost, scratch)?;
         Some(self.embed_path(vertex, sheet, forward, backward, &mut scratch.support))
     }
 

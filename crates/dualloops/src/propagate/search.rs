@@ -11,7 +11,7 @@ use radix_heap::RadixHeapMap;
 use rayon::prelude::*;
 
 use super::uncross::resolve_self_crossings;
-use super::{Obstacles, PassFlags, PropagationGraph};
+use super::{BoundaryExits, Obstacles, PassFlags, PropagationGraph};
 use crate::covering::Covering;
 use crate::mesh::{NONE, TriMesh};
 
@@ -226,6 +226,7 @@ pub struct LoopSearch<'a> {
     obstacles: Option<&'a Obstacles>,
     odd: Option<&'a OddCrossing>,
     classes: Option<&'a ReturnClasses>,
+    inside: Option<&'a BoundaryExits>,
 }
 
 impl<'a> LoopSearch<'a> {
@@ -238,6 +239,17 @@ impl<'a> LoopSearch<'a> {
             obstacles: None,
             odd: None,
             classes: None,
+            inside: None,
+        }
+    }
+
+    /// The same search, for loops that keep off the boundary of a surface with one
+    /// (`exits`: its [`BoundaryExits`]): no boundary vertex on them, none on the support
+    /// of a graph edge they take. A start on the boundary has no loop.
+    pub fn inside(self, exits: &'a BoundaryExits) -> Self {
+        LoopSearch {
+            inside: Some(exits),
+            ..self
         }
     }
 
@@ -264,6 +276,11 @@ impl<'a> LoopSearch<'a> {
     /// Whether the obstacles refuse a start at (`v`, `s`) ([`Obstacles::refuses_start`]).
     pub(super) fn refuses_start(&self, v: u32, s: u8) -> bool {
         self.obstacles.is_some_and(|o| o.refuses_start(v, s))
+    }
+
+    /// The obstacles, if the search avoids some.
+    pub(super) fn obstacles(&self) -> Option<&'a Obstacles> {
+        self.obstacles
     }
 
     /// The same search, constrained never to cross the loops of `obstacles` on M2.
@@ -437,7 +454,7 @@ impl<'a> LoopSearch<'a> {
         }
         // A start on an existing loop of the same M2 sheet could leave it to one side
         // and come back from the other unnoticed: such starts are not searched.
-        if self.refuses_start(vertex, sheet) {
+        if self.refuses_start(vertex, sheet) || self.inside.is_some_and(|x| x.is_boundary(vertex)) {
             return Traced::Early;
         }
         let start = 4 * vertex + u32::from(sheet);
@@ -457,7 +474,11 @@ impl<'a> LoopSearch<'a> {
         } else {
             start
         };
-        let closing = Return { goal, class };
+        let closing = Return {
+            goal,
+            class,
+            inside: self.inside,
+        };
         let Some((best_edge, best_from, best)) = self.front(start, &closing, bound, trace, scratch)
         else {
             return Traced::Searched(None);
@@ -681,26 +702,31 @@ pub(super) enum Arrival {
     Passes,
 }
 
-/// A loop's goal: back at its start node, through nodes of its return class only.
+/// A loop's goal: back at its start node, through nodes of its return class only, and
+/// off the boundary if asked ([`LoopSearch::inside`]).
 struct Return<'a> {
     goal: u32,
     class: Option<(&'a ReturnClasses, u32)>,
+    inside: Option<&'a BoundaryExits>,
 }
 
 impl Goal for Return<'_> {
     #[inline]
     fn may_lead(
         &self,
-        _: &LoopSearch<'_>,
-        _: u32,
-        _: u32,
+        search: &LoopSearch<'_>,
+        v: u32,
+        e: u32,
         t: u32,
         ts: u8,
-        _: &mut Vec<u32>,
+        support: &mut Vec<u32>,
     ) -> bool {
         // A node outside the start's class cannot lead back to it.
         self.class
             .is_none_or(|(c, k)| c.component.get((4 * t + u32::from(ts)) as usize) == Some(&k))
+            && self
+                .inside
+                .is_none_or(|x| !x.is_boundary(t) && x.support_inside(search, v, e, support))
     }
     #[inline]
     fn arrives(&self, m: u32, _: u32, _: u8) -> Arrival {

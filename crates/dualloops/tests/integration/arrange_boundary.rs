@@ -257,12 +257,12 @@ fn an_annulus_needs_a_radial_path_and_a_loop_around() {
 /// are the ones the independent checker counts.
 #[test]
 fn minimal_paths_on_open_shapes_satisfy_the_invariants() {
-    // The holed torus's paths mostly end at the same few vertices of its small hole.
     for (name, mesh, least) in [
         ("plate", shapes::square_plate(1.0, 12), 3),
         ("hemisphere", shapes::hemisphere(1.0, 40), 3),
         ("annulus", shapes::annulus(1.0, 2.0, 32), 3),
         ("open cylinder", shapes::open_cylinder(0.5, 1.5, 24), 3),
+        // Its small hole has room for few paths that keep off each other on M2.
         ("holed torus", shapes::holed_torus(1.0, 0.45, 20), 2),
     ] {
         let setup: Setup = setup(&mesh);
@@ -279,11 +279,12 @@ fn minimal_paths_on_open_shapes_satisfy_the_invariants() {
                 let Some(p) = search.minimal_path(v, s, &exits, f64::INFINITY, &mut scratch) else {
                     continue;
                 };
+                // The search keeps path ends apart: each end is new.
                 let [a, b] = p.ends();
-                if used.contains(&a) || used.contains(&b) || a == b {
-                    continue; // shared ends are not built yet
-                }
-                used.extend([a, b]);
+                assert!(
+                    a != b && used.insert(a) && used.insert(b),
+                    "{name}: a shared end"
+                );
                 obstacles.add_path(mesh, &p);
                 paths.push(p);
             }

@@ -236,8 +236,9 @@ fn a_closed_surface_has_no_paths() {
 
 /// The cheapest way out of the surface from every lifted vertex, by Bellman–Ford on
 /// the lifted graph with the front's rules: no boundary vertex entered but on its exit
-/// sheet, no support through a boundary vertex, nothing continued from an exit.
-fn brute_force_exit_costs(setup: &Setup, exits: &BoundaryExits) -> Vec<f64> {
+/// sheet, no support through a boundary vertex, nothing continued from an exit, and
+/// no way out at vertex `avoid`.
+fn brute_force_exit_costs(setup: &Setup, exits: &BoundaryExits, avoid: Option<u32>) -> Vec<f64> {
     let mesh = setup.field.mesh();
     let graph = &setup.graph;
     let n = 4 * mesh.n_vertices();
@@ -262,7 +263,7 @@ fn brute_force_exit_costs(setup: &Setup, exits: &BoundaryExits) -> Vec<f64> {
                 }
                 let t = graph.target(e);
                 let ts = (s + graph.transition(e)) % 4;
-                if mesh.is_boundary_vertex(t) && !exits.is_exit(t, ts) {
+                if mesh.is_boundary_vertex(t) && (!exits.is_exit(t, ts) || Some(t) == avoid) {
                     continue;
                 }
                 edges.push((4 * v + u32::from(s), 4 * t + u32::from(ts), e));
@@ -292,8 +293,9 @@ fn brute_force_exit_costs(setup: &Setup, exits: &BoundaryExits) -> Vec<f64> {
 }
 
 /// Against brute force on small open shapes: the minimal path's cost is the cheapest
-/// way out in direction s plus the cheapest in direction s + 2, at every start tried,
-/// and a path is found exactly where both exist. (The front sums weights in `f32`.)
+/// way out in direction s plus the cheapest in direction s + 2 that does not leave
+/// where the first half does, at every start tried, and a path is found exactly where
+/// both exist. (The front sums weights in `f32`.)
 #[test]
 fn minimal_paths_cost_what_brute_force_says() {
     let shapes = [
@@ -306,7 +308,8 @@ fn minimal_paths_cost_what_brute_force_says() {
         let setup = setup(&mesh);
         let mesh = setup.field.mesh();
         let exits = exits_of(&setup);
-        let out = brute_force_exit_costs(&setup, &exits);
+        let out = brute_force_exit_costs(&setup, &exits, None);
+        let mut avoiding: std::collections::HashMap<u32, Vec<f64>> = Default::default();
         let search = LoopSearch::new(mesh, &setup.covering, &setup.graph);
         let mut scratch = SearchScratch::default();
         let mut found = 0;
@@ -315,21 +318,41 @@ fn minimal_paths_cost_what_brute_force_says() {
                 continue;
             }
             for s in 0..4u8 {
-                let expected = out[(4 * v + u32::from(s)) as usize]
-                    + out[(4 * v + u32::from((s + 2) % 4)) as usize];
+                let forward = out[(4 * v + u32::from(s)) as usize];
                 let path = search.minimal_path(v, s, &exits, f64::INFINITY, &mut scratch);
-                match path {
-                    None => assert!(expected.is_infinite(), "{name}: ({v}, {s}) {expected}"),
-                    Some(p) => {
-                        check_path(name, &setup, &exits, &p);
-                        assert!(
-                            (p.cost - expected).abs() < 1e-4 * expected,
-                            "{name}: ({v}, {s}) costs {} against {expected}",
-                            p.cost
-                        );
-                        found += 1;
-                    }
-                }
+                let Some(p) = path else {
+                    // No way out forwards, or none backwards but at one boundary vertex
+                    // (where the forward half then leaves).
+                    let back = (4 * v + u32::from((s + 2) % 4)) as usize;
+                    let mut only_one = || {
+                        (0..mesh.n_vertices() as u32)
+                            .filter(|&x| (0..4).any(|t| exits.is_exit(x, t)))
+                            .any(|x| {
+                                avoiding.entry(x).or_insert_with(|| {
+                                    brute_force_exit_costs(&setup, &exits, Some(x))
+                                })[back]
+                                    .is_infinite()
+                            })
+                    };
+                    assert!(
+                        forward.is_infinite() || out[back].is_infinite() || only_one(),
+                        "{name}: ({v}, {s}) has no path"
+                    );
+                    continue;
+                };
+                check_path(name, &setup, &exits, &p);
+                let end = p.ends()[1];
+                let back = avoiding
+                    .entry(end)
+                    .or_insert_with(|| brute_force_exit_costs(&setup, &exits, Some(end)));
+                let expected = forward + back[(4 * v + u32::from((s + 2) % 4)) as usize];
+                assert!(
+                    (p.cost - expected).abs() < 1e-4 * expected,
+                    "{name}: ({v}, {s}) costs {} against {expected}",
+                    p.cost
+                );
+                assert_ne!(p.ends()[0], end, "{name}: both ends at one vertex");
+                found += 1;
             }
         }
         assert!(
@@ -412,4 +435,54 @@ fn paths_do_not_cross_an_obstacle_path_on_m2() {
             "{name}: a start on the obstacle"
         );
     }
+}
+
+/// Loops kept inside ([`LoopSearch::inside`]) touch no boundary vertex; on an annulus,
+/// where the loops around next to the inner circle would rather run along it (it is
+/// shorter), some do without it, and every start still has a loop around inside.
+#[test]
+fn loops_kept_inside_touch_no_boundary() {
+    let mesh = shapes::annulus(1.0, 2.0, 40);
+    let setup = setup(&mesh);
+    let mesh = setup.field.mesh();
+    let exits = exits_of(&setup);
+    let free = LoopSearch::new(mesh, &setup.covering, &setup.graph);
+    let inside = free.inside(&exits);
+    let mut scratch = SearchScratch::default();
+    let touches =
+        |lp: &dualloops::propagate::Loop| lp.vertices.iter().any(|&v| mesh.is_boundary_vertex(v));
+    let (mut touched_free, mut found) = (0, 0);
+    for v in (0..mesh.n_vertices() as u32).filter(|&v| !mesh.is_boundary_vertex(v)) {
+        let p = mesh.position(v);
+        for s in 0..4 {
+            if sheet_direction(&setup, v, s).dot(p.normalize()).abs() > 0.5 {
+                continue; // a radial sheet: no loop
+            }
+            if let Some(lp) = free.minimal_loop(v, s, f64::INFINITY, &mut scratch) {
+                touched_free += usize::from(touches(&lp));
+            }
+            let lp = inside
+                .minimal_loop(v, s, f64::INFINITY, &mut scratch)
+                .expect("a loop around inside");
+            assert!(
+                !touches(&lp),
+                "({v}, {s}): a loop kept inside on the boundary"
+            );
+            found += 1;
+        }
+    }
+    assert!(found > 20);
+    assert!(
+        touched_free > 0,
+        "no loop runs along the boundary even when free"
+    );
+    // A start on the boundary has none.
+    let rim = (0..mesh.n_vertices() as u32)
+        .find(|&v| mesh.is_boundary_vertex(v))
+        .expect("a boundary");
+    assert!((0..4).all(|s| {
+        inside
+            .minimal_loop(rim, s, f64::INFINITY, &mut scratch)
+            .is_none()
+    }));
 }
