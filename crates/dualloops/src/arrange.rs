@@ -853,9 +853,8 @@ struct Builder<'a> {
     n_closed: usize,
     strands: Vec<Vec<Strand>>,
     ring_rank: Vec<u32>,
-    /// Per vertex, the path end there (at most one): the path's strand at it, and
-    /// whether it is the path's start.
-    ends: HashMap<u32, (Strand, bool)>,
+    /// Per vertex, the path end there (at most one): the path's strand at it.
+    ends: HashMap<u32, Strand>,
 }
 
 /// What a backward walk along a path finds beyond its end: the outside of the surface.
@@ -893,7 +892,7 @@ impl<'a> Builder<'a> {
                         loop_id: l as u32,
                         seg,
                     };
-                    if ends.insert(v, (strand, at_start)).is_some() {
+                    if ends.insert(v, strand).is_some() {
                         return Err(ArrangeError::SharedEnd { vertex: v });
                     }
                 }
@@ -1060,7 +1059,7 @@ impl<'a> Builder<'a> {
             // vertex and the side towards the next.
             push_edge(rim, mesh.prev(h));
             rim.push(Rim::Outside(0));
-            if let Some(&(strand, _)) = self.ends.get(&v) {
+            if let Some(&strand) = self.ends.get(&v) {
                 rim.push(Rim::Exit(strand));
                 rim.push(Rim::Outside(1));
             }

@@ -20,7 +20,7 @@
 //! # Ok::<(), dualloops::proxy::ProxyError>(())
 //! ```
 
-use std::collections::{BTreeMap, VecDeque};
+use std::collections::{BTreeMap, HashMap, VecDeque};
 
 use rayon::prelude::*;
 use thiserror::Error;
@@ -33,6 +33,7 @@ use crate::mesh::remesh::{
 };
 use crate::primal::NO_PATCH;
 use crate::quadmesh::QuadMesh;
+use crate::union_find::UnionFind;
 
 /// [`ProxyChoice::Auto`] remeshes inputs of more triangles than this.
 pub const PROXY_ABOVE_FACES: usize = 60_000;
@@ -147,29 +148,29 @@ pub fn patch_of_input_face(
 /// have (the smallest on a tie). Triangles in no patch stay so.
 fn keep_largest_pieces(mesh: &TriMesh, patch: &mut [u32]) {
     let n = mesh.n_faces();
-    // The edge-connected pieces of equal labels, their sizes and labels.
-    let mut piece = vec![u32::MAX; n];
-    let (mut sizes, mut labels) = (Vec::new(), Vec::new());
-    for start in 0..n {
-        if piece[start] != u32::MAX {
-            continue;
-        }
-        let id = sizes.len() as u32;
-        piece[start] = id;
-        let mut stack = vec![start as u32];
-        let mut size = 0usize;
-        while let Some(f) = stack.pop() {
-            size += 1;
-            for g in mesh.face_neighbours(f) {
-                if piece[g as usize] == u32::MAX && patch[g as usize] == patch[start] {
-                    piece[g as usize] = id;
-                    stack.push(g);
-                }
+    // The edge-connected pieces of equal labels, numbered by their first triangle, with
+    // their sizes and labels.
+    let mut dsu = UnionFind::new(n);
+    for f in 0..n as u32 {
+        for g in mesh.face_neighbours(f) {
+            if patch[g as usize] == patch[f as usize] {
+                dsu.union(f, g);
             }
         }
-        sizes.push(size);
-        labels.push(patch[start]);
     }
+    let mut id_of_root: HashMap<u32, u32> = HashMap::new();
+    let (mut sizes, mut labels) = (Vec::new(), Vec::new());
+    let piece: Vec<u32> = (0..n as u32)
+        .map(|f| {
+            let id = *id_of_root.entry(dsu.find(f)).or_insert_with(|| {
+                sizes.push(0usize);
+                labels.push(patch[f as usize]);
+                sizes.len() as u32 - 1
+            });
+            sizes[id as usize] += 1;
+            id
+        })
+        .collect();
     let mut largest: BTreeMap<u32, u32> = BTreeMap::new();
     for (id, (&size, &label)) in sizes.iter().zip(&labels).enumerate() {
         let best = largest.entry(label).or_insert(id as u32);

@@ -66,7 +66,6 @@ pub struct BoundaryExits {
     /// Per vertex: within the graph radius of the boundary, so that the support of an
     /// edge from it may pass a boundary vertex.
     near: Vec<bool>,
-    count: usize,
 }
 
 impl BoundaryExits {
@@ -99,7 +98,6 @@ impl BoundaryExits {
                 }
             }
         }
-        let count = exits.iter().filter(|&&x| x != 0).count();
         let near = within_rings(
             mesh,
             (0..n as u32).filter(|&v| boundary[v as usize]),
@@ -109,7 +107,6 @@ impl BoundaryExits {
             exits,
             boundary,
             near,
-            count,
         }
     }
 
@@ -150,7 +147,7 @@ impl BoundaryExits {
 
     /// The number of boundary vertices with an exit (0 on a closed surface).
     pub fn count(&self) -> usize {
-        self.count
+        self.exits.iter().filter(|&&x| x != 0).count()
     }
 }
 

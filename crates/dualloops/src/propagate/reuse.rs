@@ -213,8 +213,10 @@ impl SearchCache {
                 return None;
             }
             let near = &self.near;
-            let changed = symmetric_difference(&entry.obstacles, obstacles);
-            let touched = changed.iter().any(|&id| {
+            let mut added = obstacles
+                .iter()
+                .filter(|id| entry.obstacles.binary_search(id).is_err());
+            let touched = added.any(|&id| {
                 let set = &near[id as usize];
                 entry
                     .settled
@@ -240,7 +242,7 @@ impl SearchCache {
         sheet: u8,
         bound: f64,
         found: Option<(&Loop, f32)>,
-        settled: &[u32],
+        settled: Vec<u32>,
     ) {
         let outcome = match found {
             Some((lp, cost)) => Outcome::Found(lp.clone(), cost),
@@ -265,41 +267,9 @@ impl SearchCache {
             Entry {
                 obstacles: obstacles.to_vec(),
                 outcome,
-                settled: settled.into(),
+                settled: settled.into_boxed_slice(),
             },
         );
         self.kept -= old.map_or(0, |e| e.settled.len());
     }
-}
-
-/// The elements in exactly one of two sorted lists.
-fn symmetric_difference(a: &[u32], b: &[u32]) -> Vec<u32> {
-    let (mut i, mut j) = (0, 0);
-    let mut out = Vec::new();
-    while i < a.len() || j < b.len() {
-        match (a.get(i), b.get(j)) {
-            (Some(x), Some(y)) if x == y => {
-                i += 1;
-                j += 1;
-            }
-            (Some(x), Some(y)) if x < y => {
-                out.push(*x);
-                i += 1;
-            }
-            (Some(_), Some(y)) => {
-                out.push(*y);
-                j += 1;
-            }
-            (Some(x), None) => {
-                out.push(*x);
-                i += 1;
-            }
-            (None, Some(y)) => {
-                out.push(*y);
-                j += 1;
-            }
-            (None, None) => break,
-        }
-    }
-    out
 }

@@ -804,7 +804,7 @@ impl<'a> Greedy<'a> {
                 let (v, s) = starts[k];
                 let kept = result.as_ref().map(|(lp, cost)| (lp, *cost));
                 c.borrow_mut()
-                    .store(&self.obstacle_ids, v, s, b, kept, &settled);
+                    .store(&self.obstacle_ids, v, s, b, kept, settled);
             }
             if let Some((lp, _)) = result
                 && fits(&lp)

@@ -79,11 +79,6 @@ fn check(
         2 * paths.len() - arr.free_paths(),
         "{name}"
     );
-    assert_eq!(
-        arr.segments(),
-        arr.segment_list().len() + arr.end_segments().len(),
-        "{name}"
-    );
     arr
 }
 

@@ -531,7 +531,7 @@ fn kept_searches_answer_as_new_ones() {
                     let settled = scratch.settled().to_vec();
                     assert!(settled.contains(&v), "{at}: the start is settled");
                     let kept = found.as_ref().map(|(lp, c)| (lp, *c));
-                    cache.store(&ids, v, s, bound, kept, &settled);
+                    cache.store(&ids, v, s, bound, kept, settled);
                 }
             }
             if let Some(lp) = &fresh {
