@@ -171,11 +171,25 @@ impl Obstacles {
     /// vertex it refuses, no feature edge run along, and every transversal loop it meets
     /// crossed, not touched.
     pub fn admits(&self, mesh: &TriMesh, lp: &Loop) -> bool {
-        let n = lp.vertices.len();
+        self.admits_curve(mesh, &lp.vertices, &lp.sheets, true)
+    }
+
+    /// Whether dual path `path` keeps apart from the curves added so far, as
+    /// [`Obstacles::admits`] for a loop; its ends, on the boundary, hold no pass.
+    pub fn admits_path(&self, mesh: &TriMesh, path: &BoundaryPath) -> bool {
+        self.admits_curve(mesh, &path.vertices, &path.sheets, false)
+    }
+
+    /// [`Obstacles::admits`] for a closed or open curve.
+    fn admits_curve(&self, mesh: &TriMesh, vertices: &[u32], sheets: &[u8], closed: bool) -> bool {
+        let n = vertices.len();
+        let steps = if closed { n } else { n.saturating_sub(1) };
+        // An open curve's ends are on the boundary, where no pass is.
+        let passes = if closed { 0..n } else { 1..n.saturating_sub(1) };
         if self.has_features {
-            let on_feature = (0..n).any(|i| {
-                let (v, w) = (lp.vertices[i], lp.vertices[(i + 1) % n]);
-                self.feature_refuses(v, lp.sheets[i])
+            let on_feature = (0..steps).any(|i| {
+                let (v, w) = (vertices[i], vertices[(i + 1) % n]);
+                (passes.contains(&i) && self.feature_refuses(v, sheets[i]))
                     || mesh
                         .halfedge_between(v, w)
                         .is_some_and(|h| self.feature_edge[mesh.edge(h) as usize])
@@ -187,8 +201,8 @@ impl Obstacles {
         if !self.apart {
             return true;
         }
-        (0..n).all(|i| {
-            let (v, s) = (lp.vertices[i], lp.sheets[i]);
+        passes.into_iter().all(|i| {
+            let (v, s) = (vertices[i], sheets[i]);
             if self.refuses(v, s) {
                 return false;
             }
@@ -196,7 +210,7 @@ impl Obstacles {
                 mesh.halfedge_between(v, w)
                     .map(|h| self.ring_rank[h as usize])
             };
-            let (prev, next) = (lp.vertices[(i + n - 1) % n], lp.vertices[(i + 1) % n]);
+            let (prev, next) = (vertices[(i + n - 1) % n], vertices[(i + 1) % n]);
             self.passes[v as usize]
                 .iter()
                 .all(|p| match (rank(prev), rank(next)) {
@@ -216,33 +230,54 @@ impl Obstacles {
     /// arrangement into lobes joined at a vertex, which no disc test on χ can see and no
     /// embedding can lay out.
     pub fn admits_itself(&self, mesh: &TriMesh, lp: &Loop) -> bool {
+        self.admits_curve_itself(mesh, &lp.vertices, &lp.sheets, true)
+    }
+
+    /// [`Obstacles::admits_itself`] for a dual path (its interior vertices; its two
+    /// ends are distinct boundary vertices, which nothing else of it visits).
+    pub fn admits_path_itself(&self, mesh: &TriMesh, path: &BoundaryPath) -> bool {
+        self.admits_curve_itself(mesh, &path.vertices, &path.sheets, false)
+    }
+
+    /// [`Obstacles::admits_itself`] for a closed or open curve.
+    fn admits_curve_itself(
+        &self,
+        mesh: &TriMesh,
+        vertices: &[u32],
+        sheets: &[u8],
+        closed: bool,
+    ) -> bool {
         if !self.apart {
             return true;
         }
-        let n = lp.vertices.len();
-        let mut order: Vec<usize> = (0..n).collect();
-        order.sort_unstable_by_key(|&i| (lp.vertices[i], i));
+        let n = vertices.len();
+        let mut order: Vec<usize> = if closed {
+            (0..n).collect()
+        } else {
+            (1..n.saturating_sub(1)).collect()
+        };
+        order.sort_unstable_by_key(|&i| (vertices[i], i));
         let rank = |v: u32, w: u32| {
             mesh.halfedge_between(v, w)
                 .map(|h| self.ring_rank[h as usize])
         };
         order
-            .chunk_by(|&a, &b| lp.vertices[a] == lp.vertices[b])
+            .chunk_by(|&a, &b| vertices[a] == vertices[b])
             .all(|passes| match *passes {
                 [_] => true,
                 [i, j] => {
-                    let v = lp.vertices[i];
-                    let (pj, nj) = (lp.vertices[(j + n - 1) % n], lp.vertices[(j + 1) % n]);
-                    let Some(pass) = self.pass_at(mesh, &lp.vertices, &lp.sheets, i, 0) else {
+                    let v = vertices[i];
+                    let (pj, nj) = (vertices[(j + n - 1) % n], vertices[(j + 1) % n]);
+                    let Some(pass) = self.pass_at(mesh, vertices, sheets, i, 0) else {
                         return false;
                     };
                     let shares = [pass.prev, pass.next].iter().any(|&w| w == pj || w == nj);
                     let (Some(a), Some(b)) = (rank(v, pj), rank(v, nj)) else {
                         return false;
                     };
-                    pass.m2 != lp.sheets[j] % 2
+                    pass.m2 != sheets[j] % 2
                         && !shares
-                        && self.crosses_along_field(&pass, a, b, lp.sheets[j])
+                        && self.crosses_along_field(&pass, a, b, sheets[j])
                 }
                 _ => false,
             })

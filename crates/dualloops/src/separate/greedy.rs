@@ -30,8 +30,8 @@ use crate::crossing::{PathRef, count_crossings, count_self_crossings};
 use crate::field::CrossField;
 use crate::mesh::{NONE, TriMesh};
 use crate::propagate::{
-    Known, Loop, LoopSearch, Obstacles, OddCrossing, PropagationGraph, ReturnClasses, SearchCache,
-    SearchScratch, Traced,
+    BoundaryExits, BoundaryPath, Known, Loop, LoopSearch, Obstacles, OddCrossing, PropagationGraph,
+    ReturnClasses, SearchCache, SearchScratch, Traced,
 };
 use crate::shortest_path::{ShortestPaths, Ties};
 use crate::union_find::UnionFind;
@@ -130,19 +130,121 @@ pub struct SeparationStats {
     pub refined: usize,
 }
 
-/// The greedy's result: the dual loops and their arrangement.
+/// The greedy's result: the dual loops (and paths) and their arrangement.
 #[derive(Debug, Clone)]
 pub struct Separation {
     /// The loops, in the order they were added.
     pub loops: Vec<Loop>,
+    /// On a surface with boundary, the dual paths from boundary to boundary, in the
+    /// order they were added (numbered after the loops in the arrangement). Empty on a
+    /// closed surface.
+    pub paths: Vec<BoundaryPath>,
     /// Their arrangement (the last post-validation flood fill).
     pub arrangement: Arrangement,
     /// Counts.
     pub stats: SeparationStats,
 }
 
+/// A curve of the dual structure: a loop, or on a surface with boundary a dual path.
+#[derive(Debug, Clone)]
+enum Curve {
+    Loop(Loop),
+    Path(BoundaryPath),
+}
+
+impl Curve {
+    fn cost(&self) -> f64 {
+        match self {
+            Curve::Loop(l) => l.cost,
+            Curve::Path(p) => p.cost,
+        }
+    }
+
+    fn view(&self) -> CurveRef<'_> {
+        match self {
+            Curve::Loop(l) => CurveRef::of_loop(l),
+            Curve::Path(p) => CurveRef::of_path(p),
+        }
+    }
+
+    fn cut(&self, mesh: &TriMesh, covering: &Covering) -> LoopCut {
+        match self {
+            Curve::Loop(l) => LoopCut::new(mesh, covering, l),
+            Curve::Path(p) => LoopCut::of_path(mesh, covering, p),
+        }
+    }
+}
+
+/// The dual curves of an arrangement: the loops, then the paths (numbered after the
+/// loops, as the arrangement numbers them).
+#[derive(Debug, Clone, Default)]
+struct Curves {
+    loops: Vec<Loop>,
+    paths: Vec<BoundaryPath>,
+}
+
+impl Curves {
+    fn len(&self) -> usize {
+        self.loops.len() + self.paths.len()
+    }
+
+    fn push(&mut self, c: Curve) {
+        match c {
+            Curve::Loop(l) => self.loops.push(l),
+            Curve::Path(p) => self.paths.push(p),
+        }
+    }
+
+    /// All but the `i`-th.
+    fn without(&self, i: usize) -> Curves {
+        let mut rest = self.clone();
+        rest.remove(i);
+        rest
+    }
+
+    fn remove(&mut self, i: usize) {
+        match i.checked_sub(self.loops.len()) {
+            None => {
+                self.loops.remove(i);
+            }
+            Some(j) => {
+                self.paths.remove(j);
+            }
+        }
+    }
+
+    fn vertices(&self, i: usize) -> &[u32] {
+        match i.checked_sub(self.loops.len()) {
+            None => &self.loops[i].vertices,
+            Some(j) => &self.paths[j].vertices,
+        }
+    }
+
+    fn view(&self, i: usize) -> CurveRef<'_> {
+        match i.checked_sub(self.loops.len()) {
+            None => CurveRef::of_loop(&self.loops[i]),
+            Some(j) => CurveRef::of_path(&self.paths[j]),
+        }
+    }
+
+    fn cost(&self, i: usize) -> f64 {
+        match i.checked_sub(self.loops.len()) {
+            None => self.loops[i].cost,
+            Some(j) => self.paths[j].cost,
+        }
+    }
+
+    fn arrangement(
+        &self,
+        mesh: &TriMesh,
+        singularities: &[crate::field::Singularity],
+    ) -> Result<Arrangement, ArrangeError> {
+        Arrangement::with_paths(mesh, singularities, &self.loops, &self.paths)
+    }
+}
+
 struct Candidate {
-    lp: Loop,
+    curve: Curve,
     /// The uncut SIs it cuts.
     cuts: Vec<u32>,
 }
@@ -154,6 +256,7 @@ struct Ground<'a> {
     covering: &'a Covering,
     graph: &'a PropagationGraph,
     cache: Option<&'a RefCell<SearchCache>>,
+    exits: Option<&'a BoundaryExits>,
 }
 
 struct Greedy<'a> {
@@ -169,7 +272,9 @@ struct Greedy<'a> {
     obstacle_ids: Vec<u32>,
     /// Searches kept for reuse, shared by the greedy and its swap trials.
     cache: Option<&'a RefCell<SearchCache>>,
-    loops: Vec<Loop>,
+    /// On a surface with boundary, where dual paths leave it (loops then keep inside).
+    exits: Option<&'a BoundaryExits>,
+    curves: Curves,
     candidates: Vec<Candidate>,
     stats: SeparationStats,
     start_stride: usize,
@@ -196,13 +301,24 @@ pub fn separate(
     options: &SeparationOptions,
 ) -> Result<Separation, SeparateError> {
     let mesh = field.mesh();
+    let exits =
+        (!field.boundary().is_empty()).then(|| BoundaryExits::new(field, covering, graph.k_ring()));
     let cache = RefCell::new(SearchCache::new(mesh, graph.k_ring()));
-    let cache = options.reuse_searches.then_some(&cache);
-    let mut greedy = Greedy::new(field, covering, graph, options, cache);
+    // The cache keeps loop searches; paths and loops kept inside are not in it.
+    let cache = (options.reuse_searches && exits.is_none()).then_some(&cache);
+    let ground = Ground {
+        field,
+        covering,
+        graph,
+        cache,
+        exits: exits.as_ref(),
+    };
+    let mut greedy = Greedy::new(ground, options);
     greedy.run(options)?;
-    let mut arrangement = Arrangement::new(mesh, field.singularities(), &greedy.loops)?;
+    let sings = field.singularities();
+    let mut arrangement = greedy.curves.arrangement(mesh, sings)?;
     for _ in 0..options.max_rounds {
-        if greedy.loops.len() >= options.max_loops {
+        if greedy.curves.len() >= options.max_loops {
             break;
         }
         let added = greedy.post_validation_indicators(&arrangement);
@@ -210,46 +326,28 @@ pub fn separate(
             break;
         }
         greedy.stats.rounds += 1;
-        let before = greedy.loops.len();
+        let before = greedy.curves.len();
         greedy.run(options)?;
-        if greedy.loops.len() == before {
+        if greedy.curves.len() == before {
             break;
         }
-        arrangement = Arrangement::new(mesh, field.singularities(), &greedy.loops)?;
+        arrangement = greedy.curves.arrangement(mesh, sings)?;
     }
     greedy.stats.hopeless = greedy.hopeless.iter().filter(|&&h| h).count();
     if options.prune {
-        greedy.stats.pruned = prune(
-            mesh,
-            field.singularities(),
-            &mut greedy.loops,
-            &mut arrangement,
-            &options.watch,
-        )?;
+        greedy.stats.pruned = prune(field, &mut greedy.curves, &mut arrangement, &options.watch)?;
     }
-    let mut loops = std::mem::take(&mut greedy.loops);
+    let mut curves = std::mem::take(&mut greedy.curves);
     if options.swap_trials > 0 {
         let sis = greedy.sis.clone();
-        let ground = Ground {
-            field,
-            covering,
-            graph,
-            cache,
-        };
-        greedy.stats.swapped = swap(ground, options, &sis, &mut loops, &mut arrangement)?;
+        greedy.stats.swapped = swap(ground, options, &sis, &mut curves, &mut arrangement)?;
     }
     if arrangement.intersections() < options.min_intersections {
-        greedy.stats.refined = refine(
-            field,
-            covering,
-            graph,
-            options,
-            &mut loops,
-            &mut arrangement,
-        )?;
+        greedy.stats.refined = refine(ground, options, &mut curves, &mut arrangement)?;
     }
     Ok(Separation {
-        loops,
+        loops: curves.loops,
+        paths: curves.paths,
         arrangement,
         stats: greedy.stats,
     })
@@ -295,7 +393,14 @@ pub fn extra_candidates(
     max_indicators: usize,
 ) -> Vec<ExtraCandidate> {
     let mesh = field.mesh();
-    let mut greedy = Greedy::new(field, covering, graph, options, None);
+    let ground = Ground {
+        field,
+        covering,
+        graph,
+        cache: None,
+        exits: None,
+    };
+    let mut greedy = Greedy::new(ground, options);
     let sis = &greedy.sis;
     let cuts: Vec<LoopCut> = loops
         .iter()
@@ -332,15 +437,15 @@ pub fn extra_candidates(
         let starts = greedy.starts_along(&path);
         let accept = |lp: &Loop| {
             m2_lifts_cut(LoopCut::new(mesh, covering, lp).crossings(&path))[lift]
-                && loops.iter().all(|l| compatible(mesh, lp, l))
+                && loops
+                    .iter()
+                    .all(|l| compatible(mesh, CurveRef::of_loop(lp), CurveRef::of_loop(l)))
         };
-        let (lp, _) = greedy.cheapest_cut(
-            greedy.search(),
-            false,
-            &accept,
-            &starts,
-            options.start_stride,
-        );
+        let search = greedy.search();
+        let run = |which: &[usize], bound: f64| {
+            greedy.search_starts(search, false, &accept, &starts, which, bound)
+        };
+        let (lp, _) = cheapest_cut(&run, starts.len(), options.start_stride, greedy.max_cost);
         let Some(lp) = lp else { continue };
         // The same loop found from another SI (its vertex set, whatever its start).
         let mut key = lp.vertices.clone();
@@ -366,7 +471,11 @@ pub fn may_join(
     options: &SeparationOptions,
 ) -> bool {
     let mesh = field.mesh();
-    if !admissible(mesh, lp) || !loops.iter().all(|l| compatible(mesh, lp, l)) {
+    if !admissible(mesh, CurveRef::of_loop(lp))
+        || !loops
+            .iter()
+            .all(|l| compatible(mesh, CurveRef::of_loop(lp), CurveRef::of_loop(l)))
+    {
         return false;
     }
     let obstacles = obstacles_of(field, covering, k_ring, options, loops);
@@ -382,56 +491,57 @@ fn obstacles_of(
     options: &SeparationOptions,
     loops: &[Loop],
 ) -> Obstacles {
+    curve_obstacles(field, covering, k_ring, options, loops, &[])
+}
+
+/// `loops` and `paths` as obstacles, as [`obstacles_of`].
+fn curve_obstacles(
+    field: &CrossField,
+    covering: &Covering,
+    k_ring: u32,
+    options: &SeparationOptions,
+    loops: &[Loop],
+    paths: &[BoundaryPath],
+) -> Obstacles {
     let mut obstacles = Obstacles::new(field.mesh(), k_ring)
         .keep_apart(options.keep_loops_apart)
         .along_features(field, covering);
     for l in loops {
         obstacles.add_loop(field.mesh(), l);
     }
+    for p in paths {
+        obstacles.add_path(field.mesh(), p);
+    }
     obstacles
 }
 
 impl<'a> Greedy<'a> {
-    /// No loops yet, every SI of the field uncut.
-    fn new(
-        field: &'a CrossField,
-        covering: &'a Covering,
-        graph: &'a PropagationGraph,
-        options: &SeparationOptions,
-        cache: Option<&'a RefCell<SearchCache>>,
-    ) -> Greedy<'a> {
-        let sis = SeparationIndicators::new(field);
-        let n = sis.len();
-        Greedy {
-            field,
-            covering,
-            graph,
-            stats: SeparationStats {
-                indicators: n,
-                ..SeparationStats::default()
-            },
-            sis,
-            uncut: vec![true; n],
-            hopeless: vec![false; n],
-            obstacles: obstacles_of(field, covering, graph.k_ring(), options, &[]),
-            obstacle_ids: Vec::new(),
-            cache,
-            loops: Vec::new(),
-            candidates: Vec::new(),
-            start_stride: options.start_stride,
-            classes: None,
-            odd_fallback: true,
-            max_cost: f64::INFINITY,
+    /// No loops yet, every SI of the field uncut (on a surface with boundary, also
+    /// one per interior singularity towards the boundary).
+    fn new(ground: Ground<'a>, options: &SeparationOptions) -> Greedy<'a> {
+        let field = ground.field;
+        let mut sis = SeparationIndicators::new(field);
+        if ground.exits.is_some() {
+            for p in boundary_indicators(field) {
+                let len = dual_length(field.mesh(), &p);
+                sis.push_extra(p, len);
+            }
         }
+        let n = sis.len();
+        let mut greedy = Greedy::resumed(ground, options, sis, Curves::default(), f64::INFINITY);
+        greedy.stats.indicators = n;
+        greedy.uncut = vec![true; n];
+        greedy.odd_fallback = true;
+        greedy
     }
 
-    /// A greedy resumed on `loops`, with every SI of `sis` taken as cut (new ones come
+    /// A greedy resumed on `curves`, with every SI of `sis` taken as cut (new ones come
     /// from the post-validation), whose candidates cost at most `max_cost`.
     fn resumed(
         ground: Ground<'a>,
         options: &SeparationOptions,
         sis: SeparationIndicators,
-        loops: Vec<Loop>,
+        curves: Curves,
         max_cost: f64,
     ) -> Greedy<'a> {
         let Ground {
@@ -439,11 +549,19 @@ impl<'a> Greedy<'a> {
             covering,
             graph,
             cache,
+            exits,
         } = ground;
         let n = sis.len();
-        let obstacles = obstacles_of(field, covering, graph.k_ring(), options, &loops);
+        let obstacles = curve_obstacles(
+            field,
+            covering,
+            graph.k_ring(),
+            options,
+            &curves.loops,
+            &curves.paths,
+        );
         let obstacle_ids = cache.map_or_else(Vec::new, |c| {
-            c.borrow_mut().obstacle_ids(field.mesh(), &loops)
+            c.borrow_mut().obstacle_ids(field.mesh(), &curves.loops)
         });
         Greedy {
             field,
@@ -456,7 +574,8 @@ impl<'a> Greedy<'a> {
             obstacles,
             obstacle_ids,
             cache,
-            loops,
+            exits,
+            curves,
             candidates: Vec::new(),
             start_stride: options.start_stride,
             classes: None,
@@ -471,12 +590,15 @@ impl<'a> Greedy<'a> {
 
     /// Greedy steps until no candidate is left, or the watch stops them.
     fn run(&mut self, options: &SeparationOptions) -> Result<(), Stopped> {
-        while self.loops.len() < options.max_loops {
+        while self.curves.len() < options.max_loops {
             self.progress(&options.watch)?;
             self.fill_candidates(&options.watch)?;
             // The largest candidate; ties to the earliest computed.
             let Some(best) = (0..self.candidates.len()).max_by(|&a, &b| {
-                let (ca, cb) = (self.candidates[a].lp.cost, self.candidates[b].lp.cost);
+                let (ca, cb) = (
+                    self.candidates[a].curve.cost(),
+                    self.candidates[b].curve.cost(),
+                );
                 ca.total_cmp(&cb).then(b.cmp(&a))
             }) else {
                 break;
@@ -485,34 +607,42 @@ impl<'a> Greedy<'a> {
             let runner_up = self
                 .candidates
                 .iter()
-                .map(|c| c.lp.cost)
+                .map(|c| c.curve.cost())
                 .fold(f64::NEG_INFINITY, f64::max);
-            self.stats.picks.push((c.lp.cost, runner_up));
+            self.stats.picks.push((c.curve.cost(), runner_up));
             for &j in &c.cuts {
                 self.uncut[j as usize] = false;
             }
             let mesh = self.field.mesh();
-            self.obstacles.add_loop(mesh, &c.lp);
-            if let Some(cache) = self.cache {
-                let id = cache.borrow_mut().loop_id(mesh, &c.lp);
-                let at = self.obstacle_ids.partition_point(|&x| x < id);
-                self.obstacle_ids.insert(at, id);
+            match &c.curve {
+                Curve::Loop(lp) => {
+                    self.obstacles.add_loop(mesh, lp);
+                    if let Some(cache) = self.cache {
+                        let id = cache.borrow_mut().loop_id(mesh, lp);
+                        let at = self.obstacle_ids.partition_point(|&x| x < id);
+                        self.obstacle_ids.insert(at, id);
+                    }
+                }
+                Curve::Path(p) => self.obstacles.add_path(mesh, p),
             }
-            // Candidates that would cross the new loop on M2 (or run along it on the
+            // Candidates that would cross the new curve on M2 (or run along it on the
             // other sheet) are no longer admissible; the others keep only uncut SIs.
             let uncut = &self.uncut;
-            let new = &c.lp;
+            let new = &c.curve;
             let obstacles = &self.obstacles;
             let mut kept: Vec<Candidate> = std::mem::take(&mut self.candidates)
                 .into_par_iter()
-                .filter(|k| compatible(mesh, new, &k.lp) && obstacles.admits(mesh, &k.lp))
+                .filter(|k| {
+                    compatible(mesh, new.view(), k.curve.view())
+                        && admits(obstacles, mesh, &k.curve)
+                })
                 .collect();
             for k in &mut kept {
                 k.cuts.retain(|&j| uncut[j as usize]);
             }
             kept.retain(|k| !k.cuts.is_empty());
             self.candidates = kept;
-            self.loops.push(c.lp);
+            self.curves.push(c.curve);
         }
         Ok(())
     }
@@ -522,7 +652,7 @@ impl<'a> Greedy<'a> {
         watch.report(|| Progress {
             what: "separation",
             counts: vec![
-                (self.loops.len(), "loops added"),
+                (self.curves.len(), "loops added"),
                 (
                     self.uncut.iter().filter(|&&u| u).count(),
                     "indicators uncut",
@@ -557,13 +687,13 @@ impl<'a> Greedy<'a> {
             }
             watch.check()?;
             match self.candidate(i as usize) {
-                Some(lp) => {
-                    let cut = LoopCut::new(self.mesh(), self.covering, &lp);
+                Some(curve) => {
+                    let cut = curve.cut(self.mesh(), self.covering);
                     let cuts: Vec<u32> = self.sis.cut_by(&cut, &self.uncut);
                     for &j in &cuts {
                         covered[j as usize] = true;
                     }
-                    if self.loops.is_empty() {
+                    if self.curves.len() == 0 {
                         self.stats.initial_candidates += 1;
                     } else {
                         self.stats.recomputed_candidates += 1;
@@ -573,7 +703,7 @@ impl<'a> Greedy<'a> {
                         self.hopeless[i as usize] = true;
                         continue;
                     }
-                    self.candidates.push(Candidate { lp, cuts });
+                    self.candidates.push(Candidate { curve, cuts });
                 }
                 None => self.hopeless[i as usize] = true,
             }
@@ -582,12 +712,13 @@ impl<'a> Greedy<'a> {
     }
 
     /// The candidate of SI `i`: the cheapest minimal loop through one of its vertices,
-    /// on sheet 0 or 1, that cuts it and is admissible. For an SI of the post-validation,
-    /// if none of those minimal loops cuts it (close singularities, or a region squeezed
-    /// between loops), the cheapest loop through its vertices that crosses it an odd
-    /// number of times. (Not for the initial SIs: such loops are long, and max-first
-    /// would pick them before the loops that make the layout.)
-    fn candidate(&mut self, i: usize) -> Option<Loop> {
+    /// on sheet 0 or 1, that cuts it and is admissible; on a surface with boundary, the
+    /// cheapest minimal dual path likewise when that is cheaper. For an SI of the
+    /// post-validation, if none of those cuts it (close singularities, or a region
+    /// squeezed between loops), the cheapest loop through its vertices that crosses it
+    /// an odd number of times. (Not for the initial SIs: such loops are long, and
+    /// max-first would pick them before the loops that make the layout.)
+    fn candidate(&mut self, i: usize) -> Option<Curve> {
         let path = self.sis.path(i);
         let starts = self.starts_along(&path);
         self.update_classes();
@@ -597,26 +728,50 @@ impl<'a> Greedy<'a> {
         found
     }
 
-    /// The searches of [`Greedy::candidate`]: the loop, the number of searches, and
+    /// The searches of [`Greedy::candidate`]: the curve, the number of searches, and
     /// whether the odd-crossing search was needed.
     fn candidate_search(
         &self,
         i: usize,
         path: &DualPath,
         starts: &[(u32, u8)],
-    ) -> (Option<Loop>, usize, bool) {
+    ) -> (Option<Curve>, usize, bool) {
         let search = self.search();
         let (mesh, covering) = (self.field.mesh(), self.covering);
         let cuts = |lp: &Loop| LoopCut::new(mesh, covering, lp).cuts(path);
-        let (found, searches) = self.cheapest_cut(search, true, &cuts, starts, self.start_stride);
+        let loops = |which: &[usize], bound: f64| {
+            self.search_starts(search, true, &cuts, starts, which, bound)
+        };
+        let (found, mut searches) =
+            cheapest_cut(&loops, starts.len(), self.start_stride, self.max_cost);
+        let mut found = found.map(Curve::Loop);
+        if let Some(exits) = self.exits {
+            // A path only where it is cheaper than the loop: ties go to the loop.
+            let bound = found
+                .as_ref()
+                .map_or(self.max_cost, |c| c.cost().min(self.max_cost));
+            let path_cuts = |p: &BoundaryPath| LoopCut::of_path(mesh, covering, p).cuts(path);
+            let paths = |which: &[usize], bound: f64| {
+                self.search_path_starts(exits, &path_cuts, starts, which, bound)
+            };
+            let (cheaper, more) = cheapest_cut(&paths, starts.len(), self.start_stride, bound);
+            searches += more;
+            if let Some(p) = cheaper.filter(|p| p.cost < bound) {
+                found = Some(Curve::Path(p));
+            }
+        }
         if found.is_some() || i < self.stats.indicators || !self.odd_fallback {
             return (found, searches, false);
         }
         let crossed: Vec<u32> = path.crossed.iter().map(|&h| mesh.edge(h)).collect();
         let odd = OddCrossing::new(mesh, &crossed, self.graph.k_ring());
         // Every start: this is the last resort for the SI.
-        let (found, more) = self.cheapest_cut(search.crossing_odd(&odd), false, &cuts, starts, 1);
-        (found, searches + more, true)
+        let odd_search = search.crossing_odd(&odd);
+        let odd_loops = |which: &[usize], bound: f64| {
+            self.search_starts(odd_search, false, &cuts, starts, which, bound)
+        };
+        let (found, more) = cheapest_cut(&odd_loops, starts.len(), 1, self.max_cost);
+        (found.map(Curve::Loop), searches + more, true)
     }
 
     /// The start positions of loops that may cross `path`: a loop crosses the SI only by
@@ -652,67 +807,19 @@ impl<'a> Greedy<'a> {
         }
     }
 
-    /// The loop search avoiding the loops so far, within the return classes if known.
+    /// The loop search avoiding the curves so far (inside the surface, if it has a
+    /// boundary), within the return classes if known.
     fn search(&self) -> LoopSearch<'_> {
         let search =
             LoopSearch::new(self.field.mesh(), self.covering, self.graph).avoiding(&self.obstacles);
+        let search = match self.exits {
+            Some(exits) => search.inside(exits),
+            None => search,
+        };
         match &self.classes {
             Some((n, classes)) if *n == self.obstacles.n_loops() => search.within(classes),
             _ => search,
         }
-    }
-
-    /// The cheapest admissible loop that `accept`s (cuts the SI) among the minimal loops
-    /// of `search` through `starts` (which follow the SI in order), and how many
-    /// searches it took. `reuse`: `search` is [`Greedy::search`], whose searches the
-    /// cache may answer.
-    ///
-    /// With a stride above 1, every stride-th start is searched first, then the starts
-    /// around the best one: neighbouring starts have similar minimal loops, and this
-    /// saves most searches, which are nearly all of the stage's time.
-    fn cheapest_cut(
-        &self,
-        search: LoopSearch<'_>,
-        reuse: bool,
-        accept: &(dyn Fn(&Loop) -> bool + Sync),
-        starts: &[(u32, u8)],
-        stride: usize,
-    ) -> (Option<Loop>, usize) {
-        // Starts come in pairs (sheets 0 and 1 of one vertex): stride over vertices.
-        let vertices = starts.len() / 2;
-        let stride = stride.max(1);
-        if stride == 1 || vertices <= 4 * stride {
-            let all: Vec<usize> = (0..starts.len()).collect();
-            let best = self.search_starts(search, reuse, accept, starts, &all, self.max_cost);
-            return (best.map(|b| b.2), all.len());
-        }
-        let coarse: Vec<usize> = (0..vertices)
-            .step_by(stride)
-            .flat_map(|v| [2 * v, 2 * v + 1])
-            .collect();
-        let mut searches = coarse.len();
-        let Some(first) = self.search_starts(search, reuse, accept, starts, &coarse, self.max_cost)
-        else {
-            // Nothing cuts from the coarse starts: try the others before giving up.
-            let rest: Vec<usize> = (0..starts.len())
-                .filter(|k| (k / 2) % stride != 0)
-                .collect();
-            searches += rest.len();
-            let best = self.search_starts(search, reuse, accept, starts, &rest, self.max_cost);
-            return (best.map(|b| b.2), searches);
-        };
-        let centre = first.1 / 2;
-        let near: Vec<usize> = (centre.saturating_sub(stride - 1)..(centre + stride).min(vertices))
-            .filter(|v| v % stride != 0)
-            .flat_map(|v| [2 * v, 2 * v + 1])
-            .collect();
-        searches += near.len();
-        let bound = first.0 * (1.0 + 1e-4) + 1e-9;
-        let best = match self.search_starts(search, reuse, accept, starts, &near, bound) {
-            Some(b) if (b.0, b.1) < (first.0, first.1) => b,
-            _ => first,
-        };
-        (Some(best.2), searches)
     }
 
     /// The cheapest admissible loop that `accept`s among the minimal loops through
@@ -730,8 +837,11 @@ impl<'a> Greedy<'a> {
         let mesh = self.field.mesh();
         let obstacles = &self.obstacles;
         let cache = self.cache.filter(|_| reuse);
-        let fits =
-            |lp: &Loop| accept(lp) && admissible(mesh, lp) && obstacles.admits_itself(mesh, lp);
+        let fits = |lp: &Loop| {
+            accept(lp)
+                && admissible(mesh, CurveRef::of_loop(lp))
+                && obstacles.admits_itself(mesh, lp)
+        };
         // Positive f64s order like their bit patterns.
         let limit = |lp: &Loop| (lp.cost * (1.0 + 1e-4) + 1e-9).to_bits();
         // Answers kept from earlier searches, for the bound as given: a search with a
@@ -817,6 +927,47 @@ impl<'a> Greedy<'a> {
             .min_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)))
     }
 
+    /// The cheapest admissible dual path that `accept`s among the minimal paths through
+    /// `starts[k]` for `k` in `which`, cheaper than `bound`: its cost, start and path
+    /// (the counterpart of [`Greedy::search_starts`], without reuse).
+    fn search_path_starts(
+        &self,
+        exits: &BoundaryExits,
+        accept: &(dyn Fn(&BoundaryPath) -> bool + Sync),
+        starts: &[(u32, u8)],
+        which: &[usize],
+        bound: f64,
+    ) -> Option<(f64, usize, BoundaryPath)> {
+        let mesh = self.field.mesh();
+        let obstacles = &self.obstacles;
+        let search = LoopSearch::new(mesh, self.covering, self.graph).avoiding(obstacles);
+        let fits = |p: &BoundaryPath| {
+            accept(p)
+                && admissible(mesh, CurveRef::of_path(p))
+                && obstacles.admits_path_itself(mesh, p)
+        };
+        let limit = |p: &BoundaryPath| (p.cost * (1.0 + 1e-4) + 1e-9).to_bits();
+        // A shared bound, kept a little above the best cost, as for loops.
+        let shared = AtomicU64::new(bound.to_bits());
+        let found: Vec<(f64, usize, BoundaryPath)> = which
+            .par_iter()
+            .map_init(SearchScratch::default, |scratch, &k| {
+                let (v, s) = starts[k];
+                let b = f64::from_bits(shared.load(Ordering::Relaxed));
+                let p = search.minimal_path(v, s, exits, b, scratch)?;
+                if !fits(&p) {
+                    return None;
+                }
+                shared.fetch_min(limit(&p), Ordering::Relaxed);
+                Some((p.cost, k, p))
+            })
+            .flatten()
+            .collect();
+        found
+            .into_iter()
+            .min_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)))
+    }
+
     /// New SIs from the flood fill of the regions; returns how many.
     fn post_validation_indicators(&mut self, arrangement: &Arrangement) -> usize {
         let mut added = 0;
@@ -828,9 +979,18 @@ impl<'a> Greedy<'a> {
                     new_paths.push(p);
                 }
             }
-            if !region.is_disc() && region.faces > 0 {
+            // A disc touching the boundary in more than one interval or a whole circle
+            // has no homology: what it lacks comes from `boundary_region_paths`.
+            if region.euler != 1 && region.faces > 0 {
                 new_paths.extend(region_generators(self.field, arrangement, r as u32));
             }
+        }
+        if self.exits.is_some() {
+            new_paths.extend(boundary_region_paths(
+                self.field,
+                arrangement,
+                &self.curves.paths,
+            ));
         }
         for p in new_paths {
             let len = dual_length(self.mesh(), &p);
@@ -844,10 +1004,62 @@ impl<'a> Greedy<'a> {
     }
 }
 
+/// The search of some of a candidate's starts (indices into them) below a bound: the
+/// cheapest curve found, with its cost and start.
+type StartSearch<'s, T> = dyn Fn(&[usize], f64) -> Option<(f64, usize, T)> + 's;
+
+/// The cheapest curve that `run` finds through `n_starts` starts (which follow the SI in
+/// order, in pairs: sheets 0 and 1 of one vertex) below `bound`, and how many searches it
+/// took.
+///
+/// With a stride above 1, every stride-th start is searched first, then the starts
+/// around the best one: neighbouring starts have similar minimal curves, and this saves
+/// most searches, which are nearly all of the stage's time.
+fn cheapest_cut<T>(
+    run: &StartSearch<'_, T>,
+    n_starts: usize,
+    stride: usize,
+    bound: f64,
+) -> (Option<T>, usize) {
+    // Starts come in pairs (sheets 0 and 1 of one vertex): stride over vertices.
+    let vertices = n_starts / 2;
+    let stride = stride.max(1);
+    if stride == 1 || vertices <= 4 * stride {
+        let all: Vec<usize> = (0..n_starts).collect();
+        let best = run(&all, bound);
+        return (best.map(|b| b.2), all.len());
+    }
+    let coarse: Vec<usize> = (0..vertices)
+        .step_by(stride)
+        .flat_map(|v| [2 * v, 2 * v + 1])
+        .collect();
+    let mut searches = coarse.len();
+    let Some(first) = run(&coarse, bound) else {
+        // Nothing cuts from the coarse starts: try the others before giving up.
+        let rest: Vec<usize> = (0..n_starts).filter(|k| (k / 2) % stride != 0).collect();
+        searches += rest.len();
+        let best = run(&rest, bound);
+        return (best.map(|b| b.2), searches);
+    };
+    let centre = first.1 / 2;
+    let near: Vec<usize> = (centre.saturating_sub(stride - 1)..(centre + stride).min(vertices))
+        .filter(|v| v % stride != 0)
+        .flat_map(|v| [2 * v, 2 * v + 1])
+        .collect();
+    searches += near.len();
+    let near_bound = first.0 * (1.0 + 1e-4) + 1e-9;
+    let best = match run(&near, near_bound) {
+        Some(b) if (b.0, b.1) < (first.0, first.1) => b,
+        _ => first,
+    };
+    (Some(best.2), searches)
+}
+
 /// What a loop arrangement still lacks, least is best: regions that are no disc, pairs
-/// of singularities sharing a region, and disc regions whose valence does not match
-/// their index (Theorem 4.1).
-fn shortfall(arrangement: &Arrangement) -> (usize, usize, usize) {
+/// of singularities sharing a region (and interior singularities in a region that
+/// touches the boundary, whose node must lie on it), and disc regions whose valence
+/// does not match their index (Theorem 4.1).
+fn shortfall(field: &CrossField, arrangement: &Arrangement) -> (usize, usize, usize) {
     let regions = arrangement.regions();
     let non_discs = regions.iter().filter(|r| !r.is_disc()).count();
     let mismatched = regions
@@ -856,9 +1068,26 @@ fn shortfall(arrangement: &Arrangement) -> (usize, usize, usize) {
         .count();
     (
         non_discs,
-        arrangement.unseparated_singularity_pairs(),
+        arrangement.unseparated_singularity_pairs() + boundary_singularities(field, arrangement),
         mismatched,
     )
+}
+
+/// The interior singularities whose region touches the boundary.
+fn boundary_singularities(field: &CrossField, arrangement: &Arrangement) -> usize {
+    if field.boundary().is_empty() {
+        return 0;
+    }
+    let mesh = field.mesh();
+    field
+        .singularities()
+        .iter()
+        .enumerate()
+        .filter(|(i, s)| {
+            let r = &arrangement.regions()[arrangement.singularity_region(*i) as usize];
+            !mesh.is_boundary_vertex(s.vertex) && r.boundary_intervals + r.boundary_circles > 0
+        })
+        .count()
 }
 
 /// The indices of `n` loops, the one with the most intersections in `arrangement` first
@@ -874,13 +1103,6 @@ fn most_crossed_first(arrangement: &Arrangement, n: usize) -> Vec<usize> {
     order
 }
 
-/// The loops but the `i`-th.
-fn all_but(loops: &[Loop], i: usize) -> Vec<Loop> {
-    let mut rest = loops.to_vec();
-    rest.remove(i);
-    rest
-}
-
 /// Drops loops the arrangement does not need, and returns how many (paper section 6:
 /// a loop may be removed when others make it redundant).
 ///
@@ -891,20 +1113,20 @@ fn all_but(loops: &[Loop], i: usize) -> Vec<Loop> {
 /// arrangement without it lacks nothing more ([`shortfall`]) than with it. Removing loops
 /// keeps the arrangement M2-simple, so the rest of the greedy's guarantees hold.
 fn prune(
-    mesh: &TriMesh,
-    singularities: &[crate::field::Singularity],
-    loops: &mut Vec<Loop>,
+    field: &CrossField,
+    curves: &mut Curves,
     arrangement: &mut Arrangement,
     watch: &Watch,
 ) -> Result<usize, SeparateError> {
+    let (mesh, singularities) = (field.mesh(), field.singularities());
     let mut removed = 0;
     loop {
-        let now = shortfall(arrangement);
+        let now = shortfall(field, arrangement);
         let mut dropped = None;
-        for i in most_crossed_first(arrangement, loops.len()) {
+        for i in most_crossed_first(arrangement, curves.len()) {
             watch.check()?;
-            let without = Arrangement::new(mesh, singularities, &all_but(loops, i))?;
-            let after = shortfall(&without);
+            let without = curves.without(i).arrangement(mesh, singularities)?;
+            let after = shortfall(field, &without);
             if after.0 <= now.0 && after.1 <= now.1 && after.2 <= now.2 {
                 dropped = Some((i, without));
                 break;
@@ -913,7 +1135,7 @@ fn prune(
         let Some((i, without)) = dropped else {
             return Ok(removed);
         };
-        loops.remove(i);
+        curves.remove(i);
         *arrangement = without;
         removed += 1;
     }
@@ -937,17 +1159,17 @@ fn swap(
     ground: Ground<'_>,
     options: &SeparationOptions,
     sis: &SeparationIndicators,
-    loops: &mut Vec<Loop>,
+    curves: &mut Curves,
     arrangement: &mut Arrangement,
 ) -> Result<usize, SeparateError> {
     let field = ground.field;
-    let mesh = field.mesh();
+    let (mesh, singularities) = (field.mesh(), field.singularities());
     let mut swapped = 0;
     let mut tried: Vec<Vec<u32>> = Vec::new();
     'outer: while tried.len() < options.swap_trials {
-        let now = shortfall(arrangement);
-        for i in most_crossed_first(arrangement, loops.len()) {
-            let mut key = loops[i].vertices.clone();
+        let now = shortfall(field, arrangement);
+        for i in most_crossed_first(arrangement, curves.len()) {
+            let mut key = curves.vertices(i).to_vec();
             key.sort_unstable();
             if tried.contains(&key) {
                 continue;
@@ -956,36 +1178,30 @@ fn swap(
                 break 'outer;
             }
             tried.push(key);
-            let rest = all_but(loops, i);
-            let max_cost = SWAP_MAX_COST * loops[i].cost;
+            let rest = curves.without(i);
+            let max_cost = SWAP_MAX_COST * curves.cost(i);
             let mut greedy = Greedy::resumed(ground, options, sis.clone(), rest, max_cost);
-            let mut trial = Arrangement::new(mesh, field.singularities(), &greedy.loops)?;
+            let mut trial = greedy.curves.arrangement(mesh, singularities)?;
             for _ in 0..options.max_rounds {
                 if greedy.post_validation_indicators(&trial) == 0 {
                     break;
                 }
-                let before = greedy.loops.len();
+                let before = greedy.curves.len();
                 greedy.run(options)?;
-                if greedy.loops.len() == before {
+                if greedy.curves.len() == before {
                     break;
                 }
-                trial = Arrangement::new(mesh, field.singularities(), &greedy.loops)?;
+                trial = greedy.curves.arrangement(mesh, singularities)?;
             }
-            let mut new_loops = greedy.loops;
-            prune(
-                mesh,
-                field.singularities(),
-                &mut new_loops,
-                &mut trial,
-                &options.watch,
-            )?;
-            let after = shortfall(&trial);
+            let mut new_curves = greedy.curves;
+            prune(field, &mut new_curves, &mut trial, &options.watch)?;
+            let after = shortfall(field, &trial);
             if after.0 <= now.0
                 && after.1 <= now.1
                 && after.2 <= now.2
                 && trial.intersections() < arrangement.intersections()
             {
-                *loops = new_loops;
+                *curves = new_curves;
                 *arrangement = trial;
                 swapped += 1;
                 continue 'outer;
@@ -1010,24 +1226,35 @@ const REFINE_TRIES_PER_PATCH: usize = 1;
 /// valid; it is checked anyway ([`shortfall`]). A place where no loop fits is not
 /// tried again.
 fn refine(
-    field: &CrossField,
-    covering: &Covering,
-    graph: &PropagationGraph,
+    ground: Ground<'_>,
     options: &SeparationOptions,
-    loops: &mut Vec<Loop>,
+    curves: &mut Curves,
     arrangement: &mut Arrangement,
 ) -> Result<usize, SeparateError> {
+    let Ground {
+        field,
+        covering,
+        graph,
+        exits,
+        ..
+    } = ground;
     let mesh = field.mesh();
-    let mut obstacles = obstacles_of(field, covering, graph.k_ring(), options, loops);
+    let mut obstacles = curve_obstacles(
+        field,
+        covering,
+        graph.k_ring(),
+        options,
+        &curves.loops,
+        &curves.paths,
+    );
     let mut tried: Vec<u32> = Vec::new();
     let mut added = 0;
     let mut scratch = SearchScratch::default();
     let budget = REFINE_TRIES_PER_PATCH * options.min_intersections.max(1);
     while arrangement.intersections() < options.min_intersections && tried.len() < budget {
         options.watch.check()?;
-        let sources = loops
-            .iter()
-            .flat_map(|l| l.vertices.iter().copied())
+        let sources = (0..curves.len())
+            .flat_map(|i| curves.vertices(i).iter().copied())
             .chain(tried.iter().copied());
         let dist = distances_from(mesh, sources);
         let Some(v) = (0..mesh.n_vertices() as u32)
@@ -1045,7 +1272,11 @@ fn refine(
         }
         tried.push(v);
         let search = LoopSearch::new(mesh, covering, graph).avoiding(&obstacles);
-        let now = shortfall(arrangement);
+        let search = match exits {
+            Some(exits) => search.inside(exits),
+            None => search,
+        };
+        let now = shortfall(field, arrangement);
         // How far an arrangement is from the count asked for.
         let target = options.min_intersections;
         let miss = |a: &Arrangement| a.intersections().abs_diff(target);
@@ -1054,17 +1285,18 @@ fn refine(
             let Some(lp) = search.minimal_loop(v, sheet, f64::INFINITY, &mut scratch) else {
                 continue;
             };
-            if !admissible(mesh, &lp)
+            let new = CurveRef::of_loop(&lp);
+            if !admissible(mesh, new)
                 || !obstacles.admits(mesh, &lp)
                 || !obstacles.admits_itself(mesh, &lp)
-                || !loops.iter().all(|l| compatible(mesh, &lp, l))
+                || !(0..curves.len()).all(|i| compatible(mesh, new, curves.view(i)))
             {
                 continue;
             }
-            let mut with: Vec<Loop> = loops.clone();
-            with.push(lp.clone());
-            let trial = Arrangement::new(mesh, field.singularities(), &with)?;
-            let after = shortfall(&trial);
+            let mut with = curves.clone();
+            with.loops.push(lp.clone());
+            let trial = with.arrangement(mesh, field.singularities())?;
+            let after = shortfall(field, &trial);
             let closer = best.as_ref().map_or(miss(arrangement), |b| miss(&b.1));
             if trial.intersections() > arrangement.intersections()
                 && miss(&trial) < closer
@@ -1077,7 +1309,7 @@ fn refine(
         }
         if let Some((lp, trial)) = best {
             obstacles.add_loop(mesh, &lp);
-            loops.push(lp);
+            curves.loops.push(lp);
             *arrangement = trial;
             added += 1;
         }
@@ -1100,24 +1332,64 @@ fn distances_from(mesh: &TriMesh, sources: impl Iterator<Item = u32>) -> Vec<f64
     paths.into_dist()
 }
 
-/// Whether a loop may join the arrangement: no crossing with itself on M2, and never
+/// A curve's vertices and sheets, closed (a loop) or open (a dual path).
+#[derive(Clone, Copy)]
+struct CurveRef<'c> {
+    vertices: &'c [u32],
+    sheets: &'c [u8],
+    closed: bool,
+}
+
+impl<'c> CurveRef<'c> {
+    fn of_loop(lp: &'c Loop) -> CurveRef<'c> {
+        CurveRef {
+            vertices: &lp.vertices,
+            sheets: &lp.sheets,
+            closed: true,
+        }
+    }
+
+    fn of_path(p: &'c BoundaryPath) -> CurveRef<'c> {
+        CurveRef {
+            vertices: &p.vertices,
+            sheets: &p.sheets,
+            closed: false,
+        }
+    }
+
+    /// The curve for the crossing counts.
+    fn path_ref(self) -> PathRef<'c> {
+        let at = if self.closed {
+            PathRef::closed(self.vertices)
+        } else {
+            PathRef::open(self.vertices)
+        };
+        at.with_sheets(self.sheets)
+    }
+
+    /// Its steps: consecutive vertex positions (the last back to the first if closed).
+    fn steps(self) -> impl Iterator<Item = (usize, usize)> {
+        let n = self.vertices.len();
+        let steps = if self.closed { n } else { n.saturating_sub(1) };
+        (0..steps).map(move |i| (i, (i + 1) % n))
+    }
+}
+
+/// Whether a curve may join the arrangement: no crossing with itself on M2, and never
 /// running along itself on the other M2 sheet (see [`crate::arrange`]).
-fn admissible(mesh: &TriMesh, lp: &Loop) -> bool {
-    let own = PathRef::closed(&lp.vertices).with_sheets(&lp.sheets);
-    if count_self_crossings(mesh, own).map_or(true, |c| c.on_m2 > 0) {
+fn admissible(mesh: &TriMesh, c: CurveRef<'_>) -> bool {
+    if count_self_crossings(mesh, c.path_ref()).map_or(true, |c| c.on_m2 > 0) {
         return false;
     }
-    let mut edges = sheet_edges(mesh, lp);
+    let mut edges = sheet_edges(mesh, c);
     edges.dedup();
     edges.windows(2).all(|w| w[0].0 != w[1].0)
 }
 
-/// Whether two loops may be in one arrangement: no crossing on M2, and no edge used on
+/// Whether two curves may be in one arrangement: no crossing on M2, and no edge used on
 /// different M2 sheets.
-fn compatible(mesh: &TriMesh, a: &Loop, b: &Loop) -> bool {
-    let pa = PathRef::closed(&a.vertices).with_sheets(&a.sheets);
-    let pb = PathRef::closed(&b.vertices).with_sheets(&b.sheets);
-    if count_crossings(mesh, pa, pb).map_or(true, |c| c.on_m2 > 0) {
+fn compatible(mesh: &TriMesh, a: CurveRef<'_>, b: CurveRef<'_>) -> bool {
+    if count_crossings(mesh, a.path_ref(), b.path_ref()).map_or(true, |c| c.on_m2 > 0) {
         return false;
     }
     let (ea, eb) = (sheet_edges(mesh, a), sheet_edges(mesh, b));
@@ -1125,18 +1397,28 @@ fn compatible(mesh: &TriMesh, a: &Loop, b: &Loop) -> bool {
         .any(|&(e, s)| eb.binary_search(&(e, 1 - s)).is_ok())
 }
 
-/// The mesh edges of a loop with its M2 sheet on each, sorted. Sheet numbers are relative
-/// to each vertex, so the sheet is read at the same end of the edge for every loop: the
-/// tail of its canonical half-edge.
-fn sheet_edges(mesh: &TriMesh, lp: &Loop) -> Vec<(u32, u8)> {
-    let n = lp.vertices.len();
-    let mut edges: Vec<(u32, u8)> = (0..n)
-        .filter_map(|i| {
-            let j = (i + 1) % n;
-            let h = mesh.halfedge_between(lp.vertices[i], lp.vertices[j])?;
+/// Whether the obstacles admit a candidate curve (for a path, also that no path among
+/// them ends where it does).
+fn admits(obstacles: &Obstacles, mesh: &TriMesh, c: &Curve) -> bool {
+    match c {
+        Curve::Loop(l) => obstacles.admits(mesh, l),
+        Curve::Path(p) => {
+            !p.ends().iter().any(|&v| obstacles.is_path_end(v)) && obstacles.admits_path(mesh, p)
+        }
+    }
+}
+
+/// The mesh edges of a curve with its M2 sheet on each, sorted. Sheet numbers are
+/// relative to each vertex, so the sheet is read at the same end of the edge for every
+/// curve: the tail of its canonical half-edge.
+fn sheet_edges(mesh: &TriMesh, c: CurveRef<'_>) -> Vec<(u32, u8)> {
+    let mut edges: Vec<(u32, u8)> = c
+        .steps()
+        .filter_map(|(i, j)| {
+            let h = mesh.halfedge_between(c.vertices[i], c.vertices[j])?;
             let e = mesh.edge(h);
             let at = if mesh.edge_halfedge(e) == h { i } else { j };
-            Some((e, lp.sheets[at] % 2))
+            Some((e, c.sheets[at] % 2))
         })
         .collect();
     edges.sort_unstable();
@@ -1178,6 +1460,140 @@ fn connecting_path(
     DualPath::from_faces(mesh, field, faces, false)
 }
 
+/// The indicators of a surface with boundary besides the field's: per interior
+/// singularity, the shortest dual path from it to the boundary (a half-disc region's
+/// node lies on the boundary, so no region touching it may hold an interior
+/// singularity).
+fn boundary_indicators(field: &CrossField) -> Vec<DualPath> {
+    let mesh = field.mesh();
+    let on_boundary = |f: u32| {
+        mesh.face_halfedges(f)
+            .iter()
+            .any(|&h| mesh.twin(h).is_none())
+    };
+    field
+        .singularities()
+        .iter()
+        .filter(|s| !mesh.is_boundary_vertex(s.vertex))
+        .filter_map(|s| {
+            let sources: Vec<u32> = mesh.vertex_faces(s.vertex).collect();
+            let faces = dual_dijkstra(
+                mesh,
+                &sources,
+                on_boundary,
+                |_| true,
+                |h, t| centroid_step(mesh, h, t),
+            )?;
+            DualPath::from_faces(mesh, field, faces, false)
+        })
+        .collect()
+}
+
+/// What the regions touching the boundary still lack, as new SIs: per interior
+/// singularity in such a region a dual path from it to the region's boundary, and per
+/// region touching two boundary intervals (or an interval and a circle) a dual path
+/// inside it from one to the other. Both need a curve across.
+fn boundary_region_paths(
+    field: &CrossField,
+    arrangement: &Arrangement,
+    paths: &[BoundaryPath],
+) -> Vec<DualPath> {
+    let mesh = field.mesh();
+    let interval = boundary_interval_labels(mesh, paths);
+    let nr = arrangement.regions().len();
+    // Per region, its boundary half-edges with their interval.
+    let mut touching: Vec<Vec<(u32, u32)>> = vec![Vec::new(); nr];
+    for (h, &label) in interval.iter().enumerate() {
+        if label != NONE {
+            let r = arrangement.face_region(mesh.face(h as u32));
+            touching[r as usize].push((label, h as u32));
+        }
+    }
+    let step = |h: u32, t: u32| centroid_step(mesh, h, t);
+    let mut out = Vec::new();
+    for (r, region) in arrangement.regions().iter().enumerate() {
+        let edges = &touching[r];
+        if edges.is_empty() || region.faces == 0 {
+            continue;
+        }
+        let inside = |f: u32| arrangement.face_region(f) == r as u32;
+        for &i in &region.singularities {
+            let v = field.singularities()[i as usize].vertex;
+            if mesh.is_boundary_vertex(v) {
+                continue;
+            }
+            let sources: Vec<u32> = mesh.vertex_faces(v).filter(|&f| inside(f)).collect();
+            let targets: Vec<u32> = edges.iter().map(|&(_, h)| mesh.face(h)).collect();
+            let found = dual_dijkstra(mesh, &sources, |f| targets.contains(&f), inside, step);
+            if let Some(p) = found.and_then(|faces| DualPath::from_faces(mesh, field, faces, false))
+            {
+                out.push(p);
+            }
+        }
+        let first = edges[0].0;
+        let Some(other) = edges.iter().map(|e| e.0).find(|&l| l != first) else {
+            continue;
+        };
+        let from: Vec<u32> = edges
+            .iter()
+            .filter(|e| e.0 == first)
+            .map(|&(_, h)| mesh.face(h))
+            .collect();
+        let to: Vec<u32> = edges
+            .iter()
+            .filter(|e| e.0 == other)
+            .map(|&(_, h)| mesh.face(h))
+            .collect();
+        // A face on both intervals (at a path end) needs no path: the curve across is
+        // the path itself.
+        if from.iter().any(|f| to.contains(f)) {
+            continue;
+        }
+        let found = dual_dijkstra(mesh, &from, |f| to.contains(&f), inside, step);
+        if let Some(p) = found.and_then(|faces| DualPath::from_faces(mesh, field, faces, false)) {
+            out.push(p);
+        }
+    }
+    out
+}
+
+/// Per half-edge, the boundary interval it lies on (a number per interval, the same
+/// for a whole circle), or `NONE` off the boundary: the path ends cut every boundary
+/// loop into intervals.
+fn boundary_interval_labels(mesh: &TriMesh, paths: &[BoundaryPath]) -> Vec<u32> {
+    let mut ends = vec![false; mesh.n_vertices()];
+    for p in paths {
+        for v in p.ends() {
+            if let Some(x) = ends.get_mut(v as usize) {
+                *x = true;
+            }
+        }
+    }
+    let mut label = vec![NONE; mesh.n_halfedges()];
+    let mut next = 0u32;
+    for lp in mesh.boundary_loops() {
+        let n = lp.len();
+        let first = (0..n)
+            .find(|&i| ends[mesh.tail(lp[i]) as usize])
+            .unwrap_or(0);
+        for d in 0..n {
+            let h = lp[(first + d) % n];
+            if d > 0 && ends[mesh.tail(h) as usize] {
+                next += 1;
+            }
+            label[h as usize] = next;
+        }
+        next += 1;
+    }
+    label
+}
+
+/// The distance between the centroids of the faces of half-edges `h` and `t`.
+fn centroid_step(mesh: &TriMesh, h: u32, t: u32) -> f64 {
+    mesh.face_centroid(mesh.face(h))
+        .distance(mesh.face_centroid(mesh.face(t)))
+}
+
 /// Dijkstra on faces from `sources` to the first face with `is_target`, moving only to
 /// faces with `allowed`; returns the face sequence.
 fn dual_dijkstra(
@@ -1213,8 +1629,9 @@ fn dual_dijkstra(
 }
 
 /// Closed dual cycles generating the first homology of region `r` relative to its
-/// boundary: tree–cotree on the region's triangles, with every vertex on a loop merged
-/// into one node (so cycles around a hole of the region count, as well as handles).
+/// boundary: tree–cotree on the region's triangles, with every vertex on a loop or on
+/// the surface's boundary merged into one node (so cycles around a hole of the region
+/// count, as well as handles).
 fn region_generators(field: &CrossField, arrangement: &Arrangement, r: u32) -> Vec<DualPath> {
     let mesh = field.mesh();
     let nf = mesh.n_faces();
@@ -1257,7 +1674,7 @@ fn region_generators(field: &CrossField, arrangement: &Arrangement, r: u32) -> V
     let nv = mesh.n_vertices();
     let boundary = nv as u32;
     let node = |v: u32| {
-        if arrangement.vertex_region(v) == Some(r) {
+        if arrangement.vertex_region(v) == Some(r) && !mesh.is_boundary_vertex(v) {
             v
         } else {
             boundary

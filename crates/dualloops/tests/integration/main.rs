@@ -31,6 +31,7 @@ mod quadmesh;
 mod refined_lookups;
 mod remesh;
 mod separate;
+mod separate_boundary;
 mod shapes;
 mod time_limit;
 mod trimesh;

@@ -4,7 +4,7 @@
 use super::DualPath;
 use crate::covering::Covering;
 use crate::mesh::{NONE, TriMesh};
-use crate::propagate::Loop;
+use crate::propagate::{BoundaryPath, Loop};
 
 /// A loop prepared for fast cut tests against many SIs.
 ///
@@ -23,21 +23,39 @@ impl LoopCut {
     /// Prepares loop `lp` (on `mesh`, lifted with `covering`). Steps between vertices that
     /// share no edge are ignored.
     pub fn new(mesh: &TriMesh, covering: &Covering, lp: &Loop) -> LoopCut {
-        let n = lp.vertices.len().min(lp.sheets.len());
+        Self::of_curve(mesh, covering, &lp.vertices, &lp.sheets, true)
+    }
+
+    /// Prepares dual path `path` alike: its steps from boundary to boundary (a path
+    /// cuts an SI as a loop does, by crossing it).
+    pub fn of_path(mesh: &TriMesh, covering: &Covering, path: &BoundaryPath) -> LoopCut {
+        Self::of_curve(mesh, covering, &path.vertices, &path.sheets, false)
+    }
+
+    /// The passes of a closed or open curve's steps.
+    fn of_curve(
+        mesh: &TriMesh,
+        covering: &Covering,
+        vertices: &[u32],
+        sheets: &[u8],
+        closed: bool,
+    ) -> LoopCut {
+        let n = vertices.len().min(sheets.len());
         let nv = mesh.n_vertices();
+        let steps = if closed { n } else { n.saturating_sub(1) };
         let mut passes = Vec::with_capacity(2 * n);
-        for i in 0..n {
+        for i in 0..steps {
             let j = (i + 1) % n;
-            let (v, w) = (lp.vertices[i], lp.vertices[j]);
+            let (v, w) = (vertices[i], vertices[j]);
             if v as usize >= nv || w as usize >= nv {
                 continue;
             }
             let Some(h) = mesh.halfedge_between(v, w) else {
                 continue;
             };
-            passes.push((h, covering.direction_in_face(h, lp.sheets[i] % 4)));
+            passes.push((h, covering.direction_in_face(h, sheets[i] % 4)));
             if let Some(t) = mesh.twin(h) {
-                passes.push((t, covering.direction_in_face(t, lp.sheets[j] % 4)));
+                passes.push((t, covering.direction_in_face(t, sheets[j] % 4)));
             }
         }
         passes.sort_unstable();
