@@ -238,6 +238,13 @@ impl TriMesh {
     pub fn halfedge_between(&self, v: u32, w: u32) -> Option<u32> {
         self.outgoing(v).find(|&h| self.head(h) == w)
     }
+    /// The edge joining `v` and `w`, either way round (on the boundary only one of its
+    /// half-edges exists, which [`TriMesh::halfedge_between`] finds from its tail only).
+    pub fn edge_between(&self, v: u32, w: u32) -> Option<u32> {
+        self.halfedge_between(v, w)
+            .or_else(|| self.halfedge_between(w, v))
+            .map(|h| self.edge(h))
+    }
     /// The neighbours of `v` in counter-clockwise order. For a boundary vertex the
     /// list runs from one boundary neighbour to the other.
     pub fn one_ring(&self, v: u32) -> impl Iterator<Item = u32> + '_ {

@@ -64,6 +64,7 @@ mod untangle;
 use glam::{DVec2, DVec3};
 use rayon::prelude::*;
 
+use crate::features::{Boundary, FeatureCurve};
 use crate::mesh::TriMesh;
 use crate::primal::{Layout, NO_PATCH};
 pub use feature_distance::FeatureDistance;
@@ -122,43 +123,55 @@ pub fn quad_mesh(
     let mut positions = Vec::with_capacity(count as usize);
     let mut anchors = Vec::with_capacity(count as usize);
     // Nodes at corners of the feature curves stay put, nodes and arc points on a curve
-    // slide along it.
+    // slide along it; so on the boundary, whose curves run between its corners.
     let features = &layout.features;
+    let boundary = Boundary::of(mesh);
+    let curves: Vec<&FeatureCurve> = features.curves().iter().chain(boundary.curves()).collect();
+    let n_feature_curves = features.curves().len();
     let arc_paths: Vec<&[u32]> = layout.arcs.iter().map(|a| a.path.as_slice()).collect();
     let mut slides = Slides::free(count as usize, mesh, features, &arc_paths);
     let mut curve_of = vec![u32::MAX; mesh.n_vertices()];
     let mut corner = vec![false; mesh.n_vertices()];
-    for &c in features.corners() {
+    for &c in features.corners().iter().chain(boundary.corners()) {
         corner[c as usize] = true;
     }
-    for (k, c) in features.curves().iter().enumerate() {
+    for (k, c) in curves.iter().enumerate() {
         for &v in &c.vertices {
             curve_of[v as usize] = k as u32;
         }
     }
-    let mut curve_slide: Vec<Option<Slide>> = vec![None; features.curves().len()];
+    let mut curve_slide: Vec<Option<Slide>> = vec![None; curves.len()];
     for node in &layout.nodes {
         let v = node.vertex as usize;
+        let on_boundary = mesh.is_boundary_vertex(node.vertex);
         if corner[v] {
-            slides.set(positions.len(), Slide::Fixed);
+            if on_boundary {
+                slides.keep(positions.len(), Slide::Fixed);
+            } else {
+                slides.set(positions.len(), Slide::Fixed);
+            }
         } else if curve_of[v] != u32::MAX {
             let k = curve_of[v] as usize;
             let slide = *curve_slide[k].get_or_insert_with(|| {
-                let c = &features.curves()[k];
+                let c = curves[k];
                 let mut line = c.vertices.clone();
                 if c.closed {
                     line.push(c.vertices[0]);
                 }
                 slides.line(mesh, &line)
             });
-            slides.set(positions.len(), slide);
+            if k >= n_feature_curves {
+                slides.keep(positions.len(), slide);
+            } else {
+                slides.set(positions.len(), slide);
+            }
         }
         positions.push(mesh.position(node.vertex));
         anchors.push(mesh.face(mesh.vertex_halfedge(node.vertex)));
     }
     let on_feature = |a: u32, b: u32| {
-        mesh.halfedge_between(a, b)
-            .is_some_and(|h| features.is_feature_edge(mesh.edge(h)))
+        mesh.edge_between(a, b)
+            .is_some_and(|e| features.is_feature_edge(e) || mesh.is_boundary_edge(e))
     };
     for (a, arc) in layout.arcs.iter().enumerate() {
         let path = &arc.path;
@@ -179,9 +192,18 @@ pub fn quad_mesh(
                 *r = Some(slide);
             }
         }
+        // A boundary arc lies on the boundary from end to end.
+        let along_boundary = path.windows(2).all(|w| {
+            mesh.edge_between(w[0], w[1])
+                .is_some_and(|e| mesh.is_boundary_edge(e))
+        });
         for (p, f, segment) in arc_points(mesh, path, arc_n(a)) {
             if let Some(Some(slide)) = run_of.get(segment) {
-                slides.set(positions.len(), *slide);
+                if along_boundary && path.len() > 1 {
+                    slides.keep(positions.len(), *slide);
+                } else {
+                    slides.set(positions.len(), *slide);
+                }
             }
             positions.push(p);
             anchors.push(f);
@@ -274,6 +296,7 @@ fn arc_points(mesh: &TriMesh, path: &[u32], n: usize) -> Vec<(DVec3, u32, usize)
         };
         let face = mesh
             .halfedge_between(a, b)
+            .or_else(|| mesh.halfedge_between(b, a))
             .map_or_else(|| mesh.face(mesh.vertex_halfedge(a)), |h| mesh.face(h));
         out.push((pos(a).lerp(pos(b), t), face, i));
     }

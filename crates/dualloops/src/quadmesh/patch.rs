@@ -42,10 +42,11 @@ impl EdgeArcs {
         let mut arcs: Vec<Vec<u32>> = vec![Vec::new(); mesh.n_edges()];
         for (a, arc) in layout.arcs.iter().enumerate() {
             for w in arc.path.windows(2) {
-                let Some(h) = mesh.halfedge_between(w[0], w[1]) else {
+                // Either way round: a boundary edge has one half-edge.
+                let Some(e) = mesh.edge_between(w[0], w[1]) else {
                     continue;
                 };
-                let on = &mut arcs[mesh.edge(h) as usize];
+                let on = &mut arcs[e as usize];
                 if !on.contains(&(a as u32)) {
                     on.push(a as u32);
                 }

@@ -1,6 +1,8 @@
 //! Where the relaxation may move a vertex: anywhere on the surface, or, for vertices on
 //! the layout's arcs along sharp feature curves, only along the feature, so that the
-//! quad mesh keeps its edges on the sharp edges; nodes on features stay put.
+//! quad mesh keeps its edges on the sharp edges; nodes on features stay put. Vertices
+//! on the surface's boundary slide along it likewise, and are never released from it:
+//! the quad mesh keeps every boundary loop.
 
 use glam::DVec3;
 
@@ -33,6 +35,8 @@ pub(super) struct Slides {
     /// curves. A free vertex stays on its piece, so that it never crosses such an arc
     /// (features inside a patch may be crossed: the patch's grid spans them).
     side: Vec<u32>,
+    /// Per vertex: on the boundary, so never released (empty on a closed surface).
+    kept: Vec<bool>,
 }
 
 impl Slides {
@@ -61,7 +65,19 @@ impl Slides {
             slide: vec![Slide::Free; n],
             lines: Vec::new(),
             side: (0..mesh.n_faces() as u32).map(|f| pieces.find(f)).collect(),
+            kept: Vec::new(),
         }
+    }
+
+    /// Sets the slide of vertex `v`, on the boundary: it is never released from it.
+    pub(super) fn keep(&mut self, v: usize, slide: Slide) {
+        if self.kept.len() < self.slide.len() {
+            self.kept.resize(self.slide.len(), false);
+        }
+        if let Some(k) = self.kept.get_mut(v) {
+            *k = true;
+        }
+        self.set(v, slide);
     }
 
     /// Sets vertex `v`'s slide.
@@ -78,6 +94,7 @@ impl Slides {
             .windows(2)
             .map(|w| {
                 mesh.halfedge_between(w[0], w[1])
+                    .or_else(|| mesh.halfedge_between(w[1], w[0]))
                     .map_or_else(|| mesh.face(mesh.vertex_halfedge(w[0])), |h| mesh.face(h))
             })
             .collect();
@@ -91,8 +108,11 @@ impl Slides {
     }
 
     /// Frees vertex `v` from its line or fixed position: it may move anywhere on the
-    /// surface (across sharp edges too).
+    /// surface (across sharp edges too). A vertex on the boundary stays on it.
     pub(super) fn release(&mut self, v: usize) {
+        if self.kept.get(v).copied().unwrap_or(false) {
+            return;
+        }
         if let Some(s) = self.slide.get_mut(v) {
             *s = Slide::Released;
         }
