@@ -221,3 +221,92 @@ fn a_closed_surface_gets_no_paths() {
     assert!(sep.paths.is_empty());
     check("rounded box", &field, &sep);
 }
+
+/// The square `[-h, h]²`, counter-clockwise.
+fn square(h: f64) -> Vec<glam::DVec2> {
+    [(-h, -h), (h, -h), (h, h), (-h, h)]
+        .into_iter()
+        .map(|(x, y)| glam::DVec2::new(x, y))
+        .collect()
+}
+
+/// The regular `n`-gon of radius `r` around `c`.
+fn circle(c: glam::DVec2, r: f64, n: usize) -> Vec<glam::DVec2> {
+    (0..n)
+        .map(|i| {
+            let t = std::f64::consts::TAU * i as f64 / n as f64;
+            c + glam::DVec2::new(r * t.cos(), r * t.sin())
+        })
+        .collect()
+}
+
+/// An L-shaped plate (five convex corners and a reflex one) is three patches: the
+/// paths along the two arms, one of them crossing the other's pair at the bend.
+#[test]
+fn an_l_plate_is_three_patches_at_every_resolution() {
+    let outline: Vec<glam::DVec2> = [
+        (0.0, 0.0),
+        (2.0, 0.0),
+        (2.0, 1.0),
+        (1.0, 1.0),
+        (1.0, 2.0),
+        (0.0, 2.0),
+    ]
+    .into_iter()
+    .map(|(x, y)| glam::DVec2::new(x, y))
+    .collect();
+    let profile = shapes::Profile::new(outline, Vec::new());
+    for edge in [0.08, 0.04] {
+        let mesh = shapes::plate(&profile, edge).expect("an L plate");
+        let name = format!("L plate, edge {edge}");
+        let (field, sep) = separated(&mesh);
+        check(&name, &field, &sep);
+        assert_eq!(field.singularities().len(), 6, "{name}: the corners");
+        assert_eq!(sep.arrangement.intersections(), 3, "{name}");
+    }
+}
+
+/// Plates with one and two holes, and a saddle: valid separations with paths between
+/// the holes and the outer boundary.
+#[test]
+fn plates_with_holes_and_a_saddle_are_separated() {
+    let one = shapes::Profile::new(square(1.0), vec![circle(glam::DVec2::ZERO, 0.4, 24)]);
+    let two = shapes::Profile::new(
+        square(1.0),
+        vec![
+            circle(glam::DVec2::new(-0.45, 0.0), 0.25, 20),
+            circle(glam::DVec2::new(0.45, 0.0), 0.25, 20),
+        ],
+    );
+    let grid = shapes::grid_plate(24);
+    let saddle: Vec<DVec3> = grid
+        .positions()
+        .iter()
+        .map(|p| DVec3::new(p.x, p.y, 0.8 * ((p.x - 0.5).powi(2) - (p.y - 0.5).powi(2))))
+        .collect();
+    let saddle = TriMesh::new(saddle, grid.triangles().to_vec()).expect("a saddle");
+    for (name, mesh) in [
+        (
+            "plate with a hole",
+            shapes::plate(&one, 0.08).expect("a plate"),
+        ),
+        // At edge 0.08 some singularities lie a ring from a hole, where no curve passes
+        // between: they stay in the boundary's regions (valid, but not separated).
+        (
+            "plate with two holes",
+            shapes::plate(&two, 0.04).expect("a plate"),
+        ),
+        ("saddle", saddle),
+    ] {
+        let (field, sep) = separated(&mesh);
+        check(name, &field, &sep);
+        let holes = mesh.boundary_loops().len() - 1;
+        let ends: Vec<u32> = sep.paths.iter().flat_map(|p| p.ends()).collect();
+        for lp in mesh.boundary_loops().iter().skip(1) {
+            assert!(
+                lp.iter().any(|&h| ends.contains(&mesh.tail(h))),
+                "{name}: every hole has a path end ({holes} holes)"
+            );
+        }
+    }
+}
