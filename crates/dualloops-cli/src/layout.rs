@@ -305,24 +305,43 @@ fn quads_obj(layouts: &Layouts) -> Option<Vec<u8>> {
 }
 
 /// The loops as closed polylines, one object each, numbered on from one component to
-/// the next.
+/// the next; on a surface with boundary its dual paths follow as open polylines.
 fn loops_obj(layouts: &Layouts) -> Vec<u8> {
     let mut obj = ObjWriter::new();
-    let count: usize = layouts.parts.iter().map(|p| p.output.loops().len()).sum();
+    let count: usize = layouts
+        .parts
+        .iter()
+        .map(|p| p.output.loops().len() + p.output.paths().len())
+        .sum();
     obj.comment(&format!("{count} dual loops"));
     let mut i = 0;
     for part in &layouts.parts {
         let mesh = part.output.field().mesh();
-        for lp in part.output.loops() {
+        let loops = part
+            .output
+            .loops()
+            .iter()
+            .map(|l| (&l.vertices, l.cost, true));
+        let paths = part
+            .output
+            .paths()
+            .iter()
+            .map(|p| (&p.vertices, p.cost, false));
+        for (vertices, cost, closed) in loops.chain(paths) {
             obj.object(&format!("loop_{i}"));
             i += 1;
-            obj.comment(&format!("c_alpha cost {}", lp.cost));
-            let mut ids: Vec<_> = lp
-                .vertices
+            if closed {
+                obj.comment(&format!("c_alpha cost {cost}"));
+            } else {
+                obj.comment(&format!(
+                    "dual path, boundary to boundary; c_alpha cost {cost}"
+                ));
+            }
+            let mut ids: Vec<_> = vertices
                 .iter()
                 .map(|&v| obj.vertex(mesh.position(v)))
                 .collect();
-            if let Some(&first) = ids.first() {
+            if let (true, Some(&first)) = (closed, ids.first()) {
                 ids.push(first);
             }
             obj.polyline(&ids);

@@ -39,7 +39,7 @@ use crate::optimize::{OptimizeOptions, OptimizedLayout, initial_fidelity, optimi
 use crate::pipeline::quad_mesh_of_run;
 use crate::pipeline::{LayoutRun, PipelineError, PipelineOptions, Stage, loops_and_layout};
 use crate::primal::{Layout, LayoutOptions, LayoutProblem, NO_PATCH};
-use crate::propagate::{Loop, PropagationOptions};
+use crate::propagate::{BoundaryPath, Loop, PropagationOptions};
 use crate::proxy::{
     MIN_PROXY_FACES, Proxy, ProxyChoice, onto_surface, patch_of_input_face, quads_onto_surface,
 };
@@ -48,7 +48,7 @@ use crate::report::{
     ArrangementReport, FieldReport, INFO_SHARP_ANGLE_DEG, InputReport, LayoutReport, LoopsReport,
     ParamsReport, QuadMeshReport, Report, UncoveredFeatureReport, peak_memory_bytes,
 };
-use crate::separate::{Separation, SeparationOptions, loop_deviation};
+use crate::separate::{Separation, SeparationOptions, curve_deviation};
 use crate::watch::{Listener, Progress, Stopped, Watch};
 
 /// The anisotropy α of c_α when not given (paper: 30).
@@ -500,6 +500,10 @@ impl Output {
     /// The dual loops.
     pub fn loops(&self) -> &[Loop] {
         &self.run.separation.loops
+    }
+    /// The dual paths from boundary to boundary (empty on a closed surface).
+    pub fn paths(&self) -> &[BoundaryPath] {
+        &self.run.separation.paths
     }
     /// The quad layout's combinatorics and initial embedding, on its refined surface
     /// [`Layout::mesh`].
@@ -1052,11 +1056,14 @@ impl<'a> Pipeline<'a> {
         } else {
             ExtraLoops::default()
         };
-        let loops = &run.separation.loops;
-        let (mean_dev, max_dev) = loop_deviation(&run.field, &run.covering, loops);
+        // The report counts the dual paths of a surface with boundary as loops: both
+        // are the dual curves whose intersections are the patches.
+        let (loops, paths) = (&run.separation.loops, &run.separation.paths);
+        let (mean_dev, max_dev) = curve_deviation(&run.field, &run.covering, loops, paths);
         report.loops = Some(LoopsReport {
-            count: loops.len(),
-            total_cost: loops.iter().map(|l| l.cost).sum(),
+            count: loops.len() + paths.len(),
+            total_cost: loops.iter().map(|l| l.cost).sum::<f64>()
+                + paths.iter().map(|p| p.cost).sum::<f64>(),
             extra_added: extra.added,
             extra_removed: extra.removed,
             mean_abs_deviation_deg: mean_dev,

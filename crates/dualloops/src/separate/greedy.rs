@@ -1731,19 +1731,34 @@ fn region_generators(field: &CrossField, arrangement: &Arrangement, r: u32) -> V
 /// The length-weighted mean and the largest angle, in degrees, between the loops' edges
 /// and the field line of their M2 sheet (measured in both faces beside each edge).
 pub fn loop_deviation(field: &CrossField, covering: &Covering, loops: &[Loop]) -> (f64, f64) {
+    curve_deviation(field, covering, loops, &[])
+}
+
+/// [`loop_deviation`] over the loops and the dual paths together.
+pub fn curve_deviation(
+    field: &CrossField,
+    covering: &Covering,
+    loops: &[Loop],
+    paths: &[BoundaryPath],
+) -> (f64, f64) {
     let mesh = field.mesh();
     let (mut sum, mut weight, mut max) = (0.0f64, 0.0f64, 0.0f64);
-    for lp in loops {
-        let n = lp.vertices.len();
-        for i in 0..n {
-            let (a, b) = (lp.vertices[i], lp.vertices[(i + 1) % n]);
+    let curves = loops
+        .iter()
+        .map(CurveRef::of_loop)
+        .chain(paths.iter().map(CurveRef::of_path));
+    for c in curves {
+        for (i, j) in c.steps() {
+            let (a, b) = (c.vertices[i], c.vertices[j]);
+            // Every step is an interior edge (paths meet the boundary at their ends
+            // only), so it has a half-edge from `a`.
             let Some(h) = mesh.halfedge_between(a, b) else {
                 continue;
             };
             let len = mesh.halfedge_vector(h).length();
-            let mut sides = vec![(h, lp.sheets[i])];
+            let mut sides = vec![(h, c.sheets[i])];
             if let Some(t) = mesh.twin(h) {
-                sides.push((t, lp.sheets[(i + 1) % n]));
+                sides.push((t, c.sheets[j]));
             }
             for &(g, s) in &sides {
                 let f = mesh.face(g);

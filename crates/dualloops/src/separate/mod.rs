@@ -5,7 +5,7 @@ pub mod greedy;
 pub mod indicators;
 
 pub use greedy::{
-    ExtraCandidate, SeparateError, Separation, SeparationOptions, SeparationStats,
+    ExtraCandidate, SeparateError, Separation, SeparationOptions, SeparationStats, curve_deviation,
     extra_candidates, loop_deviation, m2_lifts_cut, may_join, separate,
 };
 pub use indicators::{DualPath, LoopCut, SeparationIndicators, SiKind};
