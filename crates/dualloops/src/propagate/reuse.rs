@@ -23,7 +23,7 @@
 
 use std::collections::HashMap;
 
-use super::{Loop, Obstacles};
+use super::{BoundaryPath, Loop, Obstacles};
 use crate::mesh::TriMesh;
 
 /// Kept searches of one propagation graph, with obstacles built alike (the same
@@ -110,24 +110,46 @@ impl SearchCache {
 
     /// The number of `lp` as an obstacle, numbering it if it is new.
     pub fn loop_id(&mut self, mesh: &TriMesh, lp: &Loop) -> u32 {
-        let key: Vec<(u32, u8)> = lp
-            .vertices
+        self.curve_id(mesh, &lp.vertices, &lp.sheets)
+    }
+
+    /// The number of dual path `path` as an obstacle, numbering it if it is new. Paths
+    /// are obstacles like loops (added ones only refuse moves), numbered alike: a path
+    /// never has a loop's vertex sequence (its ends are on the boundary).
+    pub fn path_id(&mut self, mesh: &TriMesh, path: &BoundaryPath) -> u32 {
+        self.curve_id(mesh, &path.vertices, &path.sheets)
+    }
+
+    /// The number of the curve with `vertices` on `sheets`, numbering it if it is new.
+    fn curve_id(&mut self, mesh: &TriMesh, vertices: &[u32], sheets: &[u8]) -> u32 {
+        let key: Vec<(u32, u8)> = vertices
             .iter()
             .copied()
-            .zip(lp.sheets.iter().copied())
+            .zip(sheets.iter().copied())
             .collect();
         if let Some(&id) = self.ids.get(&key) {
             return id;
         }
         let id = self.near.len() as u32;
-        self.near.push(self.within_radius(mesh, &lp.vertices));
+        self.near.push(self.within_radius(mesh, vertices));
         self.ids.insert(key, id);
         id
     }
 
     /// The sorted numbers of `loops` as obstacles.
     pub fn obstacle_ids(&mut self, mesh: &TriMesh, loops: &[Loop]) -> Vec<u32> {
+        self.curve_obstacle_ids(mesh, loops, &[])
+    }
+
+    /// The sorted numbers of `loops` and `paths` as obstacles.
+    pub fn curve_obstacle_ids(
+        &mut self,
+        mesh: &TriMesh,
+        loops: &[Loop],
+        paths: &[BoundaryPath],
+    ) -> Vec<u32> {
         let mut ids: Vec<u32> = loops.iter().map(|l| self.loop_id(mesh, l)).collect();
+        ids.extend(paths.iter().map(|p| self.path_id(mesh, p)));
         ids.sort_unstable();
         ids
     }

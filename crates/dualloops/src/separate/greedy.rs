@@ -304,8 +304,9 @@ pub fn separate(
     let exits =
         (!field.boundary().is_empty()).then(|| BoundaryExits::new(field, covering, graph.k_ring()));
     let cache = RefCell::new(SearchCache::new(mesh, graph.k_ring()));
-    // The cache keeps loop searches; paths and loops kept inside are not in it.
-    let cache = (options.reuse_searches && exits.is_none()).then_some(&cache);
+    // The cache keeps the loop searches (kept inside on a surface with boundary, as
+    // every loop search of the greedy is); the dual paths are among its obstacles.
+    let cache = options.reuse_searches.then_some(&cache);
     let ground = Ground {
         field,
         covering,
@@ -561,7 +562,8 @@ impl<'a> Greedy<'a> {
             &curves.paths,
         );
         let obstacle_ids = cache.map_or_else(Vec::new, |c| {
-            c.borrow_mut().obstacle_ids(field.mesh(), &curves.loops)
+            c.borrow_mut()
+                .curve_obstacle_ids(field.mesh(), &curves.loops, &curves.paths)
         });
         Greedy {
             field,
@@ -623,7 +625,14 @@ impl<'a> Greedy<'a> {
                         self.obstacle_ids.insert(at, id);
                     }
                 }
-                Curve::Path(p) => self.obstacles.add_path(mesh, p),
+                Curve::Path(p) => {
+                    self.obstacles.add_path(mesh, p);
+                    if let Some(cache) = self.cache {
+                        let id = cache.borrow_mut().path_id(mesh, p);
+                        let at = self.obstacle_ids.partition_point(|&x| x < id);
+                        self.obstacle_ids.insert(at, id);
+                    }
+                }
             }
             // Candidates that would cross the new curve on M2 (or run along it on the
             // other sheet) are no longer admissible; the others keep only uncut SIs.
