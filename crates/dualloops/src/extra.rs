@@ -112,7 +112,7 @@ pub fn add_extra_loops(
         ..options.separation.clone()
     };
     let rate = |loops: Vec<Loop>| -> Result<Option<Rated>, PipelineError> {
-        let layout = build_layout(field, &loops, &options.layout)?;
+        let layout = build_layout(field, &loops, &[], &options.layout)?;
         if !layout.checks.valid {
             return Ok(None);
         }

@@ -233,7 +233,7 @@ fn attempt(
     seconds.loops += t.elapsed().as_secs_f64();
     on_stage(Stage::Layout);
     let t = Instant::now();
-    let layout = build_layout(&field, &separation.loops, &options.layout)?;
+    let layout = build_layout(&field, &separation.loops, &[], &options.layout)?;
     seconds.primal += t.elapsed().as_secs_f64();
     watch.check()?;
     Ok(LayoutRun {
@@ -321,7 +321,7 @@ pub fn quad_mesh_of_run(
             ..layout_options.clone()
         };
         // An embedding that fails is no candidate: the first one stands.
-        let Ok(layout) = build_layout(&run.field, &run.separation.loops, &other) else {
+        let Ok(layout) = build_layout(&run.field, &run.separation.loops, &[], &other) else {
             continue;
         };
         if !layout.checks.valid {

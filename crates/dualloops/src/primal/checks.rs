@@ -102,6 +102,14 @@ pub enum LayoutProblem {
         /// How many.
         halves: usize,
     },
+    /// Arcs of the paths' end segments with no way along the boundary between their
+    /// two nodes: a node off its interval, or the boundary beside a path end not in
+    /// the end segment's two regions.
+    #[error("{arcs} boundary arcs found no way along the boundary to their nodes")]
+    NoBoundaryArc {
+        /// How many.
+        arcs: usize,
+    },
     /// Arc halves whose segment has no vertex clean enough to cross it at.
     #[error("{halves} arc halves have no vertex where they could cross their loop")]
     NoCrossingVertex {
@@ -277,11 +285,11 @@ mod tests {
         let longitude = edge_path_loop((0..n_major).map(|i| at(i, 0)).collect());
         let options = LayoutOptions::default();
 
-        let both = build_layout(&field, &[meridian.clone(), longitude], &options).unwrap();
+        let both = build_layout(&field, &[meridian.clone(), longitude], &[], &options).unwrap();
         assert!(both.checks.valid, "{:?}", both.checks.problems);
         assert!(both.checks.problems.is_empty());
 
-        let alone = build_layout(&field, &[meridian], &options).unwrap();
+        let alone = build_layout(&field, &[meridian], &[], &options).unwrap();
         let problems = &alone.checks.problems;
         assert!(!alone.checks.valid);
         assert!(

@@ -109,22 +109,7 @@ impl Combinatorics {
         }
         // The four segment ends at every intersection: leaving and arriving, per pass.
         let xs = arr.intersection_list();
-        let mut leave = vec![[NONE; 2]; xs.len()];
-        let mut arrive = vec![[NONE; 2]; xs.len()];
-        for (id, s) in segments.iter().enumerate() {
-            if let Some([(x1, i1), (x2, i2)]) = s.ends {
-                leave[x1 as usize][i1 as usize] = id as u32;
-                arrive[x2 as usize][i2 as usize] = id as u32;
-            }
-        }
-        // A path's first segment arrives at its first intersection, its last leaves its
-        // last one.
-        for (j, s) in arr.end_segments().iter().enumerate() {
-            if let Some((x, i)) = s.intersection {
-                let ends = if s.at_start { &mut arrive } else { &mut leave };
-                ends[x as usize][i as usize] = (segments.len() + j) as u32;
-            }
-        }
+        let ends = SegmentEnds::new(arr);
         let layout_arcs = &arcs;
         let mut quads = true;
         let mut corner_mismatch = 0;
@@ -133,7 +118,7 @@ impl Combinatorics {
             .iter()
             .enumerate()
             .map(|(x, it)| {
-                let (arcs, corners) = patch_around(it, leave[x], arrive[x]);
+                let (arcs, corners) = patch_around(it, ends.leave[x], ends.arrive[x]);
                 quads &= arcs.iter().all(|&a| a != NONE);
                 // One arc on two adjacent sides: the boundary runs out along it and
                 // back, folding round a node of valence 1 (a region with one loop
@@ -220,7 +205,9 @@ pub(super) enum Side {
     Right,
 }
 
-/// The segments leaving and arriving at every intersection, per pass.
+/// The segments leaving and arriving at every intersection, per pass: ids into
+/// [`Arrangement::segment_list`], then the [`Arrangement::end_segments`] numbered after
+/// them (as the layout's arcs are).
 pub(super) struct SegmentEnds {
     leave: Vec<[u32; 2]>,
     arrive: Vec<[u32; 2]>,
@@ -240,8 +227,50 @@ impl SegmentEnds {
                 ends.arrive[x2 as usize][i2 as usize] = id as u32;
             }
         }
+        // A path's first segment arrives at its first intersection, its last leaves
+        // its last one.
+        let first_end = arr.segment_list().len();
+        for (j, s) in arr.end_segments().iter().enumerate() {
+            if let Some((x, i)) = s.intersection {
+                let list = if s.at_start {
+                    &mut ends.arrive
+                } else {
+                    &mut ends.leave
+                };
+                list[x as usize][i as usize] = (first_end + j) as u32;
+            }
+        }
         ends
     }
+}
+
+/// Where walking a side of a region with the region on its left leads: to an
+/// intersection (its index and the side's pass there, and whether the region lies on
+/// the pass's right), or out to the boundary (`None`, an end segment walked towards its
+/// path end). `None` inside the outer option: the side leads nowhere known (a segment
+/// without intersections).
+fn side_leads_to(arr: &Arrangement, (id, side): (u32, Side)) -> Option<Option<(u32, u8, bool)>> {
+    let segments = arr.segment_list();
+    if let Some(seg) = segments.get(id as usize) {
+        let [(x1, i1), (x2, i2)] = seg.ends?;
+        return Some(Some(match side {
+            Side::Left => (x2, i2, false),
+            Side::Right => (x1, i1, true),
+        }));
+    }
+    let end = arr.end_segments().get(id as usize - segments.len())?;
+    let (x, i) = end.intersection?;
+    Some(leaves_boundary(arr, (id, side)).then_some((x, i, side == Side::Right)))
+}
+
+/// Whether a side is an end segment walked (region on the left) from its path end on
+/// the boundary inwards: where a half-disc's cycle of sides starts, after its interval.
+pub(super) fn leaves_boundary(arr: &Arrangement, (id, side): (u32, Side)) -> bool {
+    let first_end = arr.segment_list().len();
+    (id as usize)
+        .checked_sub(first_end)
+        .and_then(|j| arr.end_segments().get(j))
+        .is_some_and(|end| end.at_start == (side == Side::Left))
 }
 
 /// The sides of a region in counter-clockwise order around it (the region on the left
@@ -249,23 +278,30 @@ impl SegmentEnds {
 ///
 /// Walking a side with the region on the left (a left side forwards, a right side
 /// backwards) reaches an intersection at the region's corner; the next side is the
-/// other loop's segment beside that corner, going away from it.
+/// other loop's segment beside that corner, going away from it. A half-disc's sides
+/// (end segments included, numbered as in [`SegmentEnds`]) start with the end segment
+/// that leaves its boundary interval and stop at the one that reaches it again.
 pub(super) fn region_cycle(
     arr: &Arrangement,
     ends: &SegmentEnds,
     sides: &[(u32, Side)],
 ) -> Option<Vec<(u32, Side)>> {
-    let segments = arr.segment_list();
-    let &start = sides.first()?;
+    let start = sides
+        .iter()
+        .copied()
+        .find(|&s| leaves_boundary(arr, s))
+        .or_else(|| sides.first().copied())?;
     let mut cycle = vec![start];
     let mut current = start;
     for _ in 0..sides.len() {
-        let seg = &segments[current.0 as usize];
-        let [(x1, i1), (x2, i2)] = seg.ends?;
-        let (x, i, right_i) = match current.1 {
-            Side::Left => (x2, i2 as usize, false),
-            Side::Right => (x1, i1 as usize, true),
+        let Some((x, i, right_i)) = side_leads_to(arr, current)? else {
+            // Out on the boundary: the interval closes the cycle where it began.
+            if leaves_boundary(arr, start) {
+                break;
+            }
+            return None;
         };
+        let i = i as usize;
         let it = &arr.intersection_list()[x as usize];
         // The corner lies on the side of the other pass we come from.
         let right_j = if right_i {

@@ -48,8 +48,14 @@ impl Embedder<'_> {
                     None => sectors.push((root, angle)),
                 }
             }
-            // Corners whose sector does not reach the node have angle 0.
+            // Corners whose sector does not reach the node have angle 0. On the
+            // boundary the node's corners share the angle inside the surface.
             let k = node.valence as usize;
+            let ideal = if mesh.is_boundary_vertex(v) {
+                sectors.iter().map(|s| s.1).sum::<f64>() / k as f64
+            } else {
+                ideal
+            };
             for i in 0..k {
                 let angle = sectors.get(i).map_or(0.0, |s| s.1);
                 total += (angle - ideal).abs();
@@ -93,7 +99,7 @@ pub(super) fn arc_field_deviation(layout: &Layout, field: &CrossField) -> f64 {
     let (mut sum, mut length) = (0.0, 0.0);
     for arc in &layout.arcs {
         for w in arc.path.windows(2) {
-            let Some(h) = mesh.halfedge_between(w[0], w[1]) else {
+            let Some(h) = super::step_halfedge(mesh, w[0], w[1]) else {
                 continue;
             };
             let d = mesh.halfedge_vector(h);

@@ -7,6 +7,7 @@ use crate::field::CrossField;
 use crate::mesh::{NONE, TriMesh};
 use crate::union_find::UnionFind;
 
+use super::boundary::BoundaryWalk;
 use super::combinatorics::{Combinatorics, SegmentEnds, Side, region_cycle};
 use super::deviation::edge_deviation;
 use super::search::Scratch;
@@ -71,9 +72,24 @@ impl Embedder<'_> {
         let vertex_region: Vec<u32> = (0..mesh.n_vertices() as u32)
             .map(|v| arr.vertex_region(v).unwrap_or(NONE))
             .collect();
-        // Node vertices.
+        // The searches for nodes and arcs stay off the boundary, as loops do: an arc
+        // from a node on the boundary goes into its region, not along the boundary.
+        let search_region: Vec<u32> = vertex_region
+            .iter()
+            .enumerate()
+            .map(|(v, &r)| {
+                if mesh.is_boundary_vertex(v as u32) {
+                    NONE
+                } else {
+                    r
+                }
+            })
+            .collect();
+        // Node vertices: half-discs' on their boundary interval.
         let mut scratch = Scratch::new(mesh.n_vertices());
-        let mut node_vertex = self.place_nodes(&vertex_region, &mut scratch);
+        let mut node_vertex = self.place_nodes(&search_region, &mut scratch);
+        let walk = BoundaryWalk::new(mesh);
+        self.place_boundary_nodes(&walk, &vertex_region, &mut node_vertex);
         // Field-weighted distances from every node through its region (every interior
         // vertex lies in one region, so one array holds them all).
         let mut node_dist = vec![f64::INFINITY; mesh.n_vertices()];
@@ -81,7 +97,7 @@ impl Embedder<'_> {
             if node == NONE || comb.nodes[r].thin {
                 continue;
             }
-            self.shortest_paths(node, r as u32, &vertex_region, &mut scratch);
+            self.shortest_paths(node, r as u32, &search_region, &mut scratch);
             for &v in scratch.touched() {
                 node_dist[v as usize] = scratch.dist(v);
             }
@@ -90,13 +106,18 @@ impl Embedder<'_> {
         // with triangles, on the shortest way between the two nodes.
         let crossing: Vec<Option<u32>> = segments
             .iter()
-            .map(|s| self.crossing_position(s, &node_dist, &vertex_region))
+            .map(|s| self.crossing_position(s, &node_dist, &search_region))
             .collect();
-        // Sides of every region: (segment, side).
+        // Sides of every region: (segment, side), the paths' end segments numbered after
+        // the segments (their arcs run along the boundary, traced below).
         let mut region_sides: Vec<Vec<(u32, Side)>> = vec![Vec::new(); n_regions];
-        for (id, s) in segments.iter().enumerate() {
-            region_sides[s.left as usize].push((id as u32, Side::Left));
-            region_sides[s.right as usize].push((id as u32, Side::Right));
+        let sides = segments
+            .iter()
+            .map(|s| (s.left, s.right))
+            .chain(arr.end_segments().iter().map(|s| (s.left, s.right)));
+        for (id, (left, right)) in sides.enumerate() {
+            region_sides[left as usize].push((id as u32, Side::Left));
+            region_sides[right as usize].push((id as u32, Side::Right));
         }
         // Spokes: per segment side, the path from the node to the crossing vertex.
         let mut spokes: Vec<[Vec<u32>; 2]> = vec![[Vec::new(), Vec::new()]; segments.len()];
@@ -115,12 +136,12 @@ impl Embedder<'_> {
                 // A node on the loops: the crossing vertex of its first segment.
                 let v = sides
                     .iter()
-                    .find_map(|&(s, _)| crossing[s as usize])
+                    .find_map(|&(s, _)| crossing.get(s as usize).copied().flatten())
                     .unwrap_or(NONE);
                 node_vertex[r] = v;
                 no_node += usize::from(v == NONE);
                 for &(s, side) in sides {
-                    if let Some(m) = crossing[s as usize] {
+                    if let Some(m) = crossing.get(s as usize).copied().flatten() {
                         spokes[s as usize][side as usize] = self.thin_path(r as u32, v, m);
                     }
                 }
@@ -143,7 +164,9 @@ impl Embedder<'_> {
             };
             let mut targets: Vec<(u32, Side, u32, Vec<u32>)> = Vec::new();
             for &(s, side) in &cycle {
-                let seg = &segments[s as usize];
+                let Some(seg) = segments.get(s as usize) else {
+                    continue; // an end segment: its arc lies on the boundary
+                };
                 let found = crossing[s as usize].and_then(|m| {
                     let pos = self.position_of(seg, m)?;
                     let (_, out, inc) = self.pass_halfedges(seg.loop_id, pos)?;
@@ -159,7 +182,7 @@ impl Embedder<'_> {
                 }
             }
             let (paths, disjoint) =
-                self.region_spokes(node, r as u32, &targets, &vertex_region, &mut scratch);
+                self.region_spokes(node, r as u32, &targets, &search_region, &mut scratch);
             shared_regions += usize::from(!disjoint);
             for ((s, side, m, _), found) in targets.iter().zip(paths) {
                 let Some((mut path, h)) = found else {
@@ -176,6 +199,12 @@ impl Embedder<'_> {
                 spokes[*s as usize][*side as usize] = path;
             }
         }
+        let boundary_arcs: Vec<Option<Vec<u32>>> = arr
+            .end_segments()
+            .iter()
+            .map(|end| self.boundary_arc(end, &walk, &vertex_region, &node_vertex))
+            .collect();
+        let no_boundary_arc = boundary_arcs.iter().filter(|a| a.is_none()).count();
         if shared_regions > 0 {
             self.warnings.push(LayoutWarning::SharedArcStarts {
                 nodes: shared_regions,
@@ -190,6 +219,12 @@ impl Embedder<'_> {
                 },
             ),
             (missing, LayoutProblem::NoArcPath { halves: missing }),
+            (
+                no_boundary_arc,
+                LayoutProblem::NoBoundaryArc {
+                    arcs: no_boundary_arc,
+                },
+            ),
             (
                 no_crossing,
                 LayoutProblem::NoCrossingVertex {
@@ -257,6 +292,7 @@ impl Embedder<'_> {
         self.complete = no_node == 0
             && not_cycles == 0
             && missing == 0
+            && no_boundary_arc == 0
             && no_crossing == 0
             && thin_corners == 0
             && claimed_twice == 0;
@@ -285,6 +321,7 @@ impl Embedder<'_> {
                 }
                 path
             })
+            .chain(boundary_arcs.into_iter().map(Option::unwrap_or_default))
             .collect();
         let corner_deviation = self.corner_deviation(comb, &node_vertex, &face_patch, &mut dsu);
         // A node with no place of its own (counted in `no_node`) still sits on its region,

@@ -37,6 +37,7 @@
 //! * `checks`: [`LayoutProblem`], and the check that needs the layout's geometry.
 
 mod arcs;
+mod boundary;
 mod checks;
 mod combinatorics;
 mod coverage;
@@ -54,7 +55,7 @@ use crate::arrange::{ArrangeError, Arrangement};
 use crate::features::{FeatureError, Features};
 use crate::field::CrossField;
 use crate::mesh::{MeshError, TriMesh};
-use crate::propagate::Loop;
+use crate::propagate::{BoundaryPath, Loop};
 
 pub use checks::{LayoutProblem, LayoutWarning};
 pub use coverage::{FeatureCoverage, UncoveredCause, UncoveredCurve, UncoveredFeature};
@@ -255,6 +256,13 @@ pub struct Layout {
     pub features: Features,
 }
 
+/// The half-edge of an arc's step from `a` to `b`, or of the step back where there is
+/// none that way (an arc along the boundary walking against it).
+fn step_halfedge(mesh: &TriMesh, a: u32, b: u32) -> Option<u32> {
+    mesh.halfedge_between(a, b)
+        .or_else(|| mesh.halfedge_between(b, a))
+}
+
 /// [`Layout::face_patch`] of a triangle in no patch.
 pub const NO_PATCH: u32 = u32::MAX;
 
@@ -287,7 +295,7 @@ impl Layout {
         let mut on_arc = vec![false; self.mesh.n_edges()];
         for arc in &self.arcs {
             for w in arc.path.windows(2) {
-                if let Some(h) = self.mesh.halfedge_between(w[0], w[1]) {
+                if let Some(h) = step_halfedge(&self.mesh, w[0], w[1]) {
                     on_arc[self.mesh.edge(h) as usize] = true;
                 }
             }
@@ -305,15 +313,18 @@ impl Layout {
     }
 }
 
-/// Builds the layout dual to `loops` (closed, M2-simple, every region a disc) on the
-/// surface of `field`. Problems that leave a layout invalid are recorded in
-/// [`Layout::checks`]; errors are reserved for loops that form no arrangement.
+/// Builds the layout dual to `loops` (closed, M2-simple) and the dual `paths` (open,
+/// from boundary to boundary, on a surface with boundary; numbered after the loops) on
+/// the surface of `field`: every region a disc, or a half-disc whose node lies on its
+/// boundary interval. Problems that leave a layout invalid are recorded in
+/// [`Layout::checks`]; errors are reserved for curves that form no arrangement.
 pub fn build_layout(
     field: &CrossField,
     loops: &[Loop],
+    paths: &[BoundaryPath],
     options: &LayoutOptions,
 ) -> Result<Layout, LayoutError> {
-    let mut layout = layout_at(field, loops, options, options.refinements.max(1))?;
+    let mut layout = layout_at(field, loops, paths, options, options.refinements.max(1))?;
     let mut level = options.refinements.max(1);
     // A finer surface gives narrow regions room for their arcs; it cannot mend the
     // combinatorics (the same loops make the same arrangement at every level).
@@ -323,28 +334,35 @@ pub fn build_layout(
         && level < options.max_refinements
     {
         level += 1;
-        layout = layout_at(field, loops, options, level)?;
+        layout = layout_at(field, loops, paths, options, level)?;
     }
     Ok(layout)
 }
 
-/// The layout on the surface refined `levels` times.
-fn layout_at(
-    field: &CrossField,
+/// The loops and paths carried onto the surface refined `levels` times, touching loop
+/// passes parted: the refined surface and the curves on it, loops first.
+fn refine_curves(
+    input: &TriMesh,
     loops: &[Loop],
-    options: &LayoutOptions,
+    paths: &[BoundaryPath],
     levels: u32,
-) -> Result<Layout, LayoutError> {
-    let input = field.mesh();
+) -> Result<(Refined, Vec<Vec<u32>>), LayoutError> {
     let mut refined = Refined::new(input)?;
-    let mut paths: Vec<Vec<u32>> = loops
-        .iter()
-        .map(|l| refined.path(input, &l.vertices))
+    let n_closed = loops.len();
+    let closed = loops.iter().map(|l| (l.vertices.as_slice(), true));
+    let open = paths.iter().map(|p| (p.vertices.as_slice(), false));
+    let mut curves: Vec<Vec<u32>> = closed
+        .chain(open)
+        .map(|(c, closed)| refined.curve(input, c, closed))
         .collect();
-    part_touching_passes(&refined.mesh, refined.n_old, &mut paths);
+    part_touching_passes(&refined.mesh, refined.n_old, n_closed, &mut curves);
     for _ in 1..levels {
         let finer = Refined::new(&refined.mesh)?;
-        paths = paths.iter().map(|p| finer.path(&refined.mesh, p)).collect();
+        curves = curves
+            .iter()
+            .enumerate()
+            .map(|(c, p)| finer.curve(&refined.mesh, p, c < n_closed))
+            .collect();
         let face_parent = finer
             .face_parent
             .iter()
@@ -355,15 +373,36 @@ fn layout_at(
             ..finer
         };
     }
+    Ok((refined, curves))
+}
+
+/// The layout on the surface refined `levels` times.
+fn layout_at(
+    field: &CrossField,
+    loops: &[Loop],
+    boundary_paths: &[BoundaryPath],
+    options: &LayoutOptions,
+    levels: u32,
+) -> Result<Layout, LayoutError> {
+    let input = field.mesh();
+    let (refined, paths) = refine_curves(input, loops, boundary_paths, levels)?;
+    let n_closed = loops.len();
     let refs: Vec<&[u32]> = paths.iter().map(Vec::as_slice).collect();
-    let arrangement = Arrangement::from_paths(&refined.mesh, field.singularities(), &refs)?;
+    let (closed, open) = refs.split_at(n_closed);
+    let arrangement = Arrangement::from_curves(&refined.mesh, field.singularities(), closed, open)?;
     let mut problems = Vec::new();
     let mut early_warnings = Vec::new();
     // Refining (and parting touching passes) must not change the arrangement.
     let original: Vec<&[u32]> = loops.iter().map(|l| l.vertices.as_slice()).collect();
-    let unrefined = Arrangement::from_paths(input, field.singularities(), &original)?;
+    let original_paths: Vec<&[u32]> = boundary_paths
+        .iter()
+        .map(|p| p.vertices.as_slice())
+        .collect();
+    let unrefined =
+        Arrangement::from_curves(input, field.singularities(), &original, &original_paths)?;
     let same = unrefined.regions().len() == arrangement.regions().len()
-        && unrefined.intersections() == arrangement.intersections();
+        && unrefined.intersections() == arrangement.intersections()
+        && unrefined.end_segments().len() == arrangement.end_segments().len();
     if !same {
         problems.push(LayoutProblem::RefinementChangedArrangement {
             regions: arrangement.regions().len(),

@@ -1,5 +1,5 @@
-//! The refined surface: every triangle split in four, the loops carried onto it, and
-//! touching loop passes parted.
+//! The refined surface: every triangle split in four, the loops and dual paths carried
+//! onto it, and touching loop passes parted.
 
 use crate::mesh::TriMesh;
 
@@ -30,16 +30,22 @@ impl Refined {
         })
     }
 
-    /// A closed vertex path of the input as a path of the refined surface.
-    pub(super) fn path(&self, mesh: &TriMesh, path: &[u32]) -> Vec<u32> {
+    /// A curve of the input (closed: a loop; open: a dual path from boundary to
+    /// boundary, with no step from its last vertex back to its first) as a path of the
+    /// refined surface: every step through the midpoint of its edge.
+    pub(super) fn curve(&self, mesh: &TriMesh, path: &[u32], closed: bool) -> Vec<u32> {
         let n = path.len();
+        let steps = if closed { n } else { n.saturating_sub(1) };
         let mut out = Vec::with_capacity(2 * n);
-        for i in 0..n {
+        for i in 0..steps {
             let (a, b) = (path[i], path[(i + 1) % n]);
             out.push(a);
             if let Some(h) = mesh.halfedge_between(a, b) {
                 out.push(self.n_old + mesh.edge(h));
             }
+        }
+        if let (false, Some(&last)) = (closed, path.last()) {
+            out.push(last);
         }
         out
     }
@@ -48,8 +54,15 @@ impl Refined {
 /// Where two loop passes touch at an input vertex without crossing, moves the second
 /// off it: around the vertex through its refined ring, on the side away from the first.
 /// The regions keep their topology, but the one between the passes is no longer pinched
-/// at the vertex, so its arcs can pass there.
-pub(super) fn part_touching_passes(mesh: &TriMesh, n_old: u32, paths: &mut [Vec<u32>]) {
+/// at the vertex, so its arcs can pass there. The first `n_closed` of `paths` are loops,
+/// the others open dual paths (no wrap-around); passes on the boundary stay (there are
+/// none: paths touch it only at their ends, which hold no other pass).
+pub(super) fn part_touching_passes(
+    mesh: &TriMesh,
+    n_old: u32,
+    n_closed: usize,
+    paths: &mut [Vec<u32>],
+) {
     let mut passes: Vec<Vec<(usize, usize)>> = vec![Vec::new(); n_old as usize];
     for (l, path) in paths.iter().enumerate() {
         for (p, &v) in path.iter().enumerate() {
@@ -67,12 +80,19 @@ pub(super) fn part_touching_passes(mesh: &TriMesh, n_old: u32, paths: &mut [Vec<
             continue;
         };
         let v = v as u32;
+        if mesh.is_boundary_vertex(v) {
+            continue; // its fan is no cycle to walk round
+        }
         let fan: Vec<u32> = mesh.outgoing(v).map(|h| mesh.head(h)).collect();
         let d = fan.len();
         let ring_pos = |l: usize, p: usize, step: isize| {
             let path = &paths[l];
             let n = path.len() as isize;
-            let w = path[(p as isize + step).rem_euclid(n) as usize];
+            let at = p as isize + step;
+            if l >= n_closed && !(0..n).contains(&at) {
+                return None; // an open path's end
+            }
+            let w = path[at.rem_euclid(n) as usize];
             fan.iter().position(|&x| x == w)
         };
         let (Some(a1), Some(b1), Some(a2), Some(b2)) = (

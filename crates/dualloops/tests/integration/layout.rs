@@ -10,7 +10,7 @@ use dualloops::primal::{
 
 fn layout_of(mesh: &TriMesh) -> Layout {
     let (field, sep) = crate::common::separated(mesh);
-    build_layout(&field, &sep.loops, &LayoutOptions::default()).unwrap()
+    build_layout(&field, &sep.loops, &[], &LayoutOptions::default()).unwrap()
 }
 
 /// Checks every layout must pass, valid or not, and returns it for more.
@@ -322,7 +322,7 @@ fn singular_nodes_keep_clear_of_the_loops() {
             ..LayoutOptions::default()
         };
         let what = format!("clearance {clearance}, {crowded_node:?}");
-        let layout = build_layout(&field, &sep.loops, &options).unwrap();
+        let layout = build_layout(&field, &sep.loops, &[], &options).unwrap();
         check_valid("spot", field.mesh(), &layout);
         let dist = distance_to_loops(&layout);
         let arr = &layout.arrangement;
@@ -433,7 +433,7 @@ fn a_node_of_valence_one_makes_the_layout_invalid() {
     let singular: Vec<u32> = field.singularities().iter().map(|s| s.vertex).collect();
     assert!(path.iter().all(|v| !singular.contains(v)));
     let figure_eight = crate::common::bare_loop(path);
-    let layout = build_layout(&field, &[figure_eight], &LayoutOptions::default()).unwrap();
+    let layout = build_layout(&field, &[figure_eight], &[], &LayoutOptions::default()).unwrap();
     let one: Vec<_> = layout.nodes.iter().filter(|n| n.valence == 1).collect();
     assert_eq!(one.len(), 2, "the two lobes: {:?}", layout.nodes);
     assert_eq!(layout.patches.len(), 1, "the crossing");

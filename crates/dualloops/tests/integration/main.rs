@@ -23,6 +23,7 @@ mod io_roundtrip;
 mod io_shared_meshes;
 mod io_tobj_diff;
 mod layout;
+mod layout_boundary;
 mod loops;
 mod paths;
 mod propagation_graph;

@@ -117,7 +117,7 @@ fn a_region_without_an_interior_vertex_still_has_a_node_vertex() {
         .find(|&f| mesh.triangle(f).iter().all(|v| !singular.contains(v)))
         .expect("a face without singular corners");
     let lp = bare_loop(mesh.triangle(f).to_vec());
-    let layout = build_layout(&field, &[lp], &LayoutOptions::default()).expect("a layout");
+    let layout = build_layout(&field, &[lp], &[], &LayoutOptions::default()).expect("a layout");
     assert!(!layout.checks.valid);
     assert!(
         layout
