@@ -3,7 +3,8 @@
 //!
 //! Combinatorics come from the arrangement alone: one node per region, one arc per loop
 //! segment (joining the nodes of the regions on its two sides), one patch per loop
-//! intersection (bounded by the arcs of the four segments that meet there).
+//! intersection (bounded by the arcs of the four segments that meet there). Arcs are
+//! numbered as the segments, the paths' end segments after the others.
 //!
 //! The embedding lives on a refined copy of the surface (every triangle split in four),
 //! so that every region has vertices inside it and every loop segment has a vertex of
@@ -18,6 +19,23 @@
 //! the union of the four sectors around it. Patches are exact sets of the refined
 //! triangles.
 //!
+//! On a surface with boundary the arrangement also holds dual paths
+//! ([`crate::propagate::BoundaryPath`], numbered after the loops), carried onto the
+//! refined surface like the loops but open. A region touching the boundary in one
+//! interval (a half-disc) has its node on that interval: at its boundary corner (a
+//! singularity on a boundary vertex) if it holds one, else at the interval's vertex in
+//! the middle by length, never at a path end (refining gives every interval a vertex
+//! of its own). Its sides run from the end segment leaving the interval, through its
+//! intersections, to the one that reaches it again. Arcs of the segments between two
+//! intersections are traced as above, through the region's vertices off the boundary,
+//! so that an arc from a boundary node goes into its region and meets the boundary only
+//! there. The arc of an end segment runs along the boundary, over exactly the boundary
+//! edges from the node on one side of the path end, across it, to the node on the other
+//! (round a whole boundary loop where one path end is all it has, as on an annulus).
+//! Such arcs cut nothing (no triangle lies beyond them), so the sectors are found as
+//! on a closed surface, and the checks are the same: one patch per triangle, discs,
+//! V − E + F = χ.
+//!
 //! Along feature curves (paper section 6) the arcs are not plain geodesics: a feature
 //! edge costs a fraction of its length ([`LayoutOptions::feature_weight`]), a regular
 //! node sits on a feature of its region (at a corner of the curve network if it holds
@@ -25,10 +43,11 @@
 //! dearer than elsewhere, so an arc whose corridor holds a feature runs exactly on it.
 //!
 //! Submodules:
-//! * `refine`: the refined surface, the loops on it, touching passes parted;
+//! * `refine`: the refined surface, the loops and paths on it, touching passes parted;
 //! * `combinatorics`: nodes, arcs and patches from the arrangement, a region's sides in order;
 //! * `embed`: the embedding driver: nodes, arcs, sectors, the patch of every triangle;
 //! * `nodes`: where every node sits;
+//! * `boundary`: half-disc nodes on their interval, the arcs along the boundary;
 //! * `crossing`: where every arc crosses its loop segment;
 //! * `arcs`: the arcs of a region, by three strategies (one by one, min-cost flow, one tree);
 //! * `search`: field-weighted shortest paths in a region, with their reusable scratch;
@@ -163,9 +182,10 @@ pub struct Node {
     pub region: u32,
     /// Where it sits: a vertex of [`Layout::mesh`] (always one; where its region had no
     /// place for it, a vertex of the region's border, and the layout has a
-    /// [`LayoutProblem::NoNodeVertex`]).
+    /// [`LayoutProblem::NoNodeVertex`]); a boundary vertex for a half-disc's node.
     pub vertex: u32,
-    /// Its valence: the region's number of corners.
+    /// Its valence: the region's number of corners (its patches; a node on the
+    /// boundary has one arc more).
     pub valence: u32,
     /// The singularity it stands for (an index into the field's list), if any: its
     /// region's first, where the region holds several.
@@ -175,14 +195,16 @@ pub struct Node {
     pub thin: bool,
 }
 
-/// An arc of the layout: the primal edge crossing one loop segment.
+/// An arc of the layout: the primal edge crossing one loop segment, or running along
+/// the boundary across a path's end segment.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Arc {
-    /// The loop whose segment it crosses.
+    /// The loop (or path, numbered after the loops) whose segment it crosses.
     pub loop_id: u32,
     /// The nodes at its ends: the regions left and right of the segment.
     pub nodes: [u32; 2],
-    /// Its path on [`Layout::mesh`], a vertex list from `nodes[0]` to `nodes[1]`.
+    /// Its path on [`Layout::mesh`], a vertex list from `nodes[0]` to `nodes[1]`; for
+    /// an end segment's arc, boundary vertices along the boundary.
     pub path: Vec<u32>,
 }
 
@@ -238,7 +260,8 @@ pub struct Layout {
     pub arrangement: Arrangement,
     /// Nodes, one per region.
     pub nodes: Vec<Node>,
-    /// Arcs, one per loop segment.
+    /// Arcs, one per loop segment ([`Arrangement::segment_list`]'s order), then one
+    /// per path end segment ([`Arrangement::end_segments`]'s).
     pub arcs: Vec<Arc>,
     /// Patches, one per loop intersection.
     pub patches: Vec<Patch>,

@@ -42,11 +42,11 @@
 //!   singularity and the boundary and between two boundary corners (dual paths along
 //!   which a cut is needed); the greedy's candidates are the minimal loops and paths
 //!   through the starts along an indicator, the cheaper first.
-//! - **The primal layout's embedding.** Its combinatorics are built (one node per
-//!   region, on the boundary for b = 1; one arc per segment, the end segments' arcs
-//!   along the boundary; one patch per intersection; V − E + F = χ(M)). Still to do:
-//!   nodes of half-discs placed on their interval (at its corner if it has one), the
-//!   boundary arcs traced along the boundary, and the patch of every triangle.
+//! - **The pipeline.** The primal layout takes loops and paths
+//!   ([`crate::primal::build_layout`]: half-disc nodes on their interval, at its
+//!   corner if it has one; the end segments' arcs along the boundary; one patch per
+//!   intersection, V − E + F = χ(M)), but the separation does not build paths yet, so
+//!   the pipeline passes none.
 //! - **The quad mesh.** Boundary vertices slide along the boundary as feature vertices
 //!   slide along their lines; corners stay fixed.
 

@@ -7,7 +7,7 @@
 use crate::common::{Setup, nearest, setup, sheet_direction};
 
 use dualloops::DVec3;
-use dualloops::mesh::shapes;
+use dualloops::mesh::{TriMesh, shapes};
 use dualloops::primal::{Layout, LayoutOptions, NO_PATCH, build_layout};
 use dualloops::propagate::{
     BoundaryExits, BoundaryPath, Loop, LoopSearch, Obstacles, SearchScratch,
@@ -347,4 +347,81 @@ fn an_open_cylinder_is_laid_out_between_its_rims() {
             .count();
         assert_eq!(arcs, 2, "two arcs along the rim at z = {rim}");
     }
+}
+
+/// The L of three `h` × `h` grid squares (the square `[0, 2h]²` without its upper
+/// right quarter), unit cells split as in `shapes::grid_plate`; vertex (i, j) at (i, j).
+fn grid_l(h: u32) -> (TriMesh, impl Fn(u32, u32) -> u32) {
+    let n = 2 * h;
+    let kept = |i: u32, j: u32| i <= h || j <= h;
+    let mut number = vec![u32::MAX; ((n + 1) * (n + 1)) as usize];
+    let mut positions = Vec::new();
+    for j in 0..=n {
+        for i in 0..=n {
+            if kept(i, j) {
+                number[(j * (n + 1) + i) as usize] = positions.len() as u32;
+                positions.push(DVec3::new(f64::from(i), f64::from(j), 0.0));
+            }
+        }
+    }
+    let id = move |i: u32, j: u32| number[(j * (n + 1) + i) as usize];
+    let mut triangles = Vec::new();
+    for j in 0..n {
+        for i in 0..n {
+            if i >= h && j >= h {
+                continue;
+            }
+            let (a, b, c, d) = (id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1));
+            triangles.push([a, b, c]);
+            triangles.push([a, c, d]);
+        }
+    }
+    (TriMesh::new(positions, triangles).expect("an L"), id)
+}
+
+/// An L-shaped plate crossed by a path per direction through each arm: the region
+/// round the concave corner (270°, index −¼) is a half-disc of valence 3 whose node
+/// sits at that corner, with two arcs into the region; three patches.
+#[test]
+fn an_l_plate_has_a_node_of_valence_three_at_its_concave_corner() {
+    let h = 8;
+    let (mesh, id) = grid_l(h);
+    let setup = setup(&mesh);
+    let concave = id(h, h);
+    assert!(
+        setup
+            .field
+            .boundary_corners()
+            .any(|c| c.vertex == concave && c.index_quarters == -1),
+        "the concave corner is a corner of the field"
+    );
+    let mut curves = Curves::new(&setup);
+    let (q, r) = (h / 2, h + h / 2);
+    for (v, d) in [
+        (id(q, q), DVec3::X),
+        (id(q, q), DVec3::Y),
+        (id(r, q), DVec3::Y),
+        (id(q, r), DVec3::X),
+    ] {
+        curves.path(v, sheet_towards(&setup, v, d));
+    }
+    let layout = curves.layout();
+    check_layout("L", &layout);
+    assert_eq!(layout.patches.len(), 3);
+    let node = layout
+        .nodes
+        .iter()
+        .find(|n| n.vertex == concave)
+        .expect("a node at the concave corner");
+    assert_eq!(node.valence, 3);
+    let into_region = layout
+        .arcs
+        .iter()
+        .take(layout.arrangement.segment_list().len())
+        .filter(|a| a.path.first() == Some(&concave) || a.path.last() == Some(&concave))
+        .count();
+    assert_eq!(
+        into_region, 2,
+        "two arcs from the concave corner into its region"
+    );
 }
