@@ -111,6 +111,23 @@ impl BoundaryWalk {
     }
 }
 
+/// `vertex_region` with the boundary vertices in no region: where the searches for
+/// nodes and arcs may go. They stay off the boundary as loops do, so that an arc from
+/// a node on the boundary goes into its region, not along the boundary.
+pub(super) fn off_the_boundary(mesh: &TriMesh, vertex_region: &[u32]) -> Vec<u32> {
+    vertex_region
+        .iter()
+        .enumerate()
+        .map(|(v, &r)| {
+            if mesh.is_boundary_vertex(v as u32) {
+                NONE
+            } else {
+                r
+            }
+        })
+        .collect()
+}
+
 impl Embedder<'_> {
     /// Places the node of every half-disc region (one boundary interval) on its
     /// interval: at a boundary corner of the region there (a singularity on a boundary
@@ -174,11 +191,26 @@ impl Embedder<'_> {
             .map(|(&v, _)| v)
     }
 
+    /// The paths of the end segments' arcs ([`Embedder::boundary_arc`]), in the order
+    /// of [`crate::arrange::Arrangement::end_segments`].
+    pub(super) fn boundary_arcs(
+        &self,
+        walk: &BoundaryWalk,
+        vertex_region: &[u32],
+        node_vertex: &[u32],
+    ) -> Vec<Option<Vec<u32>>> {
+        self.arr
+            .end_segments()
+            .iter()
+            .map(|end| self.boundary_arc(end, walk, vertex_region, node_vertex))
+            .collect()
+    }
+
     /// The path of an end segment's arc: from the node of its left region along that
     /// region's interval to the path's end on the boundary, and on along the interval
     /// of its right region to that node. `None` if the boundary beside the end is not
     /// the two regions' or a node is missing.
-    pub(super) fn boundary_arc(
+    fn boundary_arc(
         &self,
         end: &EndSegment,
         walk: &BoundaryWalk,

@@ -7,7 +7,7 @@ use crate::field::CrossField;
 use crate::mesh::{NONE, TriMesh};
 use crate::union_find::UnionFind;
 
-use super::boundary::BoundaryWalk;
+use super::boundary::{BoundaryWalk, off_the_boundary};
 use super::combinatorics::{Combinatorics, SegmentEnds, Side, region_cycle};
 use super::deviation::edge_deviation;
 use super::search::Scratch;
@@ -72,19 +72,7 @@ impl Embedder<'_> {
         let vertex_region: Vec<u32> = (0..mesh.n_vertices() as u32)
             .map(|v| arr.vertex_region(v).unwrap_or(NONE))
             .collect();
-        // The searches for nodes and arcs stay off the boundary, as loops do: an arc
-        // from a node on the boundary goes into its region, not along the boundary.
-        let search_region: Vec<u32> = vertex_region
-            .iter()
-            .enumerate()
-            .map(|(v, &r)| {
-                if mesh.is_boundary_vertex(v as u32) {
-                    NONE
-                } else {
-                    r
-                }
-            })
-            .collect();
+        let search_region = off_the_boundary(mesh, &vertex_region);
         // Node vertices: half-discs' on their boundary interval.
         let mut scratch = Scratch::new(mesh.n_vertices());
         let mut node_vertex = self.place_nodes(&search_region, &mut scratch);
@@ -199,11 +187,7 @@ impl Embedder<'_> {
                 spokes[*s as usize][*side as usize] = path;
             }
         }
-        let boundary_arcs: Vec<Option<Vec<u32>>> = arr
-            .end_segments()
-            .iter()
-            .map(|end| self.boundary_arc(end, &walk, &vertex_region, &node_vertex))
-            .collect();
+        let boundary_arcs = self.boundary_arcs(&walk, &vertex_region, &node_vertex);
         let no_boundary_arc = boundary_arcs.iter().filter(|a| a.is_none()).count();
         if shared_regions > 0 {
             self.warnings.push(LayoutWarning::SharedArcStarts {

@@ -66,13 +66,11 @@ impl<'a> Curves<'a> {
     }
 
     fn layout(&self) -> Layout {
-        build_layout(
-            &self.setup.field,
-            &self.loops,
-            &self.paths,
-            &LayoutOptions::default(),
-        )
-        .expect("an arrangement")
+        self.layout_with(&LayoutOptions::default())
+    }
+
+    fn layout_with(&self, options: &LayoutOptions) -> Layout {
+        build_layout(&self.setup.field, &self.loops, &self.paths, options).expect("an arrangement")
     }
 }
 
@@ -171,8 +169,9 @@ fn grid_id(n: u32, i: u32, j: u32) -> u32 {
     j * (n + 1) + i
 }
 
-/// The paths across a grid plate through the diagonal vertices (k, k), both ways each.
-fn plate_with_paths(n: u32, through: &[u32]) -> Layout {
+/// The paths across a grid plate through the diagonal vertices (k, k), both ways each,
+/// laid out with `refinements` levels.
+fn plate_with_paths(n: u32, through: &[u32], refinements: u32) -> Layout {
     let mesh = shapes::grid_plate(n);
     let setup = setup(&mesh);
     let mut curves = Curves::new(&setup);
@@ -184,15 +183,23 @@ fn plate_with_paths(n: u32, through: &[u32]) -> Layout {
             assert!(p.vertices.len() >= 2);
         }
     }
-    curves.layout()
+    curves.layout_with(&LayoutOptions {
+        refinements,
+        max_refinements: refinements,
+        ..LayoutOptions::default()
+    })
 }
 
 /// A square plate crossed by one path per direction is one patch, its four nodes at
-/// the plate's four corners, its four arcs along the boundary.
+/// the plate's four corners, its four arcs along the boundary; the same on the
+/// surface refined twice (the paths carried over two levels).
 #[test]
 fn a_plate_with_a_cross_is_one_patch_with_corner_nodes() {
     let n = 8;
-    let layout = plate_with_paths(n, &[n / 2]);
+    let twice = plate_with_paths(n, &[n / 2], 2);
+    check_layout("plate, twice refined", &twice);
+    assert_eq!(twice.mesh.n_faces(), 16 * 2 * (n * n) as usize);
+    let layout = plate_with_paths(n, &[n / 2], 1);
     let boundary_arcs = check_layout("plate", &layout);
     assert_eq!(
         (layout.nodes.len(), layout.arcs.len(), layout.patches.len()),
@@ -208,6 +215,9 @@ fn a_plate_with_a_cross_is_one_patch_with_corner_nodes() {
         grid_id(n, n, n),
     ];
     assert_eq!(at, corners, "the nodes at the plate's corners");
+    let mut twice_at: Vec<u32> = twice.nodes.iter().map(|n| n.vertex).collect();
+    twice_at.sort_unstable();
+    assert_eq!(twice_at, corners, "input vertices keep their numbers");
     assert_eq!(layout.patches[0].faces as usize, layout.mesh.n_faces());
 }
 
@@ -217,7 +227,7 @@ fn a_plate_with_a_cross_is_one_patch_with_corner_nodes() {
 #[test]
 fn a_plate_with_a_grid_of_paths_has_its_nodes_on_the_boundary() {
     let n = 12;
-    let layout = plate_with_paths(n, &[4, 8]);
+    let layout = plate_with_paths(n, &[4, 8], 1);
     let boundary_arcs = check_layout("2 × 2", &layout);
     assert_eq!(
         (layout.nodes.len(), layout.arcs.len(), layout.patches.len()),
@@ -265,7 +275,7 @@ fn a_plate_with_a_grid_of_paths_has_its_nodes_on_the_boundary() {
         .expect("an interior node");
     assert_eq!(interior.valence, 4);
 
-    let layout = plate_with_paths(n, &[3, 6, 9]);
+    let layout = plate_with_paths(n, &[3, 6, 9], 1);
     check_layout("3 × 3", &layout);
     assert_eq!(
         (layout.nodes.len(), layout.arcs.len(), layout.patches.len()),
@@ -424,4 +434,31 @@ fn an_l_plate_has_a_node_of_valence_three_at_its_concave_corner() {
         into_region, 2,
         "two arcs from the concave corner into its region"
     );
+}
+
+/// A hemisphere crossed at its pole by a path per direction: four half-discs, each
+/// holding one interior singularity of index ¼ and no boundary corner (2 − 1 = 1), so
+/// each node sits on the boundary in the middle of its interval, away from its
+/// singularity; one patch.
+#[test]
+fn a_hemisphere_has_its_nodes_on_the_rim_though_its_singularities_are_inside() {
+    let mesh = shapes::hemisphere(1.0, 30);
+    let setup = setup(&mesh);
+    let mesh = setup.field.mesh();
+    assert_eq!(setup.field.boundary_corners().count(), 0);
+    let v = nearest(mesh, DVec3::new(0.0, 0.0, 1.0));
+    let mut curves = Curves::new(&setup);
+    curves.path(v, 0);
+    curves.path(v, 1);
+    let layout = curves.layout();
+    check_layout("hemisphere", &layout);
+    assert_eq!(
+        (layout.nodes.len(), layout.arcs.len(), layout.patches.len()),
+        (4, 4, 1)
+    );
+    for node in &layout.nodes {
+        let region = &layout.arrangement.regions()[node.region as usize];
+        assert_eq!(region.singularities.len(), 1, "one singularity a region");
+        assert!(layout.mesh.is_boundary_vertex(node.vertex));
+    }
 }
