@@ -8,7 +8,7 @@ use crate::common::{Setup, nearest, setup, sheet_direction};
 
 use dualloops::DVec3;
 use dualloops::mesh::{TriMesh, shapes};
-use dualloops::primal::{Layout, LayoutOptions, NO_PATCH, build_layout};
+use dualloops::primal::{Layout, LayoutOptions, LayoutProblem, NO_PATCH, build_layout};
 use dualloops::propagate::{
     BoundaryExits, BoundaryPath, Loop, LoopSearch, Obstacles, SearchScratch,
 };
@@ -461,4 +461,39 @@ fn a_hemisphere_has_its_nodes_on_the_rim_though_its_singularities_are_inside() {
         assert_eq!(region.singularities.len(), 1, "one singularity a region");
         assert!(layout.mesh.is_boundary_vertex(node.vertex));
     }
+}
+
+/// One path across a plate crosses nothing: the layout is invalid, says why, and
+/// still has a node on each half (on its interval) and the path's arc along the
+/// boundary between them, without panicking.
+#[test]
+fn a_plate_with_one_path_is_no_layout() {
+    let n = 8;
+    let mesh = shapes::grid_plate(n);
+    let setup = setup(&mesh);
+    let mut curves = Curves::new(&setup);
+    let v = grid_id(n, n / 2, n / 2);
+    curves.path(v, sheet_towards(&setup, v, DVec3::X));
+    let layout = curves.layout();
+    assert!(!layout.checks.valid);
+    assert!(
+        layout
+            .checks
+            .problems
+            .contains(&LayoutProblem::FreePaths { paths: 1 }),
+        "{:?}",
+        layout.checks.problems
+    );
+    assert!(layout.patches.is_empty());
+    assert_eq!(layout.nodes.len(), 2);
+    assert!(
+        layout
+            .nodes
+            .iter()
+            .all(|node| layout.mesh.is_boundary_vertex(node.vertex))
+    );
+    assert_eq!(layout.arcs.len(), 1);
+    let arc = &layout.arcs[0].path;
+    assert!(arc.len() > 2, "an arc round the path's start");
+    assert!(arc.iter().all(|&w| layout.mesh.is_boundary_vertex(w)));
 }
