@@ -3,7 +3,8 @@
 //!
 //! Combinatorics come from the arrangement alone: one node per region, one arc per loop
 //! segment (joining the nodes of the regions on its two sides), one patch per loop
-//! intersection (bounded by the arcs of the four segments that meet there).
+//! intersection (bounded by the arcs of the four segments that meet there). Arcs are
+//! numbered as the segments, the paths' end segments after the others.
 //!
 //! The embedding lives on a refined copy of the surface (every triangle split in four),
 //! so that every region has vertices inside it and every loop segment has a vertex of
@@ -18,6 +19,23 @@
 //! the union of the four sectors around it. Patches are exact sets of the refined
 //! triangles.
 //!
+//! On a surface with boundary the arrangement also holds dual paths
+//! ([`crate::propagate::BoundaryPath`], numbered after the loops), carried onto the
+//! refined surface like the loops but open. A region touching the boundary in one
+//! interval (a half-disc) has its node on that interval: at its boundary corner (a
+//! singularity on a boundary vertex) if it holds one, else at the interval's vertex in
+//! the middle by length, never at a path end (refining gives every interval a vertex
+//! of its own). Its sides run from the end segment leaving the interval, through its
+//! intersections, to the one that reaches it again. Arcs of the segments between two
+//! intersections are traced as above, through the region's vertices off the boundary,
+//! so that an arc from a boundary node goes into its region and meets the boundary only
+//! there. The arc of an end segment runs along the boundary, over exactly the boundary
+//! edges from the node on one side of the path end, across it, to the node on the other
+//! (round a whole boundary loop where one path end is all it has, as on an annulus).
+//! Such arcs cut nothing (no triangle lies beyond them), so the sectors are found as
+//! on a closed surface, and the checks are the same: one patch per triangle, discs,
+//! V − E + F = χ.
+//!
 //! Along feature curves (paper section 6) the arcs are not plain geodesics: a feature
 //! edge costs a fraction of its length ([`LayoutOptions::feature_weight`]), a regular
 //! node sits on a feature of its region (at a corner of the curve network if it holds
@@ -25,10 +43,11 @@
 //! dearer than elsewhere, so an arc whose corridor holds a feature runs exactly on it.
 //!
 //! Submodules:
-//! * `refine`: the refined surface, the loops on it, touching passes parted;
+//! * `refine`: the refined surface, the loops and paths on it, touching passes parted;
 //! * `combinatorics`: nodes, arcs and patches from the arrangement, a region's sides in order;
 //! * `embed`: the embedding driver: nodes, arcs, sectors, the patch of every triangle;
 //! * `nodes`: where every node sits;
+//! * `boundary`: half-disc nodes on their interval, the arcs along the boundary;
 //! * `crossing`: where every arc crosses its loop segment;
 //! * `arcs`: the arcs of a region, by three strategies (one by one, min-cost flow, one tree);
 //! * `search`: field-weighted shortest paths in a region, with their reusable scratch;
@@ -37,6 +56,7 @@
 //! * `checks`: [`LayoutProblem`], and the check that needs the layout's geometry.
 
 mod arcs;
+mod boundary;
 mod checks;
 mod combinatorics;
 mod coverage;
@@ -54,7 +74,7 @@ use crate::arrange::{ArrangeError, Arrangement};
 use crate::features::{FeatureError, Features};
 use crate::field::CrossField;
 use crate::mesh::{MeshError, TriMesh};
-use crate::propagate::Loop;
+use crate::propagate::{BoundaryPath, Loop};
 
 pub use checks::{LayoutProblem, LayoutWarning};
 pub use coverage::{FeatureCoverage, UncoveredCause, UncoveredCurve, UncoveredFeature};
@@ -162,9 +182,10 @@ pub struct Node {
     pub region: u32,
     /// Where it sits: a vertex of [`Layout::mesh`] (always one; where its region had no
     /// place for it, a vertex of the region's border, and the layout has a
-    /// [`LayoutProblem::NoNodeVertex`]).
+    /// [`LayoutProblem::NoNodeVertex`]); a boundary vertex for a half-disc's node.
     pub vertex: u32,
-    /// Its valence: the region's number of corners.
+    /// Its valence: the region's number of corners (its patches; a node on the
+    /// boundary has one arc more).
     pub valence: u32,
     /// The singularity it stands for (an index into the field's list), if any: its
     /// region's first, where the region holds several.
@@ -174,14 +195,16 @@ pub struct Node {
     pub thin: bool,
 }
 
-/// An arc of the layout: the primal edge crossing one loop segment.
+/// An arc of the layout: the primal edge crossing one loop segment, or running along
+/// the boundary across a path's end segment.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Arc {
-    /// The loop whose segment it crosses.
+    /// The loop (or path, numbered after the loops) whose segment it crosses.
     pub loop_id: u32,
     /// The nodes at its ends: the regions left and right of the segment.
     pub nodes: [u32; 2],
-    /// Its path on [`Layout::mesh`], a vertex list from `nodes[0]` to `nodes[1]`.
+    /// Its path on [`Layout::mesh`], a vertex list from `nodes[0]` to `nodes[1]`; for
+    /// an end segment's arc, boundary vertices along the boundary.
     pub path: Vec<u32>,
 }
 
@@ -237,7 +260,8 @@ pub struct Layout {
     pub arrangement: Arrangement,
     /// Nodes, one per region.
     pub nodes: Vec<Node>,
-    /// Arcs, one per loop segment.
+    /// Arcs, one per loop segment ([`Arrangement::segment_list`]'s order), then one
+    /// per path end segment ([`Arrangement::end_segments`]'s).
     pub arcs: Vec<Arc>,
     /// Patches, one per loop intersection.
     pub patches: Vec<Patch>,
@@ -253,6 +277,13 @@ pub struct Layout {
     pub corner_angle_deviation_deg_mean: f64,
     /// The field's feature curves on [`Layout::mesh`].
     pub features: Features,
+}
+
+/// The half-edge of an arc's step from `a` to `b`, or of the step back where there is
+/// none that way (an arc along the boundary walking against it).
+fn step_halfedge(mesh: &TriMesh, a: u32, b: u32) -> Option<u32> {
+    mesh.halfedge_between(a, b)
+        .or_else(|| mesh.halfedge_between(b, a))
 }
 
 /// [`Layout::face_patch`] of a triangle in no patch.
@@ -287,7 +318,7 @@ impl Layout {
         let mut on_arc = vec![false; self.mesh.n_edges()];
         for arc in &self.arcs {
             for w in arc.path.windows(2) {
-                if let Some(h) = self.mesh.halfedge_between(w[0], w[1]) {
+                if let Some(h) = step_halfedge(&self.mesh, w[0], w[1]) {
                     on_arc[self.mesh.edge(h) as usize] = true;
                 }
             }
@@ -305,15 +336,18 @@ impl Layout {
     }
 }
 
-/// Builds the layout dual to `loops` (closed, M2-simple, every region a disc) on the
-/// surface of `field`. Problems that leave a layout invalid are recorded in
-/// [`Layout::checks`]; errors are reserved for loops that form no arrangement.
+/// Builds the layout dual to `loops` (closed, M2-simple) and the dual `paths` (open,
+/// from boundary to boundary, on a surface with boundary; numbered after the loops) on
+/// the surface of `field`: every region a disc, or a half-disc whose node lies on its
+/// boundary interval. Problems that leave a layout invalid are recorded in
+/// [`Layout::checks`]; errors are reserved for curves that form no arrangement.
 pub fn build_layout(
     field: &CrossField,
     loops: &[Loop],
+    paths: &[BoundaryPath],
     options: &LayoutOptions,
 ) -> Result<Layout, LayoutError> {
-    let mut layout = layout_at(field, loops, options, options.refinements.max(1))?;
+    let mut layout = layout_at(field, loops, paths, options, options.refinements.max(1))?;
     let mut level = options.refinements.max(1);
     // A finer surface gives narrow regions room for their arcs; it cannot mend the
     // combinatorics (the same loops make the same arrangement at every level).
@@ -323,28 +357,35 @@ pub fn build_layout(
         && level < options.max_refinements
     {
         level += 1;
-        layout = layout_at(field, loops, options, level)?;
+        layout = layout_at(field, loops, paths, options, level)?;
     }
     Ok(layout)
 }
 
-/// The layout on the surface refined `levels` times.
-fn layout_at(
-    field: &CrossField,
+/// The loops and paths carried onto the surface refined `levels` times, touching loop
+/// passes parted: the refined surface and the curves on it, loops first.
+fn refine_curves(
+    input: &TriMesh,
     loops: &[Loop],
-    options: &LayoutOptions,
+    paths: &[BoundaryPath],
     levels: u32,
-) -> Result<Layout, LayoutError> {
-    let input = field.mesh();
+) -> Result<(Refined, Vec<Vec<u32>>), LayoutError> {
     let mut refined = Refined::new(input)?;
-    let mut paths: Vec<Vec<u32>> = loops
-        .iter()
-        .map(|l| refined.path(input, &l.vertices))
+    let n_closed = loops.len();
+    let closed = loops.iter().map(|l| (l.vertices.as_slice(), true));
+    let open = paths.iter().map(|p| (p.vertices.as_slice(), false));
+    let mut curves: Vec<Vec<u32>> = closed
+        .chain(open)
+        .map(|(c, closed)| refined.curve(input, c, closed))
         .collect();
-    part_touching_passes(&refined.mesh, refined.n_old, &mut paths);
+    part_touching_passes(&refined.mesh, refined.n_old, n_closed, &mut curves);
     for _ in 1..levels {
         let finer = Refined::new(&refined.mesh)?;
-        paths = paths.iter().map(|p| finer.path(&refined.mesh, p)).collect();
+        curves = curves
+            .iter()
+            .enumerate()
+            .map(|(c, p)| finer.curve(&refined.mesh, p, c < n_closed))
+            .collect();
         let face_parent = finer
             .face_parent
             .iter()
@@ -355,15 +396,36 @@ fn layout_at(
             ..finer
         };
     }
+    Ok((refined, curves))
+}
+
+/// The layout on the surface refined `levels` times.
+fn layout_at(
+    field: &CrossField,
+    loops: &[Loop],
+    boundary_paths: &[BoundaryPath],
+    options: &LayoutOptions,
+    levels: u32,
+) -> Result<Layout, LayoutError> {
+    let input = field.mesh();
+    let (refined, paths) = refine_curves(input, loops, boundary_paths, levels)?;
+    let n_closed = loops.len();
     let refs: Vec<&[u32]> = paths.iter().map(Vec::as_slice).collect();
-    let arrangement = Arrangement::from_paths(&refined.mesh, field.singularities(), &refs)?;
+    let (closed, open) = refs.split_at(n_closed);
+    let arrangement = Arrangement::from_curves(&refined.mesh, field.singularities(), closed, open)?;
     let mut problems = Vec::new();
     let mut early_warnings = Vec::new();
     // Refining (and parting touching passes) must not change the arrangement.
     let original: Vec<&[u32]> = loops.iter().map(|l| l.vertices.as_slice()).collect();
-    let unrefined = Arrangement::from_paths(input, field.singularities(), &original)?;
+    let original_paths: Vec<&[u32]> = boundary_paths
+        .iter()
+        .map(|p| p.vertices.as_slice())
+        .collect();
+    let unrefined =
+        Arrangement::from_curves(input, field.singularities(), &original, &original_paths)?;
     let same = unrefined.regions().len() == arrangement.regions().len()
-        && unrefined.intersections() == arrangement.intersections();
+        && unrefined.intersections() == arrangement.intersections()
+        && unrefined.end_segments().len() == arrangement.end_segments().len();
     if !same {
         problems.push(LayoutProblem::RefinementChangedArrangement {
             regions: arrangement.regions().len(),
