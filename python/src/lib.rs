@@ -244,9 +244,10 @@ fn info_dict<'py>(
     d.set_item("mean_edge_length", mesh.mean_edge_length())?;
     d.set_item("repairs", to_python(py, repairs)?)?;
     d.set_item("repair_messages", repairs.messages())?;
-    let problem = mesh.require_closed().err().map(|e| e.to_string());
-    d.set_item("layout_possible", problem.is_none())?;
-    d.set_item("layout_problem", problem)?;
+    // Every valid mesh may be laid out: closed or open, one or several components
+    // (what the input checks refuse never gets this far). The keys stay for scripts.
+    d.set_item("layout_possible", true)?;
+    d.set_item("layout_problem", None::<String>)?;
     Ok(d)
 }
 

@@ -47,11 +47,11 @@ def test_info_reports_repairs():
     assert len(d["repair_messages"]) == 4
 
 
-def test_info_open_surface_says_why_not():
+def test_info_open_surface_may_be_laid_out():
     d = dualloops.info(TET_V, TET_F[:3])
     assert d["closed"] is False and d["boundary_loops"] == 1
-    assert d["layout_possible"] is False
-    assert "boundary" in d["layout_problem"]
+    assert d["layout_possible"] is True
+    assert d["layout_problem"] is None
 
 
 def test_load_and_info_of_a_file(mesh_path):
@@ -123,10 +123,11 @@ BAD_INPUTS = {
     ),
 }
 
-# Valid meshes on which the layout cannot run.
-NOT_LAYOUTABLE = {
-    "single triangle": (TET_V[:3], [[0, 1, 2]], "boundary"),
-    "open tetrahedron": (TET_V, TET_F[:3], "boundary"),
+# Valid open meshes too small for a layout: no interior vertex for a dual path to
+# cross, so the layout is not valid (a LayoutError, not bad input).
+TOO_SMALL = {
+    "single triangle": (TET_V[:3], [[0, 1, 2]]),
+    "open tetrahedron": (TET_V, TET_F[:3]),
 }
 
 
@@ -137,10 +138,17 @@ def test_bad_input_info(case):
         dualloops.info(v, f)
 
 
-@pytest.mark.parametrize("case", sorted(BAD_INPUTS) + sorted(NOT_LAYOUTABLE))
+@pytest.mark.parametrize("case", sorted(BAD_INPUTS))
 def test_bad_input_layout(case):
-    v, f, message = {**BAD_INPUTS, **NOT_LAYOUTABLE}[case]
+    v, f, message = BAD_INPUTS[case]
     with pytest.raises(ValueError, match=message):
+        dualloops.layout(v, f)
+
+
+@pytest.mark.parametrize("case", sorted(TOO_SMALL))
+def test_too_small_open_input_is_a_layout_error(case):
+    v, f = TOO_SMALL[case]
+    with pytest.raises(dualloops.LayoutError, match="not valid"):
         dualloops.layout(v, f)
 
 

@@ -137,8 +137,5 @@ fn print_human(
             writeln!(out, "  {label:<22}{m}")?;
         }
     }
-    if let Err(e) = surface.mesh.require_closed() {
-        writeln!(out, "  layout                not possible: {e}")?;
-    }
     Ok(())
 }

@@ -177,9 +177,14 @@ fn print_summary(name: &str, layouts: &Layouts, files: &[(&str, Vec<u8>)], out: 
         } else {
             format!("; {wrote}")
         };
+        let paths = match output.paths().len() {
+            0 => String::new(),
+            1 => " and 1 dual path".to_owned(),
+            n => format!(" and {n} dual paths"),
+        };
         eprintln!(
             "{what}: {} quad patches, {} nodes ({} irregular), {} arcs from {} dual loops\
-             {subdivided}{end}",
+             {paths}{subdivided}{end}",
             l.patches.len(),
             l.nodes.len(),
             l.irregular_nodes(),

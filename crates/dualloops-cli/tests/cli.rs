@@ -44,6 +44,10 @@ fn write_temp(name: &str, contents: &[u8]) -> (tempfile::TempDir, PathBuf) {
     (dir, path)
 }
 
+/// Three triangles on one edge: non-manifold, refused.
+const NON_MANIFOLD: &str =
+    "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 -1 0\nv 0 0 1\nf 1 2 3\nf 2 1 4\nf 1 2 5\n";
+
 const OCTAHEDRON: &str = "v 1 0 0\nv -1 0 0\nv 0 1 0\nv 0 -1 0\nv 0 0 1\nv 0 0 -1\n\
 f 1 3 5\nf 3 2 5\nf 2 4 5\nf 4 1 5\nf 3 1 6\nf 2 3 6\nf 4 2 6\nf 1 4 6\n";
 
@@ -186,14 +190,8 @@ fn files_in(dir: &Path) -> Vec<PathBuf> {
 
 #[test]
 fn layout_refuses_bad_input_and_writes_nothing() {
-    // An octahedron with one face missing has one boundary loop.
-    let open: String = OCTAHEDRON
-        .lines()
-        .filter(|l| *l != "f 1 4 6")
-        .map(|l| format!("{l}\n"))
-        .collect();
     let cases: Vec<(&str, Vec<u8>, &str)> = vec![
-        ("open.obj", open.into_bytes(), "boundary loop"),
+        ("fan.obj", NON_MANIFOLD.as_bytes().to_vec(), "non-manifold"),
         (
             "nan.obj",
             b"v 0 0 0\nv 1 0 0\nv nan 1 0\nf 1 2 3\n".to_vec(),
@@ -1012,12 +1010,7 @@ fn bench_goes_on_past_a_bad_mesh() {
 
     let dir = tempfile::tempdir().unwrap();
     let open = dir.path().join("open.obj");
-    let open_octahedron: String = OCTAHEDRON
-        .lines()
-        .filter(|l| *l != "f 1 4 6")
-        .map(|l| format!("{l}\n"))
-        .collect();
-    std::fs::write(&open, open_octahedron).unwrap();
+    std::fs::write(&open, NON_MANIFOLD).unwrap();
     let sphere = dir.path().join("sphere.obj");
     write_obj(&sphere, &shapes::icosphere(1.0, 2)).unwrap();
     let out = dualloops_in(
@@ -1035,7 +1028,7 @@ fn bench_goes_on_past_a_bad_mesh() {
     assert_eq!(rows[0], ["open.obj", "error"], "{table}");
     assert_eq!(rows[1][0], "sphere.obj", "{table}");
     assert_eq!(rows[1].len(), 8, "{table}");
-    assert!(stderr(&out).contains("boundary"), "{}", stderr(&out));
+    assert!(stderr(&out).contains("non-manifold"), "{}", stderr(&out));
 }
 
 #[test]
@@ -1223,4 +1216,62 @@ fn a_failing_component_is_named_in_the_message() {
     assert_eq!(out.status.code(), Some(1), "{err}");
     assert_eq!(err.trim_end().lines().count(), 1, "{err}");
     assert!(err.contains("component 2 of 2 (4 triangles)"), "{err}");
+}
+
+/// The boundary edges of an OBJ's faces (edges in one face only).
+fn obj_boundary_edges(text: &str) -> usize {
+    let mut count = std::collections::HashMap::new();
+    for line in text.lines().filter(|l| l.starts_with("f ")) {
+        let ids: Vec<u32> = line
+            .split_whitespace()
+            .skip(1)
+            .map(|t| t.split('/').next().unwrap().parse().unwrap())
+            .collect();
+        for i in 0..ids.len() {
+            let (a, b) = (ids[i], ids[(i + 1) % ids.len()]);
+            *count.entry((a.min(b), a.max(b))).or_insert(0u32) += 1;
+        }
+    }
+    count.values().filter(|&&c| c == 1).count()
+}
+
+/// An open surface is laid out (issue 28): a square plate is one patch with a node at
+/// every corner, from one dual path per direction, and its quad mesh keeps the
+/// boundary: the plate's four sides are the quad mesh's boundary, n quads a side.
+#[test]
+fn an_open_plate_is_one_patch_and_its_quad_mesh_keeps_the_boundary() {
+    use dualloops::mesh::{io::write_obj, shapes};
+
+    let dir = tempfile::tempdir().unwrap();
+    let plate = dir.path().join("plate.obj");
+    write_obj(&plate, &shapes::square_plate(1.0, 12)).unwrap();
+    let out_dir = dir.path().join("out");
+    let out = dualloops(&[
+        "layout",
+        plate.to_str().unwrap(),
+        "-o",
+        out_dir.to_str().unwrap(),
+        "--quad-mesh",
+        "--json",
+    ]);
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).expect("stdout is JSON");
+    assert_eq!(json["input"]["boundary_loops"], 1);
+    let layout = &json["layout"];
+    assert_eq!(layout["valid"], true, "{layout}");
+    assert_eq!(layout["patches"], 1, "{layout}");
+    assert_eq!(layout["nodes"], 4, "{layout}");
+    assert_eq!(layout["euler_characteristic"], 1, "{layout}");
+    assert_eq!(json["loops"]["count"], 2, "two dual paths");
+    let loops = std::fs::read_to_string(out_dir.join("loops.obj")).unwrap();
+    assert_eq!(loops.matches("dual path, boundary to boundary").count(), 2);
+    let quads = std::fs::read_to_string(out_dir.join("quads.obj")).unwrap();
+    let faces = quads.lines().filter(|l| l.starts_with("f ")).count();
+    let side = (faces as f64).sqrt().round() as usize;
+    assert_eq!(side * side, faces, "a square grid of quads");
+    assert_eq!(
+        obj_boundary_edges(&quads),
+        4 * side,
+        "the boundary, n edges a side"
+    );
 }

@@ -544,9 +544,13 @@ impl Arrangement {
             .sum()
     }
 
-    /// Regions whose valence is not 4.
+    /// Regions whose valence is not that of a regular node: 4 corners inside, 2 for a
+    /// half-disc (touching one boundary interval).
     pub fn irregular_regions(&self) -> usize {
-        self.regions.iter().filter(|r| r.corners != 4).count()
+        self.regions
+            .iter()
+            .filter(|r| r.corners != if r.boundary_intervals > 0 { 2 } else { 4 })
+            .count()
     }
 }
 

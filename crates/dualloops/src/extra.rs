@@ -101,7 +101,9 @@ pub fn add_extra_loops(
         deviation_after_deg: before,
         ..ExtraLoops::default()
     };
-    if !run.layout.checks.valid {
+    // On a surface with boundary the candidates would have to keep inside and off
+    // the dual paths, which they do not yet: the layout stays as it is.
+    if !run.layout.checks.valid || !run.separation.paths.is_empty() {
         return Ok(outcome);
     }
     let field = &run.field;

@@ -786,11 +786,11 @@ impl<'a> Pipeline<'a> {
         Ok(FieldOutput { field, report })
     }
 
-    /// Runs every step on `mesh`, which must be one closed component
+    /// Runs every step on `mesh`, which must be one component, closed or with boundary
     /// ([`Pipeline::run_components`] takes several).
     pub fn run(mut self, mesh: &TriMesh) -> Result<Output, Error> {
         self.options.validate()?;
-        mesh.require_closed_connected()?;
+        mesh.require_connected()?;
         self.start_watch();
         let output = self.run_steps(mesh);
         self.unless_stopped(output)
@@ -799,14 +799,13 @@ impl<'a> Pipeline<'a> {
     /// Runs every step on each connected component of `mesh` on its own, the
     /// components in parallel, each as if it were alone (its own field, scale and quad
     /// density; a target patch count is shared out by area): see [`crate::components`].
-    /// The components must be closed. A component that fails fails the run, with an
+    /// A component that fails fails the run, with an
     /// [`Error::Component`] that names it (the first by index, when several fail).
     ///
     /// The step callback hears the steps of every component as they start, without
     /// repeats of the step just heard; the progress listener hears all of them.
     pub fn run_components(mut self, mesh: &TriMesh) -> Result<Layouts, Error> {
         self.options.validate()?;
-        mesh.require_closed()?;
         if mesh.components().count <= 1 {
             let name = self.name.clone();
             let output = self.run(mesh)?;

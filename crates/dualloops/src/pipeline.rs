@@ -233,7 +233,12 @@ fn attempt(
     seconds.loops += t.elapsed().as_secs_f64();
     on_stage(Stage::Layout);
     let t = Instant::now();
-    let layout = build_layout(&field, &separation.loops, &[], &options.layout)?;
+    let layout = build_layout(
+        &field,
+        &separation.loops,
+        &separation.paths,
+        &options.layout,
+    )?;
     seconds.primal += t.elapsed().as_secs_f64();
     watch.check()?;
     Ok(LayoutRun {
@@ -321,7 +326,9 @@ pub fn quad_mesh_of_run(
             ..layout_options.clone()
         };
         // An embedding that fails is no candidate: the first one stands.
-        let Ok(layout) = build_layout(&run.field, &run.separation.loops, &[], &other) else {
+        let separation = &run.separation;
+        let Ok(layout) = build_layout(&run.field, &separation.loops, &separation.paths, &other)
+        else {
             continue;
         };
         if !layout.checks.valid {

@@ -357,6 +357,12 @@ impl TriMesh {
     /// Checks what the layout pipeline needs beyond validity: one closed component.
     pub fn require_closed_connected(&self) -> Result<(), SurfaceError> {
         self.require_closed()?;
+        self.require_connected()
+    }
+
+    /// Checks that the surface is one component (closed or with boundary), as one run
+    /// of the layout pipeline needs.
+    pub fn require_connected(&self) -> Result<(), SurfaceError> {
         let components = self.components().count;
         if components != 1 {
             return Err(SurfaceError::SeveralComponents { components });

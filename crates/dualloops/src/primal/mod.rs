@@ -290,9 +290,23 @@ fn step_halfedge(mesh: &TriMesh, a: u32, b: u32) -> Option<u32> {
 pub const NO_PATCH: u32 = u32::MAX;
 
 impl Layout {
-    /// Nodes of valence other than 4.
+    /// Irregular nodes: inside, of valence other than 4; on the boundary, with other
+    /// than 2 patches (a flat boundary's; a corner counts as irregular).
     pub fn irregular_nodes(&self) -> usize {
-        self.nodes.iter().filter(|n| n.valence != 4).count()
+        self.nodes
+            .iter()
+            .filter(|n| n.valence != self.regular_valence(n))
+            .count()
+    }
+
+    /// The valence (patches around) of a regular node where `node` sits: 4 inside, 2
+    /// on the boundary.
+    pub fn regular_valence(&self, node: &Node) -> u32 {
+        if self.mesh.is_boundary_vertex(node.vertex) {
+            2
+        } else {
+            4
+        }
     }
 
     /// The fraction of the feature curves' length that lies on arcs, or `None` when

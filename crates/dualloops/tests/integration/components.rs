@@ -350,13 +350,25 @@ fn a_failing_component_is_named() {
     );
 }
 
+/// An open component beside a closed one (issue 28): each is laid out as if alone,
+/// and the report sums them (the plate is one patch from two dual paths).
 #[test]
-fn an_open_component_is_refused_as_before() {
+fn an_open_component_is_laid_out_beside_a_closed_one() {
     let a = shapes::rounded_box(DVec3::new(1.0, 0.8, 0.6), 0.2, 8);
-    let (positions, mut triangles) = moved(&shapes::icosphere(1.0, 2), 4.0 * DVec3::X).into_parts();
-    triangles.pop();
-    let open = TriMesh::new(positions, triangles).expect("a sphere with a hole");
-    let whole = TriMesh::disjoint_union([&a, &open]);
-    let e = layout_components(&whole, &Options::default()).expect_err("a boundary");
-    assert!(matches!(e, Error::Surface(_)), "{e}");
+    let plate = moved(&shapes::square_plate(1.0, 12), 4.0 * DVec3::X);
+    let whole = TriMesh::disjoint_union([&a, &plate]);
+    let layouts = layout_components(&whole, &options()).expect("layouts");
+    layouts.check().expect("valid layouts with quads");
+    let alone: Vec<_> = [&a, &plate]
+        .iter()
+        .map(|m| layout(m, &options()).expect("a layout alone"))
+        .collect();
+    assert_eq!(alone[1].layout().patches.len(), 1, "the plate is one patch");
+    let patches: usize = alone.iter().map(|o| o.layout().patches.len()).sum();
+    assert_eq!(layouts.patches(), patches);
+    let count = |o: &dualloops::facade::Output| o.loops().len() + o.paths().len();
+    assert_eq!(
+        layouts.report.loops.as_ref().map(|l| l.count),
+        Some(alone.iter().map(count).sum())
+    );
 }

@@ -72,14 +72,16 @@ fn out_of_range_options_are_refused_before_any_work() {
 }
 
 #[test]
-fn an_open_or_split_surface_is_the_inputs_error() {
+fn a_split_surface_is_the_inputs_error_an_open_one_is_not() {
     let sphere = shapes::icosphere(1.0, 2);
     let (positions, mut triangles) = sphere.clone().into_parts();
     triangles.pop();
     let open = TriMesh::new(positions.clone(), triangles).expect("a mesh with a hole");
-    let e = layout(&open, &Options::default()).expect_err("an open surface");
-    assert!(matches!(e, Error::Surface(_)), "{e}");
-    assert_eq!(e.stage(), None);
+    // A surface with boundary is laid out (issue 28): whatever comes of it, the input
+    // is not refused.
+    if let Err(e) = layout(&open, &Options::default()) {
+        assert!(!matches!(e, Error::Surface(_)), "{e}");
+    }
     // Two spheres side by side: two components.
     let (p2, t2) = shapes::icosphere(1.0, 1).into_parts();
     let (p1, t1) = sphere.into_parts();

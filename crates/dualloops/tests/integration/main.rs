@@ -25,6 +25,7 @@ mod io_tobj_diff;
 mod layout;
 mod layout_boundary;
 mod loops;
+mod open_surfaces;
 mod paths;
 mod propagation_graph;
 mod proxy;

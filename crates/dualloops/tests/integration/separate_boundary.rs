@@ -3,7 +3,7 @@
 //! (a plate, an annulus, an open cylinder, a hemisphere, a torus with a hole) and the
 //! invariants every separation with paths satisfies, checked independently.
 
-use crate::common::setup;
+use crate::common::{circle, l_outline, open_saddle, setup, square};
 
 use dualloops::DVec3;
 use dualloops::crossing::{PathRef, count_crossings, count_self_crossings};
@@ -222,39 +222,11 @@ fn a_closed_surface_gets_no_paths() {
     check("rounded box", &field, &sep);
 }
 
-/// The square `[-h, h]²`, counter-clockwise.
-fn square(h: f64) -> Vec<glam::DVec2> {
-    [(-h, -h), (h, -h), (h, h), (-h, h)]
-        .into_iter()
-        .map(|(x, y)| glam::DVec2::new(x, y))
-        .collect()
-}
-
-/// The regular `n`-gon of radius `r` around `c`.
-fn circle(c: glam::DVec2, r: f64, n: usize) -> Vec<glam::DVec2> {
-    (0..n)
-        .map(|i| {
-            let t = std::f64::consts::TAU * i as f64 / n as f64;
-            c + glam::DVec2::new(r * t.cos(), r * t.sin())
-        })
-        .collect()
-}
-
 /// An L-shaped plate (five convex corners and a reflex one) is three patches: the
 /// paths along the two arms, one of them crossing the other's pair at the bend.
 #[test]
 fn an_l_plate_is_three_patches_at_every_resolution() {
-    let outline: Vec<glam::DVec2> = [
-        (0.0, 0.0),
-        (2.0, 0.0),
-        (2.0, 1.0),
-        (1.0, 1.0),
-        (1.0, 2.0),
-        (0.0, 2.0),
-    ]
-    .into_iter()
-    .map(|(x, y)| glam::DVec2::new(x, y))
-    .collect();
+    let outline: Vec<glam::DVec2> = l_outline();
     let profile = shapes::Profile::new(outline, Vec::new());
     for edge in [0.08, 0.04] {
         let mesh = shapes::plate(&profile, edge).expect("an L plate");
@@ -278,13 +250,7 @@ fn plates_with_holes_and_a_saddle_are_separated() {
             circle(glam::DVec2::new(0.45, 0.0), 0.25, 20),
         ],
     );
-    let grid = shapes::grid_plate(24);
-    let saddle: Vec<DVec3> = grid
-        .positions()
-        .iter()
-        .map(|p| DVec3::new(p.x, p.y, 0.8 * ((p.x - 0.5).powi(2) - (p.y - 0.5).powi(2))))
-        .collect();
-    let saddle = TriMesh::new(saddle, grid.triangles().to_vec()).expect("a saddle");
+    let saddle = open_saddle(24);
     for (name, mesh) in [
         (
             "plate with a hole",

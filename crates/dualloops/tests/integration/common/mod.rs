@@ -211,3 +211,48 @@ pub fn sheet_direction(setup: &Setup, v: u32, s: u8) -> DVec3 {
         .field
         .direction(h / 3, setup.covering.direction_in_face(h, s))
 }
+
+/// The square `[-h, h]²`, counter-clockwise: a plate's outline.
+pub fn square(h: f64) -> Vec<glam::DVec2> {
+    [(-h, -h), (h, -h), (h, h), (-h, h)]
+        .into_iter()
+        .map(|(x, y)| glam::DVec2::new(x, y))
+        .collect()
+}
+
+/// The regular `n`-gon of radius `r` around `c`: a round hole's outline.
+pub fn circle(c: glam::DVec2, r: f64, n: usize) -> Vec<glam::DVec2> {
+    (0..n)
+        .map(|i| {
+            let t = std::f64::consts::TAU * i as f64 / n as f64;
+            c + glam::DVec2::new(r * t.cos(), r * t.sin())
+        })
+        .collect()
+}
+
+/// An L-shaped outline, 2 × 2 with a 1 × 1 square cut out: five convex corners and a
+/// reflex one.
+pub fn l_outline() -> Vec<glam::DVec2> {
+    [
+        (0.0, 0.0),
+        (2.0, 0.0),
+        (2.0, 1.0),
+        (1.0, 1.0),
+        (1.0, 2.0),
+        (0.0, 2.0),
+    ]
+    .into_iter()
+    .map(|(x, y)| glam::DVec2::new(x, y))
+    .collect()
+}
+
+/// The `n` × `n` grid plate bent into the saddle z = 0.8 ((x − ½)² − (y − ½)²).
+pub fn open_saddle(n: u32) -> TriMesh {
+    let grid = dualloops::mesh::shapes::grid_plate(n);
+    let bent: Vec<DVec3> = grid
+        .positions()
+        .iter()
+        .map(|p| DVec3::new(p.x, p.y, 0.8 * ((p.x - 0.5).powi(2) - (p.y - 0.5).powi(2))))
+        .collect();
+    TriMesh::new(bent, grid.triangles().to_vec()).expect("a saddle")
+}

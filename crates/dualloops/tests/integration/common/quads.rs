@@ -215,23 +215,49 @@ pub fn check_quad_mesh(
 }
 
 /// The base complex: separatrices traced from every irregular vertex along each of its
-/// edges, straight through valence-4 vertices (out by the edge opposite the one they came
-/// in by), until an irregular vertex or an edge traced already; then the faces connected
-/// across untraced edges.
+/// edges inside the surface, straight through regular interior vertices (out by the
+/// edge opposite the one they came in by), until an irregular vertex, the boundary or
+/// an edge traced already; then the faces connected across untraced interior edges. An
+/// interior vertex is regular with 4 quads, a boundary one with 2 (as
+/// `../shared/tools/base_complex.py` counts them).
 pub fn base_complex_patches(quads: &QuadMesh) -> usize {
     let nv = quads.positions.len();
     // Ring of neighbours of each vertex, in fan order.
     let mut next_in_fan: HashMap<(u32, u32), u32> = HashMap::new();
     let mut edge_quad: HashMap<(u32, u32), usize> = HashMap::new();
+    let mut quads_at = vec![0usize; nv];
     for (k, q) in quads.quads.iter().enumerate() {
         for i in 0..4 {
             // Around q[i]: from q[i+1] to q[i+3] inside this quad.
             next_in_fan.insert((q[i], q[(i + 1) % 4]), q[(i + 3) % 4]);
             edge_quad.insert((q[i], q[(i + 1) % 4]), k);
+            quads_at[q[i] as usize] += 1;
+        }
+    }
+    let interior =
+        |a: u32, b: u32| edge_quad.contains_key(&(a, b)) && edge_quad.contains_key(&(b, a));
+    let mut boundary = vec![false; nv];
+    for &(a, b) in edge_quad.keys() {
+        if !edge_quad.contains_key(&(b, a)) {
+            boundary[a as usize] = true;
+            boundary[b as usize] = true;
         }
     }
     let mut ring: Vec<Vec<u32>> = vec![Vec::new(); nv];
     for v in 0..nv as u32 {
+        if boundary[v as usize] {
+            // Its neighbours, in no particular order: lines end at the boundary.
+            let mut around: Vec<u32> = edge_quad
+                .keys()
+                .filter(|e| e.0 == v)
+                .map(|e| e.1)
+                .chain(edge_quad.keys().filter(|e| e.1 == v).map(|e| e.0))
+                .collect();
+            around.sort_unstable();
+            around.dedup();
+            ring[v as usize] = around;
+            continue;
+        }
         let Some((&(_, w0), _)) = next_in_fan.iter().find(|((a, _), _)| *a == v) else {
             continue;
         };
@@ -244,19 +270,29 @@ pub fn base_complex_patches(quads: &QuadMesh) -> usize {
             }
         }
     }
+    let regular = |v: u32| {
+        if boundary[v as usize] {
+            quads_at[v as usize] == 2
+        } else {
+            ring[v as usize].len() == 4
+        }
+    };
     let key = |a: u32, b: u32| (a.min(b), a.max(b));
     let mut traced: std::collections::HashSet<(u32, u32)> = std::collections::HashSet::new();
     for v in 0..nv as u32 {
-        if ring[v as usize].len() == 4 {
+        if regular(v) {
             continue;
         }
         for &w0 in &ring[v as usize] {
+            if !interior(v, w0) {
+                continue;
+            }
             let (mut a, mut b) = (v, w0);
             while traced.insert(key(a, b)) {
-                let r = &ring[b as usize];
-                if r.len() != 4 {
+                if boundary[b as usize] || !regular(b) {
                     break;
                 }
+                let r = &ring[b as usize];
                 let i = r.iter().position(|&x| x == a).unwrap();
                 let c = r[(i + 2) % 4];
                 a = b;
@@ -264,7 +300,7 @@ pub fn base_complex_patches(quads: &QuadMesh) -> usize {
             }
         }
     }
-    // Faces across untraced edges.
+    // Faces across untraced interior edges.
     let nf = quads.quads.len();
     let mut parent: Vec<usize> = (0..nf).collect();
     fn find(p: &mut [usize], mut x: usize) -> usize {
@@ -280,7 +316,9 @@ pub fn base_complex_patches(quads: &QuadMesh) -> usize {
             if traced.contains(&key(a, b)) {
                 continue;
             }
-            let other = edge_quad[&(b, a)];
+            let Some(&other) = edge_quad.get(&(b, a)) else {
+                continue;
+            };
             let (x, y) = (find(&mut parent, k), find(&mut parent, other));
             if x != y {
                 parent[x.max(y)] = x.min(y);
@@ -288,6 +326,48 @@ pub fn base_complex_patches(quads: &QuadMesh) -> usize {
         }
     }
     (0..nf).filter(|&k| find(&mut parent, k) == k).count()
+}
+
+/// The boundary loops of a quad mesh: the connected pieces of its boundary edges
+/// (edges of one quad only), and every boundary vertex on exactly two of them.
+pub fn quad_boundary_loops(quads: &QuadMesh) -> (usize, bool) {
+    let mut count: HashMap<(u32, u32), u32> = HashMap::new();
+    for q in &quads.quads {
+        for i in 0..4 {
+            let (a, b) = (q[i], q[(i + 1) % 4]);
+            *count.entry((a.min(b), a.max(b))).or_insert(0) += 1;
+        }
+    }
+    let edges: Vec<(u32, u32)> = count
+        .iter()
+        .filter(|&(_, &c)| c == 1)
+        .map(|(&e, _)| e)
+        .collect();
+    let mut degree: HashMap<u32, u32> = HashMap::new();
+    let mut parent: HashMap<u32, u32> = HashMap::new();
+    fn find(p: &mut HashMap<u32, u32>, x: u32) -> u32 {
+        let mut r = x;
+        while let Some(&up) = p.get(&r).filter(|&&up| up != r) {
+            r = up;
+        }
+        p.insert(x, r);
+        r
+    }
+    for &(a, b) in &edges {
+        *degree.entry(a).or_insert(0) += 1;
+        *degree.entry(b).or_insert(0) += 1;
+        parent.entry(a).or_insert(a);
+        parent.entry(b).or_insert(b);
+        let (x, y) = (find(&mut parent, a), find(&mut parent, b));
+        if x != y {
+            parent.insert(x.max(y), x.min(y));
+        }
+    }
+    let vertices: Vec<u32> = degree.keys().copied().collect();
+    let mut roots: Vec<u32> = vertices.iter().map(|&v| find(&mut parent, v)).collect();
+    roots.sort_unstable();
+    roots.dedup();
+    (roots.len(), degree.values().all(|&d| d == 2))
 }
 
 /// The distance from `p` to triangle `abc`: to its plane if the foot is inside, else to
