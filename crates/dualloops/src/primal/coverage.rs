@@ -130,8 +130,9 @@ impl Layout {
         let mut curve_of = vec![NONE; m.n_edges()];
         for (c, curve) in features.curves().iter().enumerate() {
             for (u, v) in curve.segments() {
-                if let Some(h) = m.halfedge_between(u, v) {
-                    curve_of[m.edge(h) as usize] = c as u32;
+                // Either way round: a feature edge on the boundary has one half-edge.
+                if let Some(e) = m.edge_between(u, v) {
+                    curve_of[e as usize] = c as u32;
                 }
             }
         }

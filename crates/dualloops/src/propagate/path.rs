@@ -36,19 +36,22 @@
 //! loop around, which leaves two regions, each touching one circle (k = 2: the one
 //! intersection twice), and one patch.
 //!
-//! # The rest of the extension (not built yet)
+//! # The rest of the extension, stage by stage
 //!
-//! - **Separation.** Indicators between two singularities as now, plus between a
-//!   singularity and the boundary and between two boundary corners (dual paths along
-//!   which a cut is needed); the greedy's candidates are the minimal loops and paths
-//!   through the starts along an indicator, the cheaper first.
-//! - **The pipeline.** The primal layout takes loops and paths
-//!   ([`crate::primal::build_layout`]: half-disc nodes on their interval, at its
-//!   corner if it has one; the end segments' arcs along the boundary; one patch per
-//!   intersection, V − E + F = χ(M)), but the separation does not build paths yet, so
-//!   the pipeline passes none.
-//! - **The quad mesh.** Boundary vertices slide along the boundary as feature vertices
-//!   slide along their lines; corners stay fixed.
+//! - **Separation** ([`crate::separate`]). The indicators between two singularities
+//!   (boundary corners among them) as on a closed surface, plus one per interior
+//!   singularity towards the boundary: a half-disc's node lies on the boundary, so no
+//!   region touching it may hold an interior singularity. The greedy's candidates are
+//!   the minimal loops kept inside and the minimal paths through the starts along an
+//!   indicator, the cheaper taken (a tie to the loop). The post-validation adds, per
+//!   region touching the boundary, a dual path from each interior singularity in it to
+//!   the boundary, and one between two of its intervals where it touches several.
+//! - **The primal layout** ([`crate::primal::build_layout`], which takes loops and
+//!   paths): half-disc nodes on their interval, at its corner if it has one; the end
+//!   segments' arcs along the boundary; one patch per intersection, V − E + F = χ(M).
+//! - **The quad mesh** ([`crate::quadmesh`]). Vertices on the boundary slide along it
+//!   as feature vertices slide along their lines, and are never released from it;
+//!   corners stay fixed. The quad mesh keeps every boundary loop.
 
 use super::search::{Arrival, Goal, path_to, within_rings, without_interior_spikes};
 use super::{LoopSearch, SearchScratch};

@@ -11,6 +11,11 @@
 //! (singularity-free ones included, so that a torus without singularities gets its two
 //! loops), become new SIs, and the greedy goes on.
 //!
+//! On a surface with boundary the curves are loops kept inside and dual paths from
+//! boundary to boundary ([`crate::propagate::BoundaryPath`]); an SI's candidate is the
+//! cheaper of the two, and the paths are obstacles, cut SIs and are pruned and swapped
+//! like loops (see [`crate::propagate`]'s path module for the extension as a whole).
+//!
 //! Then the arrangement is made more economical, as paper section 6 allows: loops that
 //! others made redundant are dropped (`prune`), and loops are replaced by others that
 //! cross fewer loops (`swap`). Patches are the loops' intersections, so this is what
