@@ -145,11 +145,7 @@ pub fn quad_mesh(
         let v = node.vertex as usize;
         let on_boundary = mesh.is_boundary_vertex(node.vertex);
         if corner[v] {
-            if on_boundary {
-                slides.keep(positions.len(), Slide::Fixed);
-            } else {
-                slides.set(positions.len(), Slide::Fixed);
-            }
+            slides.constrain(positions.len(), Slide::Fixed, on_boundary);
         } else if curve_of[v] != u32::MAX {
             let k = curve_of[v] as usize;
             let slide = *curve_slide[k].get_or_insert_with(|| {
@@ -160,11 +156,7 @@ pub fn quad_mesh(
                 }
                 slides.line(mesh, &line)
             });
-            if k >= n_feature_curves {
-                slides.keep(positions.len(), slide);
-            } else {
-                slides.set(positions.len(), slide);
-            }
+            slides.constrain(positions.len(), slide, k >= n_feature_curves);
         }
         positions.push(mesh.position(node.vertex));
         anchors.push(mesh.face(mesh.vertex_halfedge(node.vertex)));
@@ -199,11 +191,7 @@ pub fn quad_mesh(
         });
         for (p, f, segment) in arc_points(mesh, path, arc_n(a)) {
             if let Some(Some(slide)) = run_of.get(segment) {
-                if along_boundary && path.len() > 1 {
-                    slides.keep(positions.len(), *slide);
-                } else {
-                    slides.set(positions.len(), *slide);
-                }
+                slides.constrain(positions.len(), *slide, along_boundary && path.len() > 1);
             }
             positions.push(p);
             anchors.push(f);

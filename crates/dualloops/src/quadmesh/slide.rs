@@ -69,8 +69,12 @@ impl Slides {
         }
     }
 
-    /// Sets the slide of vertex `v`, on the boundary: it is never released from it.
-    pub(super) fn keep(&mut self, v: usize, slide: Slide) {
+    /// Sets the slide of vertex `v`; one `on_boundary` is never released from it.
+    pub(super) fn constrain(&mut self, v: usize, slide: Slide, on_boundary: bool) {
+        if !on_boundary {
+            self.set(v, slide);
+            return;
+        }
         if self.kept.len() < self.slide.len() {
             self.kept.resize(self.slide.len(), false);
         }

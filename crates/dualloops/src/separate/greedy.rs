@@ -856,8 +856,7 @@ impl<'a> Greedy<'a> {
                 && admissible(mesh, CurveRef::of_loop(lp))
                 && obstacles.admits_itself(mesh, lp)
         };
-        // Positive f64s order like their bit patterns.
-        let limit = |lp: &Loop| (lp.cost * (1.0 + 1e-4) + 1e-9).to_bits();
+        let limit = |lp: &Loop| tie_limit(lp.cost);
         // Answers kept from earlier searches, for the bound as given: a search with a
         // lower shared bound (below) would find the same or nothing, which changes no
         // minimum.
@@ -936,9 +935,7 @@ impl<'a> Greedy<'a> {
                 found.push((lp.cost, k, lp));
             }
         }
-        found
-            .into_iter()
-            .min_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)))
+        cheapest(found)
     }
 
     /// The cheapest admissible dual path that `accept`s among the minimal paths through
@@ -960,7 +957,7 @@ impl<'a> Greedy<'a> {
                 && admissible(mesh, CurveRef::of_path(p))
                 && obstacles.admits_path_itself(mesh, p)
         };
-        let limit = |p: &BoundaryPath| (p.cost * (1.0 + 1e-4) + 1e-9).to_bits();
+        let limit = |p: &BoundaryPath| tie_limit(p.cost);
         // A shared bound, kept a little above the best cost, as for loops.
         let shared = AtomicU64::new(bound.to_bits());
         let found: Vec<(f64, usize, BoundaryPath)> = which
@@ -977,9 +974,7 @@ impl<'a> Greedy<'a> {
             })
             .flatten()
             .collect();
-        found
-            .into_iter()
-            .min_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)))
+        cheapest(found)
     }
 
     /// New SIs from the flood fill of the regions; returns how many.
@@ -1016,6 +1011,20 @@ impl<'a> Greedy<'a> {
         }
         added
     }
+}
+
+/// The shared search bound a little above `cost`, as bits (positive f64s order like
+/// their bit patterns): kept above the best cost so that ties are found by every
+/// thread alike and the choice is deterministic.
+fn tie_limit(cost: f64) -> u64 {
+    (cost * (1.0 + 1e-4) + 1e-9).to_bits()
+}
+
+/// The cheapest of `found` (cost, start, curve), the earliest start on a tie.
+fn cheapest<T>(found: Vec<(f64, usize, T)>) -> Option<(f64, usize, T)> {
+    found
+        .into_iter()
+        .min_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)))
 }
 
 /// The search of some of a candidate's starts (indices into them) below a bound: the
@@ -1061,7 +1070,7 @@ fn cheapest_cut<T>(
         .flat_map(|v| [2 * v, 2 * v + 1])
         .collect();
     searches += near.len();
-    let near_bound = first.0 * (1.0 + 1e-4) + 1e-9;
+    let near_bound = f64::from_bits(tie_limit(first.0));
     let best = match run(&near, near_bound) {
         Some(b) if (b.0, b.1) < (first.0, first.1) => b,
         _ => first,
@@ -1480,27 +1489,45 @@ fn connecting_path(
 /// singularity).
 fn boundary_indicators(field: &CrossField) -> Vec<DualPath> {
     let mesh = field.mesh();
-    let on_boundary = |f: u32| {
-        mesh.face_halfedges(f)
-            .iter()
-            .any(|&h| mesh.twin(h).is_none())
-    };
+    let boundary_faces: Vec<u32> = (0..mesh.n_faces() as u32)
+        .filter(|&f| {
+            mesh.face_halfedges(f)
+                .iter()
+                .any(|&h| mesh.twin(h).is_none())
+        })
+        .collect();
     field
         .singularities()
         .iter()
         .filter(|s| !mesh.is_boundary_vertex(s.vertex))
         .filter_map(|s| {
             let sources: Vec<u32> = mesh.vertex_faces(s.vertex).collect();
-            let faces = dual_dijkstra(
-                mesh,
-                &sources,
-                on_boundary,
-                |_| true,
-                |h, t| centroid_step(mesh, h, t),
-            )?;
-            DualPath::from_faces(mesh, field, faces, false)
+            shortest_dual_path(field, &sources, &boundary_faces, |_| true)
         })
         .collect()
+}
+
+/// The shortest dual path (centroid to centroid) from a face of `sources` to one of
+/// `targets`, through faces with `allowed`.
+fn shortest_dual_path(
+    field: &CrossField,
+    sources: &[u32],
+    targets: &[u32],
+    allowed: impl Fn(u32) -> bool,
+) -> Option<DualPath> {
+    let mesh = field.mesh();
+    let mut target = vec![false; mesh.n_faces()];
+    for &f in targets {
+        target[f as usize] = true;
+    }
+    let faces = dual_dijkstra(
+        mesh,
+        sources,
+        |f| target[f as usize],
+        allowed,
+        |h, t| centroid_step(mesh, h, t),
+    )?;
+    DualPath::from_faces(mesh, field, faces, false)
 }
 
 /// What the regions touching the boundary still lack, as new SIs: per interior
@@ -1523,7 +1550,6 @@ fn boundary_region_paths(
             touching[r as usize].push((label, h as u32));
         }
     }
-    let step = |h: u32, t: u32| centroid_step(mesh, h, t);
     let mut out = Vec::new();
     for (r, region) in arrangement.regions().iter().enumerate() {
         let edges = &touching[r];
@@ -1538,11 +1564,7 @@ fn boundary_region_paths(
             }
             let sources: Vec<u32> = mesh.vertex_faces(v).filter(|&f| inside(f)).collect();
             let targets: Vec<u32> = edges.iter().map(|&(_, h)| mesh.face(h)).collect();
-            let found = dual_dijkstra(mesh, &sources, |f| targets.contains(&f), inside, step);
-            if let Some(p) = found.and_then(|faces| DualPath::from_faces(mesh, field, faces, false))
-            {
-                out.push(p);
-            }
+            out.extend(shortest_dual_path(field, &sources, &targets, inside));
         }
         let first = edges[0].0;
         let Some(other) = edges.iter().map(|e| e.0).find(|&l| l != first) else {
@@ -1563,10 +1585,7 @@ fn boundary_region_paths(
         if from.iter().any(|f| to.contains(f)) {
             continue;
         }
-        let found = dual_dijkstra(mesh, &from, |f| to.contains(&f), inside, step);
-        if let Some(p) = found.and_then(|faces| DualPath::from_faces(mesh, field, faces, false)) {
-            out.push(p);
-        }
+        out.extend(shortest_dual_path(field, &from, &to, inside));
     }
     out
 }
